@@ -1,0 +1,83 @@
+cmake_minimum_required(VERSION 3.25)
+project(scara_balance VERSION 0.1.0 LANGUAGES CXX)
+
+# --- build settings ----------------------------------------------------------------------------------
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SCARA_BUILD_TESTS "Build the unit and integration tests" ON)
+option(SCARA_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
+option(SCARA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SCARA_WERROR "Treat warnings as errors" OFF)
+
+add_compile_options(-Wall -Wextra)
+if(SCARA_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(SCARA_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# --- dependencies (Debian packages only) -------------------------------------------------------------
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+
+include(GNUInstallDirs)
+
+# --- the library -------------------------------------------------------------------------------------
+add_library(scara
+  src/common/error.cc
+  src/params/yaml_reader.cc
+  src/params/params.cc
+  src/model/arm_kinematics.cc
+  src/model/arm_dynamics.cc
+  src/model/pendulum.cc
+  src/model/coupled_model.cc
+  src/model/friction_model.cc
+  src/plant/sensors.cc
+  src/plant/plant.cc
+  src/plant/open_loop.cc
+  src/io/csv.cc
+)
+add_library(scara::scara ALIAS scara)
+target_include_directories(scara PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# ceres::Jet (header-only) appears in the public model headers as an explicitly instantiated scalar.
+target_link_libraries(scara PUBLIC Eigen3::Eigen Ceres::ceres PRIVATE yaml-cpp)
+
+# --- command line ------------------------------------------------------------------------------------
+add_executable(scara-balance src/cli/main.cc src/cli/simulate_command.cc)
+target_link_libraries(scara-balance PRIVATE scara CLI11::CLI11)
+
+# --- install as a CMake package ----------------------------------------------------------------------
+include(CMakePackageConfigHelpers)
+install(TARGETS scara scara-balance EXPORT scaraTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/scara DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT scaraTargets NAMESPACE scara:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/scara)
+configure_package_config_file(cmake/scaraConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/scaraConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/scara)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/scaraConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/scaraConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/scaraConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/scara)
+install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/scara/config)
+
+if(SCARA_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SCARA_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

@@ -1,0 +1,44 @@
+// CSV input and output for the command line: torque schedules in, logs out.
+#pragma once
+
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace scara {
+
+// A piecewise-constant joint torque schedule: row i holds from t[i] until t[i+1]; zero before t[0].
+struct TorqueSchedule {
+  std::vector<double> t;               // s, strictly increasing
+  std::vector<Eigen::Vector2d> tau;    // N m, joint side
+  Eigen::Vector2d At(double time) const;
+  // The first change time strictly after `time`, or +infinity.
+  double NextChangeAfter(double time) const;
+};
+
+// Reads a CSV with the header `t,tau1,tau2`. Throws scara::Error naming the file, the line and the rule
+// (header, number of fields, numbers, finite values, increasing times) on any problem.
+TorqueSchedule ReadTorqueCsv(const std::string& path);
+
+// Writes a file whole or not at all: rows go to a temporary file beside the target, which Commit() renames
+// into place. A writer destroyed without Commit() (e.g. by an exception) removes the temporary file.
+class AtomicFileWriter {
+ public:
+  explicit AtomicFileWriter(const std::string& path);
+  ~AtomicFileWriter();
+  AtomicFileWriter(const AtomicFileWriter&) = delete;
+  AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
+
+  std::ostream& stream() { return out_; }
+  void Commit();
+
+ private:
+  std::string path_;
+  std::string temp_path_;
+  std::ofstream out_;
+  bool committed_ = false;
+};
+
+}  // namespace scara

@@ -1,0 +1,86 @@
+// Kinematics of the two-joint SCARA arm in the horizontal plane (paper eqs. 9-11).
+//
+// World frame W: origin on joint 1's axis at the height of the pivot, z up. q1 is measured from the x axis,
+// q2 from link 1; both positive counter-clockwise seen from above. The pivot (end effector) is at
+//   p_pivot_W = (l1 cos q1 + l2 cos(q1 + q2),  l1 sin q1 + l2 sin(q1 + q2)).
+#pragma once
+
+#include <cmath>
+
+#include "scara/common/error.h"
+#include "scara/model/scalar.h"
+#include "scara/params/params.h"
+
+namespace scara {
+
+// Which of the two inverse-kinematics solutions: q2 > 0 (elbow left, counter-clockwise) or q2 < 0.
+enum class Elbow { kPositive, kNegative };
+
+// Pivot position (x, y) in the world frame, m (eqs. 9-10).
+template <typename T>
+Vec2<T> ForwardKinematics(const ArmParams& arm, const Vec2<T>& q) {
+  using std::cos;
+  using std::sin;
+  const T l1(arm.link[0].length), l2(arm.link[1].length);
+  const T q12 = q[0] + q[1];
+  return Vec2<T>(l1 * cos(q[0]) + l2 * cos(q12), l1 * sin(q[0]) + l2 * sin(q12));
+}
+
+// d p_pivot_W / d q, m/rad.
+template <typename T>
+Mat2<T> Jacobian(const ArmParams& arm, const Vec2<T>& q) {
+  using std::cos;
+  using std::sin;
+  const T l1(arm.link[0].length), l2(arm.link[1].length);
+  const T q12 = q[0] + q[1];
+  const T s1 = sin(q[0]), c1 = cos(q[0]), s12 = sin(q12), c12 = cos(q12);
+  Mat2<T> J;
+  J << -l1 * s1 - l2 * s12, -l2 * s12,  //
+      l1 * c1 + l2 * c12, l2 * c12;
+  return J;
+}
+
+// (d/dt J) dq: the velocity part of the pivot acceleration, m/s^2.
+template <typename T>
+Vec2<T> JacobianDotTimesQdot(const ArmParams& arm, const Vec2<T>& q, const Vec2<T>& dq) {
+  using std::cos;
+  using std::sin;
+  const T l1(arm.link[0].length), l2(arm.link[1].length);
+  const T q12 = q[0] + q[1];
+  const T w1 = dq[0], w12 = dq[0] + dq[1];
+  return Vec2<T>(-l1 * cos(q[0]) * w1 * w1 - l2 * cos(q12) * w12 * w12,
+                 -l1 * sin(q[0]) * w1 * w1 - l2 * sin(q12) * w12 * w12);
+}
+
+// Eq. 11: the joint accelerations that give the pivot acceleration ddp (m/s^2), ddq = J^-1 (ddp - Jdot dq).
+// Throws scara::Error at the elbow singularity (sin q2 = 0), where no such ddq exists in general.
+template <typename T>
+Vec2<T> InverseAccelerationKinematics(const ArmParams& arm, const Vec2<T>& q, const Vec2<T>& dq,
+                                      const Vec2<T>& ddp) {
+  using std::abs;
+  using std::sin;
+  const Mat2<T> J = Jacobian(arm, q);
+  const T det = J(0, 0) * J(1, 1) - J(0, 1) * J(1, 0);  // = l1 l2 sin q2
+  SCARA_THROW_UNLESS(abs(sin(q[1])) > T(1e-9),
+                     "InverseAccelerationKinematics: the arm is stretched or folded (sin q2 = 0), no unique "
+                     "joint acceleration exists");
+  const Vec2<T> rhs = ddp - JacobianDotTimesQdot(arm, q, dq);
+  return Vec2<T>((J(1, 1) * rhs[0] - J(0, 1) * rhs[1]) / det, (-J(1, 0) * rhs[0] + J(0, 0) * rhs[1]) / det);
+}
+
+// Joint angles (rad) that put the pivot at p_pivot_W (m), with the chosen elbow. Throws scara::Error when
+// the point is outside the reach annulus |l1 - l2| <= |p| <= l1 + l2.
+Eigen::Vector2d InverseKinematics(const ArmParams& arm, const Eigen::Vector2d& p_pivot_W, Elbow elbow);
+
+#define SCARA_DECL_FK(T) template Vec2<T> ForwardKinematics<T>(const ArmParams&, const Vec2<T>&)
+#define SCARA_DECL_JAC(T) template Mat2<T> Jacobian<T>(const ArmParams&, const Vec2<T>&)
+#define SCARA_DECL_JDQ(T) template Vec2<T> JacobianDotTimesQdot<T>(const ArmParams&, const Vec2<T>&, const Vec2<T>&)
+#define SCARA_DECL_IKA(T)                                                                             \
+  template Vec2<T> InverseAccelerationKinematics<T>(const ArmParams&, const Vec2<T>&, const Vec2<T>&, \
+                                                    const Vec2<T>&)
+SCARA_EXTERN_TEMPLATES(SCARA_DECL_FK);
+SCARA_EXTERN_TEMPLATES(SCARA_DECL_JAC);
+SCARA_EXTERN_TEMPLATES(SCARA_DECL_JDQ);
+SCARA_EXTERN_TEMPLATES(SCARA_DECL_IKA);
+
+}  // namespace scara

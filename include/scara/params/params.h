@@ -1,0 +1,134 @@
+// Parameters of the robot, the pendulum and the simulated plant, and their loading from YAML.
+//
+// SI units and radians throughout. Every loader rejects a missing key, an unknown key, a value of the
+// wrong type, a non-finite value and a physically impossible one with a scara::Error that names the file,
+// the key (dotted path) and the rule it broke. See config/scara.yaml for the annotated default file.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include <Eigen/Core>
+
+namespace scara {
+
+// One arm link. `com` is the distance from the link's joint to its centre of mass along the link.
+struct LinkParams {
+  double length = 0;   // m, joint to joint (link 2: elbow to pivot)
+  double com = 0;      // m, joint to centre of mass
+  double mass = 0;     // kg
+  double inertia = 0;  // kg m^2, about the centre of mass, vertical axis
+};
+
+// The two-joint SCARA arm; joint-side quantities unless a name says otherwise.
+struct ArmParams {
+  std::array<LinkParams, 2> link;
+  Eigen::Vector2d gear_ratio = Eigen::Vector2d::Ones();  // motor turns per joint turn
+  Eigen::Vector2d rotor_inertia = Eigen::Vector2d::Zero();  // kg m^2, motor side (reflected: n^2 Jr)
+  Eigen::Vector2d torque_limit = Eigen::Vector2d::Zero();   // N m, joint side
+  Eigen::Vector2d velocity_limit = Eigen::Vector2d::Zero();  // rad/s
+  Eigen::Vector2d joint_min = Eigen::Vector2d::Zero();       // rad
+  Eigen::Vector2d joint_max = Eigen::Vector2d::Zero();       // rad
+
+  // n_i^2 Jr_i, kg m^2: the rotor inertia seen at joint i.
+  Eigen::Vector2d ReflectedRotorInertia() const {
+    return gear_ratio.cwiseProduct(gear_ratio).cwiseProduct(rotor_inertia);
+  }
+};
+
+// The free-standing pendulum, treated as a slender axisymmetric body (no inertia about its own axis).
+struct PendulumParams {
+  double mass = 0;     // kg
+  double length = 0;   // m, pivot to tip
+  double com = 0;      // m, pivot to centre of mass
+  double inertia = 0;  // kg m^2, about the pivot, transverse axis
+};
+
+// Everything the rigid-body model needs: the arm, the pendulum and gravity.
+struct ModelParams {
+  ArmParams arm;
+  PendulumParams pendulum;
+  double gravity = 9.81;  // m/s^2, along -z of the world frame
+};
+
+// Pivot (end-effector) workspace in the world frame: an annulus around joint 1 and a box.
+struct WorkspaceParams {
+  double reach_min = 0;  // m
+  double reach_max = 0;  // m
+  double x_min = 0, x_max = 0;  // m
+  double y_min = 0, y_max = 0;  // m
+};
+
+// The plant's friction law per joint (joint side), see docs/model.md "Friction":
+//   steady state  F(q, v) = sign(v) [ Fc (1 + r(q)) + Fs exp(-(v/vs)^2) ] + b v,  r(q) = (A/Fc) sin(2 pi q / P)
+// and sticking at v = 0 while the torque needed to stay put is below the breakaway level.
+struct FrictionLawParams {
+  bool enabled = false;
+  Eigen::Vector2d coulomb = Eigen::Vector2d::Zero();            // Fc, N m
+  Eigen::Vector2d viscous = Eigen::Vector2d::Zero();            // b, N m s/rad
+  Eigen::Vector2d stribeck_torque = Eigen::Vector2d::Zero();    // Fs, N m, extra breakaway torque at v = 0
+  Eigen::Vector2d stribeck_velocity = Eigen::Vector2d::Ones();  // vs, rad/s
+  Eigen::Vector2d ripple_amplitude = Eigen::Vector2d::Zero();   // A, N m
+  Eigen::Vector2d ripple_period = Eigen::Vector2d::Ones();      // P, rad of joint angle
+  double variation = 0;  // relative run-to-run spread of Fc, b, Fs (uniform in [1-variation, 1+variation])
+};
+
+// Two-mass joint elasticity (harmonic drive flexspline): motor and link coupled by a spring and damper.
+struct ElasticityParams {
+  bool enabled = false;
+  Eigen::Vector2d stiffness = Eigen::Vector2d::Zero();  // N m/rad, joint side
+  Eigen::Vector2d damping = Eigen::Vector2d::Zero();    // N m s/rad, joint side
+};
+
+struct JointEncoderParams {
+  Eigen::Vector2d counts_per_rev = Eigen::Vector2d::Constant(4096);  // motor side, counts per motor turn
+};
+
+// The tilt sensor in the end effector. It measures the pendulum's projection angles in the end-effector
+// frame (which turns with q1 + q2).
+struct TiltSensorParams {
+  enum class Type { kHall, kEncoder };
+  Type type = Type::kHall;
+  double quantization = 0;  // rad, Hall: step of the converter (0: none); encoder: 2 pi / counts_per_rev
+  double noise_std = 0;     // rad, white Gaussian noise on each angle (Hall only)
+  Eigen::Vector2d offset = Eigen::Vector2d::Zero();  // rad, constant offset of (alpha_E, beta_E)
+  int counts_per_rev = 0;   // encoder only
+};
+
+// The simulated robot. Its arm and pendulum are its own (by default equal to the nominal ones; the
+// parameter file may make them differ, see `plant.true_parameters`).
+struct PlantParams {
+  ModelParams model;
+  FrictionLawParams friction;
+  ElasticityParams elasticity;
+  JointEncoderParams joint_encoder;
+  TiltSensorParams tilt_sensor;
+  WorkspaceParams workspace;
+  double substep = 1e-4;     // s, RK4 step, at most 1e-4
+  double fall_tilt = 0.5;    // rad, the pendulum counts as fallen past this |alpha| or |beta|
+  std::uint64_t seed = 1;    // seeds the friction variation and the sensor noise
+
+  // The exact rigid-body plant: friction, elasticity and every sensor effect switched off.
+  PlantParams Ideal() const;
+};
+
+// A whole robot file: the nominal model the controllers use, the workspace and the plant.
+struct RobotFile {
+  std::string path;  // the file it was read from
+  ModelParams model;
+  WorkspaceParams workspace;
+  PlantParams plant;
+};
+
+// Loads and validates a robot file. Throws scara::Error naming file, key and rule on any problem.
+RobotFile LoadRobotFile(const std::string& path);
+// The same from YAML text; `name` stands for the file in error messages.
+RobotFile ParseRobotFile(const std::string& yaml_text, const std::string& name);
+
+// Physical validity checks, shared by the loader and by code that builds parameters by hand.
+// Each throws scara::Error whose message starts with `where` (e.g. "config/scara.yaml: robot").
+void Validate(const ModelParams& p, const std::string& where);
+void Validate(const PlantParams& p, const std::string& where);
+
+}  // namespace scara

@@ -1,0 +1,382 @@
+#include "scara/params/params.h"
+
+#include <cmath>
+#include <functional>
+#include <numbers>
+#include <sstream>
+
+#include "scara/common/error.h"
+#include "yaml_reader.h"
+
+namespace scara {
+namespace {
+
+using internal::YamlValue;
+
+// Reports a broken physical rule for the dotted key `key` with the offending value.
+using Reporter = std::function<void(const std::string& key, const std::string& rule, const std::string& value)>;
+
+std::string Str(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+void Check(bool ok, const Reporter& report, const std::string& key, const std::string& rule, double value) {
+  if (!ok) report(key, rule, Str(value));
+}
+
+void CheckFinitePositive(double v, const Reporter& r, const std::string& key) {
+  Check(std::isfinite(v), r, key, "must be finite", v);
+  Check(v > 0, r, key, "must be > 0", v);
+}
+void CheckFiniteNonNegative(double v, const Reporter& r, const std::string& key) {
+  Check(std::isfinite(v), r, key, "must be finite", v);
+  Check(v >= 0, r, key, "must be >= 0", v);
+}
+
+// --- physical rules, written once --------------------------------------------------------------------
+
+void CheckModel(const ModelParams& p, const Reporter& r, const std::string& robot, const std::string& pend) {
+  for (int i = 0; i < 2; ++i) {
+    const std::string k = robot + ".link" + std::to_string(i + 1);
+    const LinkParams& l = p.arm.link[i];
+    CheckFinitePositive(l.length, r, k + ".length");
+    CheckFiniteNonNegative(l.com, r, k + ".com");
+    Check(l.com <= l.length, r, k + ".com", "the centre of mass must lie on the link (com <= length = " +
+          Str(l.length) + ")", l.com);
+    CheckFinitePositive(l.mass, r, k + ".mass");
+    CheckFinitePositive(l.inertia, r, k + ".inertia");
+  }
+  for (int j = 0; j < 2; ++j) {
+    const std::string idx = "[" + std::to_string(j) + "]";
+    Check(std::isfinite(p.arm.gear_ratio[j]) && p.arm.gear_ratio[j] >= 1, r, robot + ".gear_ratio" + idx,
+          "must be a finite ratio >= 1", p.arm.gear_ratio[j]);
+    CheckFiniteNonNegative(p.arm.rotor_inertia[j], r, robot + ".rotor_inertia" + idx);
+    CheckFinitePositive(p.arm.torque_limit[j], r, robot + ".torque_limit" + idx);
+    CheckFinitePositive(p.arm.velocity_limit[j], r, robot + ".velocity_limit" + idx);
+    Check(std::isfinite(p.arm.joint_min[j]) && std::isfinite(p.arm.joint_max[j]), r,
+          robot + ".joint_limit" + idx, "limits must be finite", p.arm.joint_min[j]);
+    Check(p.arm.joint_min[j] < p.arm.joint_max[j], r, robot + ".joint_limit" + idx,
+          "the lower limit must be below the upper limit " + Str(p.arm.joint_max[j]), p.arm.joint_min[j]);
+  }
+  const PendulumParams& q = p.pendulum;
+  CheckFinitePositive(q.mass, r, pend + ".mass");
+  CheckFinitePositive(q.length, r, pend + ".length");
+  CheckFiniteNonNegative(q.com, r, pend + ".com");
+  Check(q.com <= q.length, r, pend + ".com",
+        "the centre of mass must lie on the pendulum (com <= length = " + Str(q.length) + ")", q.com);
+  CheckFinitePositive(q.inertia, r, pend + ".inertia");
+  Check(q.inertia >= q.mass * q.com * q.com, r, pend + ".inertia",
+        "the inertia about the pivot must be at least mass*com^2 = " + Str(q.mass * q.com * q.com) +
+            " (parallel-axis theorem)",
+        q.inertia);
+  Check(std::isfinite(p.gravity) && p.gravity > 0, r, "gravity", "must be a finite acceleration > 0",
+        p.gravity);
+}
+
+void CheckWorkspace(const WorkspaceParams& w, const ArmParams& arm, const Reporter& r) {
+  CheckFiniteNonNegative(w.reach_min, r, "workspace.reach[0]");
+  CheckFinitePositive(w.reach_max, r, "workspace.reach[1]");
+  Check(w.reach_min < w.reach_max, r, "workspace.reach[0]", "must be below reach[1] = " + Str(w.reach_max),
+        w.reach_min);
+  const double outer = arm.link[0].length + arm.link[1].length;
+  const double inner = std::fabs(arm.link[0].length - arm.link[1].length);
+  Check(w.reach_max <= outer, r, "workspace.reach[1]",
+        "must not exceed the arm's reach l1 + l2 = " + Str(outer), w.reach_max);
+  Check(w.reach_min >= inner, r, "workspace.reach[0]",
+        "must not be inside the arm's inner reach |l1 - l2| = " + Str(inner), w.reach_min);
+  Check(std::isfinite(w.x_min) && std::isfinite(w.x_max) && w.x_min < w.x_max, r, "workspace.box.x",
+        "must be finite with x_min < x_max = " + Str(w.x_max), w.x_min);
+  Check(std::isfinite(w.y_min) && std::isfinite(w.y_max) && w.y_min < w.y_max, r, "workspace.box.y",
+        "must be finite with y_min < y_max = " + Str(w.y_max), w.y_min);
+}
+
+void CheckPlant(const PlantParams& p, const Reporter& r, const std::string& robot, const std::string& pend) {
+  CheckModel(p.model, r, robot, pend);
+  const FrictionLawParams& f = p.friction;
+  if (f.enabled) {
+    for (int j = 0; j < 2; ++j) {
+      const std::string idx = "[" + std::to_string(j) + "]";
+      const std::string k = "plant.friction.";
+      CheckFiniteNonNegative(f.coulomb[j], r, k + "coulomb" + idx);
+      CheckFiniteNonNegative(f.viscous[j], r, k + "viscous" + idx);
+      CheckFiniteNonNegative(f.stribeck_torque[j], r, k + "stribeck_torque" + idx);
+      CheckFinitePositive(f.stribeck_velocity[j], r, k + "stribeck_velocity" + idx);
+      CheckFiniteNonNegative(f.ripple_amplitude[j], r, k + "ripple_amplitude" + idx);
+      Check(f.ripple_amplitude[j] <= f.coulomb[j] * (1 - f.variation), r, k + "ripple_amplitude" + idx,
+            "must not exceed coulomb*(1 - variation) = " + Str(f.coulomb[j] * (1 - f.variation)) +
+                " (friction would change sign with position)",
+            f.ripple_amplitude[j]);
+      CheckFinitePositive(f.ripple_period[j], r, k + "ripple_period" + idx);
+    }
+    Check(std::isfinite(f.variation) && f.variation >= 0 && f.variation < 1, r, "plant.friction.variation",
+          "must lie in [0, 1)", f.variation);
+  }
+  if (p.elasticity.enabled) {
+    for (int j = 0; j < 2; ++j) {
+      const std::string idx = "[" + std::to_string(j) + "]";
+      CheckFinitePositive(p.elasticity.stiffness[j], r, "plant.elasticity.stiffness" + idx);
+      CheckFiniteNonNegative(p.elasticity.damping[j], r, "plant.elasticity.damping" + idx);
+      Check(p.model.arm.rotor_inertia[j] > 0, r, "robot.rotor_inertia[" + std::to_string(j) + "]",
+            "must be > 0 when plant.elasticity is on (the motor side needs an inertia)",
+            p.model.arm.rotor_inertia[j]);
+    }
+  }
+  for (int j = 0; j < 2; ++j) {
+    const double c = p.joint_encoder.counts_per_rev[j];
+    Check(std::isfinite(c) && c >= 1 && c == std::floor(c), r,
+          "plant.sensors.joint_encoder.counts_per_rev[" + std::to_string(j) + "]", "must be a whole number >= 1",
+          c);
+  }
+  const TiltSensorParams& t = p.tilt_sensor;
+  if (t.type == TiltSensorParams::Type::kHall) {
+    CheckFiniteNonNegative(t.quantization, r, "plant.sensors.tilt.quantization");
+    CheckFiniteNonNegative(t.noise_std, r, "plant.sensors.tilt.noise_std");
+  } else {
+    Check(t.counts_per_rev >= 1, r, "plant.sensors.tilt.counts_per_rev", "must be a whole number >= 1",
+          t.counts_per_rev);
+  }
+  Check(t.offset.allFinite(), r, "plant.sensors.tilt.offset", "must be finite", t.offset[0]);
+  Check(std::isfinite(p.substep) && p.substep > 0 && p.substep <= 1e-4, r, "plant.substep",
+        "must lie in (0, 1e-4] s", p.substep);
+  Check(std::isfinite(p.fall_tilt) && p.fall_tilt > 0 && p.fall_tilt < 1.5, r, "plant.fall_tilt",
+        "must lie in (0, 1.5) rad (the projection angles are singular at pi/2)", p.fall_tilt);
+  CheckWorkspace(p.workspace, p.model.arm, r);
+}
+
+Reporter HandReporter(const std::string& where) {
+  return [where](const std::string& key, const std::string& rule, const std::string& value) {
+    throw Error(where + ": key '" + key + "': " + rule + ", got " + value);
+  };
+}
+
+// --- reading -----------------------------------------------------------------------------------------
+
+LinkParams ReadLink(const YamlValue& v) {
+  v.AllowOnly({"length", "com", "mass", "inertia"});
+  LinkParams l;
+  l.length = v.At("length").Number();
+  l.com = v.At("com").Number();
+  l.mass = v.At("mass").Number();
+  l.inertia = v.At("inertia").Number();
+  return l;
+}
+
+// Reads robot keys into `arm`; with `partial`, only the keys present (plant.true_parameters).
+void ReadArm(const YamlValue& v, ArmParams& arm, bool partial) {
+  v.AllowOnly({"link1", "link2", "gear_ratio", "rotor_inertia", "torque_limit", "velocity_limit", "joint_limit"});
+  auto want = [&](const char* key) { return !partial || v.Has(key); };
+  for (int i = 0; i < 2; ++i) {
+    const std::string key = "link" + std::to_string(i + 1);
+    if (!want(key.c_str())) continue;
+    if (partial) {
+      const YamlValue l = v.At(key);
+      l.AllowOnly({"length", "com", "mass", "inertia"});
+      if (l.Has("length")) arm.link[i].length = l.At("length").Number();
+      if (l.Has("com")) arm.link[i].com = l.At("com").Number();
+      if (l.Has("mass")) arm.link[i].mass = l.At("mass").Number();
+      if (l.Has("inertia")) arm.link[i].inertia = l.At("inertia").Number();
+    } else {
+      arm.link[i] = ReadLink(v.At(key));
+    }
+  }
+  if (want("gear_ratio")) arm.gear_ratio = v.At("gear_ratio").Vector2();
+  if (want("rotor_inertia")) arm.rotor_inertia = v.At("rotor_inertia").Vector2();
+  if (want("torque_limit")) arm.torque_limit = v.At("torque_limit").Vector2();
+  if (want("velocity_limit")) arm.velocity_limit = v.At("velocity_limit").Vector2();
+  if (want("joint_limit")) {
+    const YamlValue jl = v.At("joint_limit");
+    if (!jl.node().IsSequence() || jl.node().size() != 2) {
+      jl.Fail("expected two [lower, upper] pairs, one per joint");
+    }
+    for (std::size_t j = 0; j < 2; ++j) {
+      const YamlValue pair = jl.Index(j, 2, "a [lower, upper] pair per joint");
+      const Eigen::Vector2d lim = pair.Vector2();
+      arm.joint_min[j] = lim[0];
+      arm.joint_max[j] = lim[1];
+    }
+  }
+}
+
+void ReadPendulum(const YamlValue& v, PendulumParams& p, bool partial) {
+  v.AllowOnly({"mass", "length", "com", "inertia"});
+  auto want = [&](const char* key) { return !partial || v.Has(key); };
+  if (want("mass")) p.mass = v.At("mass").Number();
+  if (want("length")) p.length = v.At("length").Number();
+  if (want("com")) p.com = v.At("com").Number();
+  if (want("inertia")) p.inertia = v.At("inertia").Number();
+}
+
+WorkspaceParams ReadWorkspace(const YamlValue& v) {
+  v.AllowOnly({"reach", "box"});
+  WorkspaceParams w;
+  const Eigen::Vector2d reach = v.At("reach").Vector2();
+  w.reach_min = reach[0];
+  w.reach_max = reach[1];
+  const YamlValue box = v.At("box");
+  box.AllowOnly({"x", "y"});
+  const Eigen::Vector2d x = box.At("x").Vector2();
+  const Eigen::Vector2d y = box.At("y").Vector2();
+  w.x_min = x[0];
+  w.x_max = x[1];
+  w.y_min = y[0];
+  w.y_max = y[1];
+  return w;
+}
+
+FrictionLawParams ReadFrictionLaw(const YamlValue& v) {
+  FrictionLawParams f;
+  if (v.IsWord("none")) return f;
+  v.AllowOnly({"coulomb", "viscous", "stribeck_torque", "stribeck_velocity", "ripple_amplitude", "ripple_period",
+               "variation"});
+  f.enabled = true;
+  f.coulomb = v.At("coulomb").Vector2();
+  f.viscous = v.At("viscous").Vector2();
+  f.stribeck_torque = v.At("stribeck_torque").Vector2();
+  f.stribeck_velocity = v.At("stribeck_velocity").Vector2();
+  f.ripple_amplitude = v.At("ripple_amplitude").Vector2();
+  f.ripple_period = v.At("ripple_period").Vector2();
+  f.variation = v.At("variation").Number();
+  return f;
+}
+
+ElasticityParams ReadElasticity(const YamlValue& v) {
+  ElasticityParams e;
+  if (v.IsWord("none")) return e;
+  v.AllowOnly({"stiffness", "damping"});
+  e.enabled = true;
+  e.stiffness = v.At("stiffness").Vector2();
+  e.damping = v.At("damping").Vector2();
+  return e;
+}
+
+void ReadSensors(const YamlValue& v, PlantParams& p) {
+  v.AllowOnly({"joint_encoder", "tilt"});
+  const YamlValue enc = v.At("joint_encoder");
+  enc.AllowOnly({"counts_per_rev"});
+  p.joint_encoder.counts_per_rev = enc.At("counts_per_rev").Vector2();
+  const YamlValue tilt = v.At("tilt");
+  const std::string type = tilt.At("type").String();
+  TiltSensorParams& t = p.tilt_sensor;
+  if (type == "hall") {
+    tilt.AllowOnly({"type", "quantization", "noise_std", "offset"});
+    t.type = TiltSensorParams::Type::kHall;
+    t.quantization = tilt.At("quantization").Number();
+    t.noise_std = tilt.At("noise_std").Number();
+    t.offset = tilt.At("offset").Vector2();
+  } else if (type == "encoder") {
+    tilt.AllowOnly({"type", "counts_per_rev", "offset"});
+    t.type = TiltSensorParams::Type::kEncoder;
+    t.counts_per_rev = static_cast<int>(tilt.At("counts_per_rev").Integer());
+    t.quantization = 2 * std::numbers::pi / t.counts_per_rev;
+    t.noise_std = 0;
+    t.offset = tilt.At("offset").Vector2();
+  } else {
+    tilt.At("type").Fail("expected 'hall' or 'encoder'");
+  }
+}
+
+// Finds the node of a dotted key (with [i] indices) for the line number of a rule violation.
+std::string LocateKey(const YamlValue& root, const std::string& key) {
+  YAML::Node node = root.node();
+  std::string rest = key;
+  while (!rest.empty()) {
+    const std::size_t dot = rest.find('.');
+    std::string part = rest.substr(0, dot);
+    rest = dot == std::string::npos ? "" : rest.substr(dot + 1);
+    int index = -1;
+    const std::size_t br = part.find('[');
+    if (br != std::string::npos) {
+      index = std::stoi(part.substr(br + 1));
+      part = part.substr(0, br);
+    }
+    if (!node.IsMap() || !node[part].IsDefined()) return root.file();
+    node = node[part];
+    if (index >= 0 && node.IsSequence() && static_cast<int>(node.size()) > index) node = node[index];
+  }
+  const YAML::Mark mark = node.Mark();
+  return mark.line >= 0 ? root.file() + ":" + std::to_string(mark.line + 1) : root.file();
+}
+
+}  // namespace
+
+PlantParams PlantParams::Ideal() const {
+  PlantParams p = *this;
+  p.friction.enabled = false;
+  p.elasticity.enabled = false;
+  p.tilt_sensor.type = TiltSensorParams::Type::kHall;
+  p.tilt_sensor.quantization = 0;
+  p.tilt_sensor.noise_std = 0;
+  p.tilt_sensor.offset.setZero();
+  p.joint_encoder.counts_per_rev.setZero();  // 0: exact joint angles (no quantisation)
+  return p;
+}
+
+void Validate(const ModelParams& p, const std::string& where) {
+  CheckModel(p, HandReporter(where), "robot", "pendulum");
+}
+
+void Validate(const PlantParams& p, const std::string& where) {
+  PlantParams checked = p;
+  // An ideal plant reads exact joint angles (counts_per_rev = 0); that is not a user-facing setting.
+  if ((checked.joint_encoder.counts_per_rev.array() == 0).all()) checked.joint_encoder.counts_per_rev.setOnes();
+  CheckPlant(checked, HandReporter(where), "plant.robot", "plant.pendulum");
+}
+
+RobotFile ParseRobotFile(const std::string& yaml_text, const std::string& name) {
+  const YamlValue root = internal::ParseYaml(yaml_text, name);
+  root.AllowOnly({"gravity", "robot", "workspace", "pendulum", "plant"});
+  RobotFile file;
+  file.path = name;
+  ModelParams& m = file.model;
+  m.gravity = root.At("gravity").Number();
+  ReadArm(root.At("robot"), m.arm, /*partial=*/false);
+  {
+    const YamlValue pend = root.At("pendulum");
+    pend.AllowOnly({"mass", "length", "com", "inertia"});
+    ReadPendulum(pend, m.pendulum, /*partial=*/false);
+  }
+  file.workspace = ReadWorkspace(root.At("workspace"));
+
+  const YamlValue plant = root.At("plant");
+  plant.AllowOnly({"seed", "substep", "fall_tilt", "true_parameters", "friction", "elasticity", "sensors"});
+  PlantParams& p = file.plant;
+  p.model = m;
+  p.workspace = file.workspace;
+  const std::int64_t seed = plant.At("seed").Integer();
+  if (seed < 0) plant.At("seed").Fail("must be a whole number >= 0");
+  p.seed = static_cast<std::uint64_t>(seed);
+  p.substep = plant.At("substep").Number();
+  p.fall_tilt = plant.At("fall_tilt").Number();
+  const YamlValue truth = plant.At("true_parameters");
+  std::string plant_robot = "robot", plant_pend = "pendulum";
+  if (!truth.IsWord("nominal")) {
+    if (!truth.IsMap()) truth.Fail("expected 'nominal' or a mapping with 'robot' and/or 'pendulum' overrides");
+    truth.AllowOnly({"robot", "pendulum"});
+    if (truth.Has("robot")) {
+      ReadArm(truth.At("robot"), p.model.arm, /*partial=*/true);
+      plant_robot = "plant.true_parameters.robot";
+    }
+    if (truth.Has("pendulum")) {
+      ReadPendulum(truth.At("pendulum"), p.model.pendulum, /*partial=*/true);
+      plant_pend = "plant.true_parameters.pendulum";
+    }
+  }
+  p.friction = ReadFrictionLaw(plant.At("friction"));
+  p.elasticity = ReadElasticity(plant.At("elasticity"));
+  ReadSensors(plant.At("sensors"), p);
+
+  const Reporter file_reporter = [&root](const std::string& key, const std::string& rule,
+                                         const std::string& value) {
+    throw Error(LocateKey(root, key) + ": key '" + key + "': " + rule + ", got " + value);
+  };
+  CheckModel(m, file_reporter, "robot", "pendulum");
+  CheckWorkspace(file.workspace, m.arm, file_reporter);
+  CheckPlant(p, file_reporter, plant_robot, plant_pend);
+  return file;
+}
+
+RobotFile LoadRobotFile(const std::string& path) { return ParseRobotFile(internal::ReadTextFile(path), path); }
+
+}  // namespace scara

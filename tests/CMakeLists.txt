@@ -1,0 +1,31 @@
+find_package(GTest REQUIRED)
+find_package(mujoco QUIET)  # test-only independent physics reference (libmujoco-dev)
+include(GoogleTest)
+
+# One helper registers each test, as in Ceres: scara_test(name) builds name.cc into name and adds it to ctest.
+function(scara_test name)
+  add_executable(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE scara GTest::gtest GTest::gtest_main ${ARGN})
+  target_compile_definitions(${name} PRIVATE SCARA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             SCARA_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endfunction()
+
+scara_test(params_test)
+scara_test(arm_kinematics_test)
+scara_test(arm_dynamics_test)
+scara_test(pendulum_test)
+scara_test(coupled_model_test)
+scara_test(friction_model_test)
+scara_test(plant_test)
+scara_test(csv_test)
+if(mujoco_FOUND)
+  scara_test(mujoco_crosscheck_test mujoco::mujoco)
+else()
+  message(WARNING "MuJoCo (libmujoco-dev) not found: the independent physics cross-check is not built")
+endif()
+
+# The command line, end to end.
+add_test(NAME cli_test COMMAND ${CMAKE_COMMAND} -E env SCARA_BIN=$<TARGET_FILE:scara-balance>
+         bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_test PROPERTIES LABELS cli)
