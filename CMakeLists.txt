@@ -16,6 +16,9 @@ option(SCARA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitize
 option(SCARA_WERROR "Treat warnings as errors" OFF)
 
 add_compile_options(-Wall -Wextra)
+# libm functions without errno side effects can be merged and fused (sin + cos -> sincos); nothing here
+# reads errno.
+add_compile_options(-fno-math-errno)
 if(SCARA_WERROR)
   add_compile_options(-Werror)
 endif()
@@ -38,7 +41,6 @@ add_library(scara
   src/params/yaml_reader.cc
   src/params/params.cc
   src/model/arm_kinematics.cc
-  src/model/arm_dynamics.cc
   src/model/pendulum.cc
   src/model/coupled_model.cc
   src/model/friction_model.cc

@@ -1,5 +1,8 @@
 find_package(GTest REQUIRED)
-find_package(mujoco QUIET)  # test-only independent physics reference (libmujoco-dev)
+# Test-only independent physics reference (libmujoco-dev). Debian's mujoco CMake package names include
+# folders of optional dependencies that need not be installed, so the library is found directly.
+find_library(MUJOCO_LIBRARY mujoco)
+find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
 include(GoogleTest)
 
 # One helper registers each test, as in Ceres: scara_test(name) builds name.cc into name and adds it to ctest.
@@ -19,8 +22,9 @@ scara_test(coupled_model_test)
 scara_test(friction_model_test)
 scara_test(plant_test)
 scara_test(csv_test)
-if(mujoco_FOUND)
-  scara_test(mujoco_crosscheck_test mujoco::mujoco)
+if(MUJOCO_LIBRARY AND MUJOCO_INCLUDE_DIR)
+  scara_test(mujoco_crosscheck_test ${MUJOCO_LIBRARY})
+  target_include_directories(mujoco_crosscheck_test PRIVATE ${MUJOCO_INCLUDE_DIR})
 else()
   message(WARNING "MuJoCo (libmujoco-dev) not found: the independent physics cross-check is not built")
 endif()

@@ -5,9 +5,6 @@
 
 namespace scara {
 
-SCARA_INSTANTIATE(SCARA_DECL_FK);
-SCARA_INSTANTIATE(SCARA_DECL_JAC);
-SCARA_INSTANTIATE(SCARA_DECL_JDQ);
 SCARA_INSTANTIATE(SCARA_DECL_IKA);
 
 Eigen::Vector2d InverseKinematics(const ArmParams& arm, const Eigen::Vector2d& p_pivot_W, Elbow elbow) {

@@ -1,72 +1,75 @@
 #include "scara/model/coupled_model.h"
 
-#include "scara/model/arm_kinematics.h"
-#include "scara/model/linear_solve.h"
-#include "scara/model/pendulum.h"
-
 namespace scara {
 
 CoupledModel::CoupledModel(const ModelParams& params, RotorInertia rotor) : params_(params), rotor_(rotor) {
   Validate(params_, "CoupledModel");
 }
 
-namespace {
-
-// The blocks of M(Q) ddQ = rhs, shared by the mass matrix, the accelerations and the energy.
 template <typename T>
-struct Terms {
-  Mat4<T> M;
-  Vec4<T> rhs_without_torque;  // rhs for tau_net = 0
-  Vec3<T> jdot_dq;             // (d/dt Jp) dq, m/s^2
-  Mat2<T> Jp;
-  TiltKinematics<T> tilt;
-};
-
-template <typename T>
-Terms<T> ComputeTerms(const ModelParams& p, RotorInertia rotor, const State<T>& x) {
+void CoupledModel::Compute(const State<T>& x, CoupledData<T>* d) const {
+  const ModelParams& p = params_;
   const Vec2<T> q = x.template segment<2>(0), theta = x.template segment<2>(2);
   const Vec2<T> dq = x.template segment<2>(4), dtheta = x.template segment<2>(6);
   const double m = p.pendulum.mass, mc = p.pendulum.mass * p.pendulum.com, J = p.pendulum.inertia;
-  Terms<T> t;
-  t.Jp = Jacobian(p.arm, q);
-  const Vec2<T> jd = JacobianDotTimesQdot(p.arm, q, dq);
-  t.jdot_dq = Vec3<T>(jd[0], jd[1], T(0));
-  t.tilt = ComputeTiltKinematics(theta, dtheta);
-  const Eigen::Matrix<T, 2, 2> Uh = t.tilt.U.template topRows<2>();  // horizontal rows of U
+  d->trig = ArmTrig<T>(q);
+  d->Jp = Jacobian(p.arm, d->trig);
+  d->jdot_dq = JacobianDotTimesQdot(p.arm, d->trig, dq);
+  d->tilt = ComputeTiltKinematics(theta, dtheta);
+  const Mat2<T> Uh = d->tilt.U.template topRows<2>();  // horizontal rows of U
 
-  t.M.template topLeftCorner<2, 2>() = ArmMassMatrix(p.arm, q, rotor) + T(m) * t.Jp.transpose() * t.Jp;
-  t.M.template topRightCorner<2, 2>() = T(mc) * t.Jp.transpose() * Uh;
-  t.M.template bottomLeftCorner<2, 2>() = t.M.template topRightCorner<2, 2>().transpose();
-  t.M.template bottomRightCorner<2, 2>() = T(J) * t.tilt.U.transpose() * t.tilt.U;
+  d->M.template topLeftCorner<2, 2>() = ArmMassMatrix(p.arm, d->trig, rotor_) + T(m) * d->Jp.transpose() * d->Jp;
+  d->M.template topRightCorner<2, 2>() = T(mc) * d->Jp.transpose() * Uh;
+  d->M.template bottomLeftCorner<2, 2>() = d->M.template topRightCorner<2, 2>().transpose();
+  d->M.template bottomRightCorner<2, 2>() = T(J) * d->tilt.U.transpose() * d->tilt.U;
 
-  const Vec2<T> bias_h = t.tilt.u_ddot_bias.template head<2>();
-  t.rhs_without_torque.template head<2>() =
-      -ArmCoriolis(p.arm, q, dq) - t.Jp.transpose() * (T(m) * jd + T(mc) * bias_h);
-  const Vec3<T> f = T(J) * t.tilt.u_ddot_bias + T(mc) * t.jdot_dq + Vec3<T>(T(0), T(0), T(mc * p.gravity));
-  t.rhs_without_torque.template tail<2>() = -(t.tilt.U.transpose() * f);
-  return t;
+  const Vec2<T> bias_h = d->tilt.u_ddot_bias.template head<2>();
+  d->rhs_without_torque.template head<2>() =
+      -ArmCoriolis(p.arm, d->trig, dq) - d->Jp.transpose() * (T(m) * d->jdot_dq + T(mc) * bias_h);
+  const Vec3<T> f = T(J) * d->tilt.u_ddot_bias +
+                    Vec3<T>(T(mc) * d->jdot_dq[0], T(mc) * d->jdot_dq[1], T(mc * p.gravity));
+  d->rhs_without_torque.template tail<2>() = -(d->tilt.U.transpose() * f);
 }
 
+namespace {
+// Inverse of a symmetric 2x2 matrix.
+template <typename T>
+Mat2<T> InverseSymmetric2(const Mat2<T>& A) {
+  const T inv_det = T(1) / (A(0, 0) * A(1, 1) - A(0, 1) * A(1, 0));
+  Mat2<T> inv;
+  inv << A(1, 1) * inv_det, -A(0, 1) * inv_det, -A(1, 0) * inv_det, A(0, 0) * inv_det;
+  return inv;
+}
 }  // namespace
 
 template <typename T>
-Mat4<T> CoupledModel::MassMatrix(const State<T>& x) const {
-  return ComputeTerms(params_, rotor_, x).M;
+Vec4<T> CoupledModel::SolveMassMatrix(const CoupledData<T>& d, const Vec4<T>& b) {
+  // M = [A B; B^T C] with C = J U^T U: eliminate the pendulum rows (Schur complement S = A - B C^-1 B^T).
+  const Mat2<T> A = d.M.template topLeftCorner<2, 2>();
+  const Mat2<T> B = d.M.template topRightCorner<2, 2>();
+  const Mat2<T> C_inv = InverseSymmetric2<T>(d.M.template bottomRightCorner<2, 2>());
+  const Mat2<T> BC_inv = B * C_inv;
+  const Mat2<T> S = A - BC_inv * B.transpose();
+  const Vec2<T> b1 = b.template head<2>(), b2 = b.template tail<2>();
+  const Vec2<T> x1 = InverseSymmetric2<T>(S) * (b1 - BC_inv * b2);
+  const Vec2<T> x2 = C_inv * (b2 - B.transpose() * x1);
+  Vec4<T> out;
+  out << x1, x2;
+  return out;
 }
 
 template <typename T>
-void CoupledModel::EquationsOfMotion(const State<T>& x, Mat4<T>* M, Vec4<T>* rhs_without_torque) const {
-  const Terms<T> t = ComputeTerms(params_, rotor_, x);
-  *M = t.M;
-  *rhs_without_torque = t.rhs_without_torque;
+Vec4<T> CoupledModel::Accelerations(const CoupledData<T>& d, const Vec2<T>& tau_net) {
+  Vec4<T> rhs = d.rhs_without_torque;
+  rhs.template head<2>() += tau_net;
+  return SolveMassMatrix(d, rhs);
 }
 
 template <typename T>
 Vec4<T> CoupledModel::Accelerations(const State<T>& x, const Vec2<T>& tau_net) const {
-  const Terms<T> t = ComputeTerms(params_, rotor_, x);
-  Vec4<T> rhs = t.rhs_without_torque;
-  rhs.template head<2>() += tau_net;
-  return SolveSymmetricPositiveDefinite<T, 4>(t.M, rhs);
+  CoupledData<T> d;
+  Compute(x, &d);
+  return Accelerations(d, tau_net);
 }
 
 template <typename T>
@@ -78,14 +81,29 @@ State<T> CoupledModel::Derivative(const State<T>& x, const Vec2<T>& tau_net) con
 }
 
 template <typename T>
-Vec3<T> CoupledModel::PivotForce(const State<T>& x, const Vec4<T>& ddQ) const {
-  const Vec2<T> q = x.template segment<2>(0);
-  const Vec2<T> dq = x.template segment<2>(4);
-  const Vec2<T> ddp = Jacobian(params_.arm, q) * ddQ.template head<2>() + JacobianDotTimesQdot(params_.arm, q, dq);
-  const TiltKinematics<T> k = ComputeTiltKinematics<T>(x.template segment<2>(2), x.template segment<2>(6));
-  const Vec3<T> u_ddot = k.U * ddQ.template tail<2>() + k.u_ddot_bias;
+Mat4<T> CoupledModel::MassMatrix(const State<T>& x) const {
+  CoupledData<T> d;
+  Compute(x, &d);
+  return d.M;
+}
+
+template <typename T>
+Vec3<T> CoupledModel::PivotForce(const CoupledData<T>& d, const Vec4<T>& ddQ) const {
+  const Vec2<T> ddp = d.Jp * ddQ.template head<2>() + d.jdot_dq;
+  const Vec3<T> u_ddot = d.tilt.U * ddQ.template tail<2>() + d.tilt.u_ddot_bias;
   const PendulumParams& pp = params_.pendulum;
   return T(pp.mass) * (Vec3<T>(ddp[0], ddp[1], T(params_.gravity)) + T(pp.com) * u_ddot);
+}
+
+template <typename T>
+T CoupledModel::NormalForce(const CoupledData<T>& d, const Vec4<T>& ddQ) const {
+  // The z component of PivotForce (the pivot does not move vertically, so only u_ddot_z enters), taken
+  // along the upward normal -g/|g| e_z: with gravity flipped (a test device that makes the upright pendulum
+  // hang stably) the support is a hook above the pendulum and this is its pull.
+  const T u_ddot_z = d.tilt.U.row(2).dot(ddQ.template tail<2>()) + d.tilt.u_ddot_bias.z();
+  const PendulumParams& pp = params_.pendulum;
+  const T fz = T(pp.mass) * (T(params_.gravity) + T(pp.com) * u_ddot_z);
+  return params_.gravity >= 0 ? fz : -fz;
 }
 
 double CoupledModel::KineticEnergy(const State<double>& x) const {
@@ -98,10 +116,13 @@ double CoupledModel::PotentialEnergy(const State<double>& x) const {
   return params_.pendulum.mass * params_.gravity * params_.pendulum.com * u.z();
 }
 
-SCARA_INSTANTIATE(SCARA_DECL_CM_EOM);
-SCARA_INSTANTIATE(SCARA_DECL_CM_M);
+SCARA_INSTANTIATE(SCARA_DECL_CM_COMPUTE);
+SCARA_INSTANTIATE(SCARA_DECL_CM_SOLVE);
+SCARA_INSTANTIATE(SCARA_DECL_CM_ACCD);
 SCARA_INSTANTIATE(SCARA_DECL_CM_ACC);
 SCARA_INSTANTIATE(SCARA_DECL_CM_DER);
+SCARA_INSTANTIATE(SCARA_DECL_CM_M);
 SCARA_INSTANTIATE(SCARA_DECL_CM_PF);
+SCARA_INSTANTIATE(SCARA_DECL_CM_NF);
 
 }  // namespace scara

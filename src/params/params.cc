@@ -71,8 +71,9 @@ void CheckModel(const ModelParams& p, const Reporter& r, const std::string& robo
         "the inertia about the pivot must be at least mass*com^2 = " + Str(q.mass * q.com * q.com) +
             " (parallel-axis theorem)",
         q.inertia);
-  Check(std::isfinite(p.gravity) && p.gravity > 0, r, "gravity", "must be a finite acceleration > 0",
-        p.gravity);
+  // Only finiteness here: tests flip gravity to make the pendulum's upright position stable (an energy
+  // check over seconds); the file loader demands gravity > 0.
+  Check(std::isfinite(p.gravity), r, "gravity", "must be finite", p.gravity);
 }
 
 void CheckWorkspace(const WorkspaceParams& w, const ArmParams& arm, const Reporter& r) {
@@ -96,6 +97,8 @@ void CheckPlant(const PlantParams& p, const Reporter& r, const std::string& robo
   CheckModel(p.model, r, robot, pend);
   const FrictionLawParams& f = p.friction;
   if (f.enabled) {
+    Check(std::isfinite(f.variation) && f.variation >= 0 && f.variation < 1, r, "plant.friction.variation",
+          "must lie in [0, 1)", f.variation);
     for (int j = 0; j < 2; ++j) {
       const std::string idx = "[" + std::to_string(j) + "]";
       const std::string k = "plant.friction.";
@@ -110,8 +113,6 @@ void CheckPlant(const PlantParams& p, const Reporter& r, const std::string& robo
             f.ripple_amplitude[j]);
       CheckFinitePositive(f.ripple_period[j], r, k + "ripple_period" + idx);
     }
-    Check(std::isfinite(f.variation) && f.variation >= 0 && f.variation < 1, r, "plant.friction.variation",
-          "must lie in [0, 1)", f.variation);
   }
   if (p.elasticity.enabled) {
     for (int j = 0; j < 2; ++j) {
@@ -330,7 +331,7 @@ RobotFile ParseRobotFile(const std::string& yaml_text, const std::string& name) 
   RobotFile file;
   file.path = name;
   ModelParams& m = file.model;
-  m.gravity = root.At("gravity").Number();
+  m.gravity = root.At("gravity").Positive();
   ReadArm(root.At("robot"), m.arm, /*partial=*/false);
   {
     const YamlValue pend = root.At("pendulum");

@@ -6,7 +6,6 @@
 
 #include "scara/common/error.h"
 #include "scara/model/arm_kinematics.h"
-#include "scara/model/linear_solve.h"
 
 namespace scara {
 
@@ -55,13 +54,12 @@ bool InWorkspace(const WorkspaceParams& w, const Eigen::Vector2d& p, double* vio
 }
 
 namespace {
-// Seeds of independent random streams derived from the one seed in the parameter file.
+// Seeds of independent random streams derived from the one seed in the parameter file (splitmix64).
 std::uint64_t StreamSeed(std::uint64_t seed, std::uint64_t stream) {
-  std::seed_seq seq{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
-                    static_cast<std::uint32_t>(stream)};
-  std::array<std::uint64_t, 1> out{};
-  seq.generate(reinterpret_cast<std::uint32_t*>(out.data()), reinterpret_cast<std::uint32_t*>(out.data()) + 2);
-  return out[0];
+  std::uint64_t z = seed + 0x9E3779B97F4A7C15ull * (stream + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
 }
 }  // namespace
 
@@ -92,8 +90,9 @@ void Plant::Reset(const State<double>& x0, double t0) {
   in_velocity_violation_ = {false, false};
   in_workspace_violation_ = false;
   // Limit events that hold from the start are recorded at t0.
-  Vec4<double> ddQ = model_.Accelerations<double>(x_, Eigen::Vector2d::Zero());
-  CheckEvents(ddQ);
+  CoupledData<double> data;
+  model_.Compute<double>(x_, &data);
+  CheckEvents(data, CoupledModel::Accelerations<double>(data, Eigen::Vector2d::Zero()));
 }
 
 Plant::Vector12 Plant::Pack() const {
@@ -114,8 +113,11 @@ void Plant::Unpack(const Vector12& X) {
 }
 
 Plant::Vector12 Plant::Derivative(const Vector12& X, const Mode& mode, Eigen::Vector2d* friction,
-                                  Vec4<double>* ddQ_out) const {
+                                  Vec4<double>* ddQ_out, CoupledData<double>* data_out) const {
   const State<double> x = X.head<8>();
+  CoupledData<double> local;
+  CoupledData<double>& data = data_out != nullptr ? *data_out : local;
+  model_.Compute<double>(x, &data);
   Vector12 dX = Vector12::Zero();
   dX.head<4>() = x.tail<4>();
   Eigen::Vector2d f = Eigen::Vector2d::Zero();
@@ -126,7 +128,7 @@ Plant::Vector12 Plant::Derivative(const Vector12& X, const Mode& mode, Eigen::Ve
     const Eigen::Vector2d tau_spring =
         params_.elasticity.stiffness.cwiseProduct(qm - x.segment<2>(0)) +
         params_.elasticity.damping.cwiseProduct(dqm - x.segment<2>(4));
-    ddQ = model_.Accelerations<double>(x, tau_spring);
+    ddQ = CoupledModel::Accelerations<double>(data, tau_spring);
     dX.segment<2>(8) = dqm;
     for (int j = 0; j < 2; ++j) {
       if (mode.stuck[j]) {
@@ -139,14 +141,12 @@ Plant::Vector12 Plant::Derivative(const Vector12& X, const Mode& mode, Eigen::Ve
       }
     }
   } else {
-    Mat4<double> M;
-    Vec4<double> rhs;
-    model_.EquationsOfMotion<double>(x, &M, &rhs);
+    Vec4<double> rhs = data.rhs_without_torque;
     for (int j = 0; j < 2; ++j) {
       f[j] = mode.stuck[j] ? 0.0 : friction_law_.Sliding(j, x[j], x[4 + j], mode.direction[j]);
       rhs[j] += tau_applied_[j] - f[j];
     }
-    ddQ = SolveSymmetricPositiveDefinite<double, 4>(M, rhs);
+    ddQ = CoupledModel::SolveMassMatrix<double>(data, rhs);
     // Stuck joints: the friction torque is whatever keeps ddq_j = 0 (f_S = W_SS^-1 a_S, W = M^-1 E_S).
     int stuck_joints[2];
     int n = 0;
@@ -156,7 +156,7 @@ Plant::Vector12 Plant::Derivative(const Vector12& X, const Mode& mode, Eigen::Ve
     if (n > 0) {
       Eigen::Matrix<double, 4, 2> W;
       for (int k = 0; k < n; ++k) {
-        W.col(k) = SolveSymmetricPositiveDefinite<double, 4>(M, Vec4<double>::Unit(stuck_joints[k]));
+        W.col(k) = CoupledModel::SolveMassMatrix<double>(data, Vec4<double>::Unit(stuck_joints[k]));
       }
       Eigen::Vector2d hold = Eigen::Vector2d::Zero();
       if (n == 1) {
@@ -169,8 +169,8 @@ Plant::Vector12 Plant::Derivative(const Vector12& X, const Mode& mode, Eigen::Ve
       for (int k = 0; k < n; ++k) {
         ddQ -= W.col(k) * hold[k];
         f[stuck_joints[k]] = hold[k];
-        ddQ[stuck_joints[k]] = 0;  // exactly, against round-off
       }
+      for (int k = 0; k < n; ++k) ddQ[stuck_joints[k]] = 0;  // exactly, against round-off
     }
   }
   dX.segment<4>(4) = ddQ;
@@ -191,7 +191,7 @@ Plant::Mode Plant::ChooseMode(const Vector12& X) {
   for (int pass = 0; pass < 2; ++pass) {
     if (!mode.stuck[0] && !mode.stuck[1]) break;
     Eigen::Vector2d f;
-    Derivative(X, mode, &f, nullptr);
+    Derivative(X, mode, &f, nullptr, nullptr);
     int worst = -1;
     double worst_ratio = 1.0;
     for (int j = 0; j < 2; ++j) {
@@ -209,29 +209,62 @@ Plant::Mode Plant::ChooseMode(const Vector12& X) {
   return mode;
 }
 
+Plant::Vector12 Plant::Rk4(const Vector12& X, const Mode& mode, const Vector12& k1, double h) const {
+  const Vector12 k2 = Derivative(X + 0.5 * h * k1, mode, nullptr, nullptr, nullptr);
+  const Vector12 k3 = Derivative(X + 0.5 * h * k2, mode, nullptr, nullptr, nullptr);
+  const Vector12 k4 = Derivative(X + h * k3, mode, nullptr, nullptr, nullptr);
+  return X + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+}
+
 void Plant::Substep(double h) {
-  const Vector12 X = Pack();
-  const Mode mode = ChooseMode(X);
-  Vec4<double> ddQ0;
-  const Vector12 k1 = Derivative(X, mode, &friction_, &ddQ0);
-  CheckEvents(ddQ0);
-  if (halted_) return;
-  const Vector12 k2 = Derivative(X + 0.5 * h * k1, mode, nullptr, nullptr);
-  const Vector12 k3 = Derivative(X + 0.5 * h * k2, mode, nullptr, nullptr);
-  const Vector12 k4 = Derivative(X + h * k3, mode, nullptr, nullptr);
-  Vector12 Xn = X + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-  if (params_.friction.enabled) {
-    const int v_index = params_.elasticity.enabled ? 10 : 4;
-    for (int j = 0; j < 2; ++j) {
-      const double v0 = X[v_index + j], v1 = Xn[v_index + j];
-      const double moving = v0 != 0.0 ? v0 : mode.direction[j];
-      // A sliding joint whose velocity reverses within the substep stops; the stick test decides next.
-      if (!mode.stuck[j] && moving * v1 < 0) Xn[v_index + j] = 0.0;
+  const int v_index = params_.elasticity.enabled ? 10 : 4;
+  double remaining = h;
+  // A sliding joint whose velocity reverses within the substep stops where it crosses zero (located by
+  // linear interpolation and integrated up to there); the stick test then decides the rest of the substep.
+  for (int segment = 0; remaining > 0; ++segment) {
+    const Vector12 X = Pack();
+    const Mode mode = ChooseMode(X);
+    Vec4<double> ddQ0;
+    CoupledData<double> data;
+    const Vector12 k1 = Derivative(X, mode, &friction_, &ddQ0, &data);
+    if (segment == 0) {
+      CheckEvents(data, ddQ0);
+      if (halted_) return;
     }
-    for (int j = 0; j < 2; ++j) stuck_[j] = mode.stuck[j];
+    Vector12 Xn = Rk4(X, mode, k1, remaining);
+    double step = remaining;
+    int crossing = -1;
+    if (params_.friction.enabled && segment < 4) {
+      double first = 1.0;
+      for (int j = 0; j < 2; ++j) {
+        const double v0 = X[v_index + j], v1 = Xn[v_index + j];
+        const double moving = v0 != 0.0 ? v0 : mode.direction[j];
+        if (!mode.stuck[j] && moving * v1 < 0) {
+          const double fraction = v0 / (v0 - v1);  // 0 when it broke away and turned back at once
+          if (fraction < first) {
+            first = fraction;
+            crossing = j;
+          }
+        }
+      }
+      if (crossing >= 0) {
+        step = first * remaining;
+        Xn = step > 1e-9 * h ? Rk4(X, mode, k1, step) : X;
+      }
+    }
+    if (params_.friction.enabled) {
+      for (int j = 0; j < 2; ++j) {
+        const double v0 = X[v_index + j];
+        const double moving = v0 != 0.0 ? v0 : mode.direction[j];
+        // The crossing joint stops exactly; any other reversal left (round-off, a last segment) stops too.
+        if (!mode.stuck[j] && (j == crossing || moving * Xn[v_index + j] < 0)) Xn[v_index + j] = 0.0;
+        stuck_[j] = mode.stuck[j];
+      }
+    }
+    Unpack(Xn);
+    t_ += step;
+    remaining = crossing >= 0 ? remaining - step : 0.0;
   }
-  Unpack(Xn);
-  t_ += h;
 }
 
 void Plant::Advance(const Eigen::Vector2d& tau_command, double duration) {
@@ -253,9 +286,9 @@ void Plant::Record(EventType type, std::vector<std::pair<std::string, double>> v
   events_.push_back(Event{t_, type, std::move(values)});
 }
 
-void Plant::CheckEvents(const Vec4<double>& ddQ) {
+void Plant::CheckEvents(const CoupledData<double>& data, const Vec4<double>& ddQ) {
   const ArmParams& arm = params_.model.arm;
-  normal_force_ = model_.PivotForce<double>(x_, ddQ).z();
+  normal_force_ = model_.NormalForce<double>(data, ddQ);
   if (std::fabs(x_[2]) > params_.fall_tilt || std::fabs(x_[3]) > params_.fall_tilt) {
     Record(EventType::kPendulumFallen, {{"alpha", x_[2]}, {"beta", x_[3]}, {"limit", params_.fall_tilt}});
     halted_ = true;
@@ -279,7 +312,7 @@ void Plant::CheckEvents(const Vec4<double>& ddQ) {
     }
     in_velocity_violation_[j] = fast;
   }
-  const Eigen::Vector2d p = ForwardKinematics<double>(arm, x_.segment<2>(0));
+  const Eigen::Vector2d p = ForwardKinematics<double>(arm, data.trig);
   double violation = 0;
   const bool outside = !InWorkspace(params_.workspace, p, &violation);
   if (outside && !in_workspace_violation_) {

@@ -7,6 +7,7 @@
 
 #include <cmath>
 
+#include "scara/model/arm_kinematics.h"
 #include "scara/model/scalar.h"
 #include "scara/params/params.h"
 
@@ -18,12 +19,11 @@ enum class RotorInertia { kIncluded, kExcluded };
 
 // M(q), kg m^2, symmetric positive definite.
 template <typename T>
-Mat2<T> ArmMassMatrix(const ArmParams& arm, const Vec2<T>& q, RotorInertia rotor = RotorInertia::kIncluded) {
-  using std::cos;
+Mat2<T> ArmMassMatrix(const ArmParams& arm, const ArmTrig<T>& t, RotorInertia rotor = RotorInertia::kIncluded) {
   const LinkParams& a = arm.link[0];
   const LinkParams& b = arm.link[1];
   const double h0 = b.mass * a.length * b.com;  // kg m^2
-  const T c2 = cos(q[1]);
+  const T c2 = t.c2;
   const double m22 = b.inertia + b.mass * b.com * b.com;
   const double m11 = a.inertia + a.mass * a.com * a.com + m22 + b.mass * a.length * a.length;
   Mat2<T> M;
@@ -38,18 +38,20 @@ Mat2<T> ArmMassMatrix(const ArmParams& arm, const Vec2<T>& q, RotorInertia rotor
   }
   return M;
 }
+template <typename T>
+Mat2<T> ArmMassMatrix(const ArmParams& arm, const Vec2<T>& q, RotorInertia rotor = RotorInertia::kIncluded) {
+  return ArmMassMatrix(arm, ArmTrig<T>(q), rotor);
+}
 
 // V(q, dq): Coriolis and centrifugal torques, N m.
 template <typename T>
-Vec2<T> ArmCoriolis(const ArmParams& arm, const Vec2<T>& q, const Vec2<T>& dq) {
-  using std::sin;
-  const T h = T(arm.link[1].mass * arm.link[0].length * arm.link[1].com) * sin(q[1]);
+Vec2<T> ArmCoriolis(const ArmParams& arm, const ArmTrig<T>& t, const Vec2<T>& dq) {
+  const T h = T(arm.link[1].mass * arm.link[0].length * arm.link[1].com) * t.s2;
   return Vec2<T>(-h * (T(2) * dq[0] * dq[1] + dq[1] * dq[1]), h * dq[0] * dq[0]);
 }
-
-#define SCARA_DECL_ARM_M(T) template Mat2<T> ArmMassMatrix<T>(const ArmParams&, const Vec2<T>&, RotorInertia)
-#define SCARA_DECL_ARM_V(T) template Vec2<T> ArmCoriolis<T>(const ArmParams&, const Vec2<T>&, const Vec2<T>&)
-SCARA_EXTERN_TEMPLATES(SCARA_DECL_ARM_M);
-SCARA_EXTERN_TEMPLATES(SCARA_DECL_ARM_V);
+template <typename T>
+Vec2<T> ArmCoriolis(const ArmParams& arm, const Vec2<T>& q, const Vec2<T>& dq) {
+  return ArmCoriolis(arm, ArmTrig<T>(q), dq);
+}
 
 }  // namespace scara

@@ -16,40 +16,58 @@ namespace scara {
 // Which of the two inverse-kinematics solutions: q2 > 0 (elbow left, counter-clockwise) or q2 < 0.
 enum class Elbow { kPositive, kNegative };
 
+// The sines and cosines every kinematic and dynamic term of the arm is made of, computed once per q.
+template <typename T>
+struct ArmTrig {
+  ArmTrig() = default;
+  explicit ArmTrig(const Vec2<T>& q) {
+    using std::cos;
+    using std::sin;
+    s1 = sin(q[0]);
+    c1 = cos(q[0]);
+    s2 = sin(q[1]);
+    c2 = cos(q[1]);
+    s12 = s1 * c2 + c1 * s2;  // sin(q1 + q2)
+    c12 = c1 * c2 - s1 * s2;  // cos(q1 + q2)
+  }
+  T s1, c1, s2, c2, s12, c12;
+};
+
 // Pivot position (x, y) in the world frame, m (eqs. 9-10).
 template <typename T>
-Vec2<T> ForwardKinematics(const ArmParams& arm, const Vec2<T>& q) {
-  using std::cos;
-  using std::sin;
+Vec2<T> ForwardKinematics(const ArmParams& arm, const ArmTrig<T>& t) {
   const T l1(arm.link[0].length), l2(arm.link[1].length);
-  const T q12 = q[0] + q[1];
-  return Vec2<T>(l1 * cos(q[0]) + l2 * cos(q12), l1 * sin(q[0]) + l2 * sin(q12));
+  return Vec2<T>(l1 * t.c1 + l2 * t.c12, l1 * t.s1 + l2 * t.s12);
+}
+template <typename T>
+Vec2<T> ForwardKinematics(const ArmParams& arm, const Vec2<T>& q) {
+  return ForwardKinematics(arm, ArmTrig<T>(q));
 }
 
 // d p_pivot_W / d q, m/rad.
 template <typename T>
-Mat2<T> Jacobian(const ArmParams& arm, const Vec2<T>& q) {
-  using std::cos;
-  using std::sin;
+Mat2<T> Jacobian(const ArmParams& arm, const ArmTrig<T>& t) {
   const T l1(arm.link[0].length), l2(arm.link[1].length);
-  const T q12 = q[0] + q[1];
-  const T s1 = sin(q[0]), c1 = cos(q[0]), s12 = sin(q12), c12 = cos(q12);
   Mat2<T> J;
-  J << -l1 * s1 - l2 * s12, -l2 * s12,  //
-      l1 * c1 + l2 * c12, l2 * c12;
+  J << -l1 * t.s1 - l2 * t.s12, -l2 * t.s12,  //
+      l1 * t.c1 + l2 * t.c12, l2 * t.c12;
   return J;
+}
+template <typename T>
+Mat2<T> Jacobian(const ArmParams& arm, const Vec2<T>& q) {
+  return Jacobian(arm, ArmTrig<T>(q));
 }
 
 // (d/dt J) dq: the velocity part of the pivot acceleration, m/s^2.
 template <typename T>
-Vec2<T> JacobianDotTimesQdot(const ArmParams& arm, const Vec2<T>& q, const Vec2<T>& dq) {
-  using std::cos;
-  using std::sin;
+Vec2<T> JacobianDotTimesQdot(const ArmParams& arm, const ArmTrig<T>& t, const Vec2<T>& dq) {
   const T l1(arm.link[0].length), l2(arm.link[1].length);
-  const T q12 = q[0] + q[1];
   const T w1 = dq[0], w12 = dq[0] + dq[1];
-  return Vec2<T>(-l1 * cos(q[0]) * w1 * w1 - l2 * cos(q12) * w12 * w12,
-                 -l1 * sin(q[0]) * w1 * w1 - l2 * sin(q12) * w12 * w12);
+  return Vec2<T>(-l1 * t.c1 * w1 * w1 - l2 * t.c12 * w12 * w12, -l1 * t.s1 * w1 * w1 - l2 * t.s12 * w12 * w12);
+}
+template <typename T>
+Vec2<T> JacobianDotTimesQdot(const ArmParams& arm, const Vec2<T>& q, const Vec2<T>& dq) {
+  return JacobianDotTimesQdot(arm, ArmTrig<T>(q), dq);
 }
 
 // Eq. 11: the joint accelerations that give the pivot acceleration ddp (m/s^2), ddq = J^-1 (ddp - Jdot dq).
@@ -72,15 +90,9 @@ Vec2<T> InverseAccelerationKinematics(const ArmParams& arm, const Vec2<T>& q, co
 // the point is outside the reach annulus |l1 - l2| <= |p| <= l1 + l2.
 Eigen::Vector2d InverseKinematics(const ArmParams& arm, const Eigen::Vector2d& p_pivot_W, Elbow elbow);
 
-#define SCARA_DECL_FK(T) template Vec2<T> ForwardKinematics<T>(const ArmParams&, const Vec2<T>&)
-#define SCARA_DECL_JAC(T) template Mat2<T> Jacobian<T>(const ArmParams&, const Vec2<T>&)
-#define SCARA_DECL_JDQ(T) template Vec2<T> JacobianDotTimesQdot<T>(const ArmParams&, const Vec2<T>&, const Vec2<T>&)
 #define SCARA_DECL_IKA(T)                                                                             \
   template Vec2<T> InverseAccelerationKinematics<T>(const ArmParams&, const Vec2<T>&, const Vec2<T>&, \
                                                     const Vec2<T>&)
-SCARA_EXTERN_TEMPLATES(SCARA_DECL_FK);
-SCARA_EXTERN_TEMPLATES(SCARA_DECL_JAC);
-SCARA_EXTERN_TEMPLATES(SCARA_DECL_JDQ);
 SCARA_EXTERN_TEMPLATES(SCARA_DECL_IKA);
 
 }  // namespace scara

@@ -9,15 +9,29 @@
 // i.e. M(Q) ddQ = rhs with M symmetric positive definite. The pendulum's reaction on the arm is the term
 // -Jp^T (horizontal part of the pivot force).
 //
-// Like Pinocchio's Model, a CoupledModel is constant after construction and may be shared between the
-// plant, the controllers and the NMPC; every evaluation is a const call without hidden state.
+// As in Pinocchio's Model/Data, a CoupledModel is constant after construction and shared by the plant, the
+// controllers and the NMPC; the intermediate terms of one evaluation live in a CoupledData workspace that the
+// caller owns, so one evaluation serves the accelerations, the contact force and the pivot position.
 #pragma once
 
 #include "scara/model/arm_dynamics.h"
+#include "scara/model/arm_kinematics.h"
+#include "scara/model/pendulum.h"
 #include "scara/model/scalar.h"
 #include "scara/params/params.h"
 
 namespace scara {
+
+// The terms of M(Q) ddQ = rhs_without_torque + (tau_net, 0, 0) at one state.
+template <typename T>
+struct CoupledData {
+  ArmTrig<T> trig;             // sines and cosines of q
+  Mat2<T> Jp;                  // pivot Jacobian, m/rad
+  Vec2<T> jdot_dq;             // (d/dt Jp) dq, m/s^2
+  TiltKinematics<T> tilt;      // u, U, du, u_ddot_bias
+  Mat4<T> M;                   // mass matrix
+  Vec4<T> rhs_without_torque;  // generalised forces without the joint torques
+};
 
 class CoupledModel {
  public:
@@ -27,15 +41,19 @@ class CoupledModel {
   const ModelParams& params() const { return params_; }
   RotorInertia rotor_inertia() const { return rotor_; }
 
-  // M(Q), kg m^2 (pendulum rows in kg m^2 per rad as well).
+  // Fills `data` with the terms of the equations of motion at x.
   template <typename T>
-  Mat4<T> MassMatrix(const State<T>& x) const;
+  void Compute(const State<T>& x, CoupledData<T>* data) const;
 
-  // The equations of motion M(Q) ddQ = rhs_without_torque + (tau_net, 0, 0).
+  // Solves M ddQ = b with the mass matrix in `data` (by its 2x2 block structure).
   template <typename T>
-  void EquationsOfMotion(const State<T>& x, Mat4<T>* M, Vec4<T>* rhs_without_torque) const;
+  static Vec4<T> SolveMassMatrix(const CoupledData<T>& data, const Vec4<T>& b);
 
-  // ddQ = (ddq1, ddq2, ddalpha, ddbeta) for the net joint torque tau_net (N m).
+  // ddQ from computed terms and the net joint torque tau_net (N m).
+  template <typename T>
+  static Vec4<T> Accelerations(const CoupledData<T>& data, const Vec2<T>& tau_net);
+
+  // ddQ = (ddq1, ddq2, ddalpha, ddbeta) at x for the net joint torque tau_net (N m).
   template <typename T>
   Vec4<T> Accelerations(const State<T>& x, const Vec2<T>& tau_net) const;
 
@@ -43,11 +61,18 @@ class CoupledModel {
   template <typename T>
   State<T> Derivative(const State<T>& x, const Vec2<T>& tau_net) const;
 
-  // The force the pivot exerts on the pendulum in the world frame (N), given the accelerations ddQ:
-  // m (ddp + c u_ddot + g e_z). Its z component is the notch's normal force (the pendulum jumps out when it
-  // would turn negative); the arm feels the opposite of its horizontal part.
+  // M(Q), kg m^2 (pendulum rows in kg m^2 per rad as well).
   template <typename T>
-  Vec3<T> PivotForce(const State<T>& x, const Vec4<T>& ddQ) const;
+  Mat4<T> MassMatrix(const State<T>& x) const;
+
+  // The force the pivot exerts on the pendulum in the world frame (N), given the accelerations ddQ:
+  // m (ddp + c u_ddot + g e_z). The arm feels the opposite of its horizontal part.
+  template <typename T>
+  Vec3<T> PivotForce(const CoupledData<T>& data, const Vec4<T>& ddQ) const;
+  // Its component against gravity: what the notch pushes with. The pendulum jumps out of the notch when it
+  // would turn negative.
+  template <typename T>
+  T NormalForce(const CoupledData<T>& data, const Vec4<T>& ddQ) const;
 
   double KineticEnergy(const State<double>& x) const;    // J
   double PotentialEnergy(const State<double>& x) const;  // J, zero with the pendulum's COM at pivot height
@@ -58,16 +83,23 @@ class CoupledModel {
   RotorInertia rotor_;
 };
 
-#define SCARA_DECL_CM_EOM(T) \
-  template void CoupledModel::EquationsOfMotion<T>(const State<T>&, Mat4<T>*, Vec4<T>*) const
-#define SCARA_DECL_CM_M(T) template Mat4<T> CoupledModel::MassMatrix<T>(const State<T>&) const
+#define SCARA_DECL_CM_COMPUTE(T) template void CoupledModel::Compute<T>(const State<T>&, CoupledData<T>*) const
+#define SCARA_DECL_CM_SOLVE(T) template Vec4<T> CoupledModel::SolveMassMatrix<T>(const CoupledData<T>&, const Vec4<T>&)
+#define SCARA_DECL_CM_ACCD(T) \
+  template Vec4<T> CoupledModel::Accelerations<T>(const CoupledData<T>&, const Vec2<T>&)
 #define SCARA_DECL_CM_ACC(T) template Vec4<T> CoupledModel::Accelerations<T>(const State<T>&, const Vec2<T>&) const
 #define SCARA_DECL_CM_DER(T) template State<T> CoupledModel::Derivative<T>(const State<T>&, const Vec2<T>&) const
-#define SCARA_DECL_CM_PF(T) template Vec3<T> CoupledModel::PivotForce<T>(const State<T>&, const Vec4<T>&) const
-SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_EOM);
-SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_M);
+#define SCARA_DECL_CM_M(T) template Mat4<T> CoupledModel::MassMatrix<T>(const State<T>&) const
+#define SCARA_DECL_CM_PF(T) \
+  template Vec3<T> CoupledModel::PivotForce<T>(const CoupledData<T>&, const Vec4<T>&) const
+#define SCARA_DECL_CM_NF(T) template T CoupledModel::NormalForce<T>(const CoupledData<T>&, const Vec4<T>&) const
+SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_COMPUTE);
+SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_SOLVE);
+SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_ACCD);
 SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_ACC);
 SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_DER);
+SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_M);
 SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_PF);
+SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_NF);
 
 }  // namespace scara

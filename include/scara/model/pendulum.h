@@ -28,27 +28,30 @@ struct TiltKinematics {
 
 template <typename T>
 TiltKinematics<T> ComputeTiltKinematics(const Vec2<T>& theta, const Vec2<T>& theta_dot) {
+  // u = w / |w| with w = (tan beta, tan alpha, 1). With P = I - u u^T and s = |w|:
+  //   du = P dw / s,   ddu = (P ddw - u (du . dw) - 2 (u . dw) du) / s,
+  // and dw = D dtheta, ddw = D ddtheta + (2 tan(beta) sec^2(beta) dbeta^2, 2 tan(alpha) sec^2(alpha) dalpha^2, 0)
+  // with D = d w / d theta. P is applied as v - u (u . v) rather than formed.
   using std::sqrt;
   using std::tan;
   const T a = tan(theta[0]);  // tan alpha
   const T b = tan(theta[1]);  // tan beta
   const T da = T(1) + a * a;  // d tan(alpha) / d alpha
   const T db = T(1) + b * b;
-  const Vec3<T> w(b, a, T(1));
-  const T s = sqrt(T(1) + a * a + b * b);
+  const T s = sqrt(da + b * b);
+  const T inv_s = T(1) / s;
   TiltKinematics<T> k;
-  k.u = w / s;
-  const Eigen::Matrix<T, 3, 3> P = Eigen::Matrix<T, 3, 3>::Identity() - k.u * k.u.transpose();
-  Eigen::Matrix<T, 3, 2> D = Eigen::Matrix<T, 3, 2>::Zero();  // d w / d (alpha, beta)
-  D(1, 0) = da;
-  D(0, 1) = db;
-  k.U = P * D / s;
-  const Vec3<T> w_dot = D * theta_dot;
-  k.u_dot = P * w_dot / s;
+  k.u = Vec3<T>(b * inv_s, a * inv_s, inv_s);
+  // Columns of U = P D / s: D e_alpha = (0, da, 0), D e_beta = (db, 0, 0).
+  k.U.col(0) = (Vec3<T>(T(0), da, T(0)) - k.u * (k.u[1] * da)) * inv_s;
+  k.U.col(1) = (Vec3<T>(db, T(0), T(0)) - k.u * (k.u[0] * db)) * inv_s;
+  const Vec3<T> w_dot(db * theta_dot[1], da * theta_dot[0], T(0));
   const T s_dot = k.u.dot(w_dot);
+  k.u_dot = (w_dot - k.u * s_dot) * inv_s;
   const Vec3<T> w_ddot_bias(T(2) * b * db * theta_dot[1] * theta_dot[1],
                             T(2) * a * da * theta_dot[0] * theta_dot[0], T(0));
-  k.u_ddot_bias = (P * w_ddot_bias - k.u * k.u_dot.dot(w_dot) - T(2) * s_dot * k.u_dot) / s;
+  k.u_ddot_bias =
+      (w_ddot_bias - k.u * (k.u.dot(w_ddot_bias) + k.u_dot.dot(w_dot)) - T(2) * s_dot * k.u_dot) * inv_s;
   return k;
 }
 

@@ -6,7 +6,7 @@
 // Advance() call (one control sample). Sticking (Karnopp-type, docs/model.md "Friction"): a joint whose
 // velocity is exactly zero stays at rest as long as the torque needed to hold it, computed from the coupled
 // dynamics, is below its breakaway torque; otherwise it slides. A sliding joint whose velocity crosses zero
-// within a substep is stopped there, and the stick test decides the next substep. The mode is fixed within
+// within a substep is stopped where it crosses zero, and the stick test decides the rest of the substep. The mode is fixed within
 // a substep, so there is no chatter and no stiff bristle state.
 #pragma once
 
@@ -89,11 +89,13 @@ class Plant {
   };
   Vector12 Pack() const;
   void Unpack(const Vector12& X);
-  Vector12 Derivative(const Vector12& X, const Mode& mode, Eigen::Vector2d* friction,
-                      Vec4<double>* ddQ) const;
+  // dX/dt in `mode`; optionally the friction torque, the accelerations and the model's terms at X.
+  Vector12 Derivative(const Vector12& X, const Mode& mode, Eigen::Vector2d* friction, Vec4<double>* ddQ,
+                      CoupledData<double>* data) const;
+  Vector12 Rk4(const Vector12& X, const Mode& mode, const Vector12& k1, double h) const;
   Mode ChooseMode(const Vector12& X);
   void Substep(double h);
-  void CheckEvents(const Vec4<double>& ddQ);
+  void CheckEvents(const CoupledData<double>& data, const Vec4<double>& ddQ);
   void Record(EventType type, std::vector<std::pair<std::string, double>> values);
 
   PlantParams params_;

@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# End-to-end test of `scara-balance simulate`: a good run writes the documented columns; every kind of bad
+# input exits non-zero with a message naming the problem and leaves no output file behind.
+set -u
+src=$1
+bin=${SCARA_BIN:?}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail=0
+pass=0
+check() {  # check NAME CONDITION...
+  local name=$1; shift
+  if "$@"; then pass=$((pass + 1)); else echo "FAIL: $name"; fail=$((fail + 1)); fi
+}
+
+printf 't,tau1,tau2\n0,2.0,0.5\n0.1,-2.0,0.0\n' > "$work/tau.csv"
+
+# A good run.
+"$bin" simulate --params "$src/config/scara.yaml" --initial q2=1.5,alpha=0.01,beta=-0.02 \
+  --torque-csv "$work/tau.csv" --duration 0.2 --output "$work/out.csv" > "$work/stdout" 2> "$work/stderr"
+check "good run exits 0" test $? -eq 0
+check "output written" test -s "$work/out.csv"
+header=$(head -1 "$work/out.csv")
+check "header starts with the documented columns" \
+  test "${header:0:78}" = "t,q1,q2,dq1,dq2,alpha,beta,dalpha,dbeta,tau1,tau2,ee_x,ee_y,tip_x,tip_y,tip_z,"
+rows=$(($(wc -l < "$work/out.csv") - 1))
+check "one row per 2 ms (101 rows for 0.2 s), got $rows" test "$rows" -eq 101
+second=$(sed -n 3p "$work/out.csv" | cut -d, -f1)
+check "second row at t = 0.002" test "$second" = "0.002"
+q2=$(sed -n 2p "$work/out.csv" | cut -d, -f3)
+check "initial q2 is 1.5" test "$q2" = "1.5"
+
+# --ideal and --dt-out.
+"$bin" simulate --ideal --params "$src/config/scara.yaml" --initial q2=1.5 --torque-csv "$work/tau.csv" \
+  --duration 0.1 --dt-out 0.01 --output "$work/ideal.csv" > /dev/null 2>&1
+check "--ideal --dt-out 0.01 gives 11 rows" test "$(($(wc -l < "$work/ideal.csv") - 1))" -eq 11
+
+# Bad inputs: non-zero exit, a message naming the key or argument, no output file.
+expect_error() {  # expect_error NAME PATTERN ARGS...
+  local name=$1 pattern=$2; shift 2
+  rm -f "$work/bad.csv"
+  "$bin" simulate "$@" --output "$work/bad.csv" > "$work/stdout" 2> "$work/stderr"
+  local rc=$?
+  check "$name: non-zero exit" test $rc -ne 0
+  check "$name: message matches '$pattern'" grep -q -- "$pattern" "$work/stderr"
+  check "$name: no output file" test ! -e "$work/bad.csv"
+}
+sed 's/mass: 8.0/mass: -8.0/' "$src/config/scara.yaml" > "$work/neg_mass.yaml"
+expect_error "negative mass" "robot.link1.mass" --params "$work/neg_mass.yaml" --torque-csv "$work/tau.csv" --duration 0.1
+sed 's/  substep: 1.0e-4.*//' "$src/config/scara.yaml" > "$work/missing.yaml"
+expect_error "missing key" "missing key 'plant.substep'" --params "$work/missing.yaml" --torque-csv "$work/tau.csv" --duration 0.1
+expect_error "missing file" "nope.yaml" --params "$work/nope.yaml" --torque-csv "$work/tau.csv" --duration 0.1
+printf 't,tau1\n0,1\n' > "$work/badtau.csv"
+expect_error "bad torque header" "t,tau1,tau2" --params "$src/config/scara.yaml" --torque-csv "$work/badtau.csv" --duration 0.1
+expect_error "unknown initial state" "unknown state 'gamma'" --params "$src/config/scara.yaml" --initial gamma=1 \
+  --torque-csv "$work/tau.csv" --duration 0.1
+expect_error "bad initial value" "'alpha' needs a finite number" --params "$src/config/scara.yaml" --initial alpha=abc \
+  --torque-csv "$work/tau.csv" --duration 0.1
+expect_error "initial tilt beyond fall limit" "fall_tilt" --params "$src/config/scara.yaml" --initial alpha=1.0 \
+  --torque-csv "$work/tau.csv" --duration 0.1
+expect_error "negative duration" "--duration" --params "$src/config/scara.yaml" --torque-csv "$work/tau.csv" --duration -1
+expect_error "missing required option" "torque-csv" --params "$src/config/scara.yaml" --duration 0.1
+# An output folder that does not exist.
+"$bin" simulate --params "$src/config/scara.yaml" --torque-csv "$work/tau.csv" --duration 0.1 \
+  --output "$work/no/such/dir/out.csv" > /dev/null 2> "$work/stderr"
+check "missing output folder: non-zero exit" test $? -ne 0
+check "missing output folder: named" grep -q "does not exist" "$work/stderr"
+
+# A fall ends the run early but still writes the rows up to it.
+"$bin" simulate --ideal --params "$src/config/scara.yaml" --initial q2=1.5,alpha=0.1 --torque-csv "$work/tau.csv" \
+  --duration 5 --output "$work/fall.csv" > "$work/stdout" 2>&1
+check "fall: exit 0" test $? -eq 0
+check "fall: event reported" grep -q "pendulum_fallen" "$work/stdout"
+check "fall: fewer rows than 5 s" test "$(wc -l < "$work/fall.csv")" -lt 2500
+
+"$bin" simulate --help > "$work/help" 2>&1
+check "--help explains --initial" grep -q -- "--initial" "$work/help"
+check "--help explains --ideal" grep -q -- "--ideal" "$work/help"
+
+echo "$pass passed, $fail failed"
+test "$fail" -eq 0

@@ -1,0 +1,183 @@
+// The robot file loader: the default file loads to the documented values, and each kind of bad file is
+// rejected with an error naming the file, the key and the rule.
+#include <gtest/gtest.h>
+
+#include <regex>
+
+#include "scara/common/error.h"
+#include "scara/params/params.h"
+#include "test_util.h"
+
+namespace scara {
+namespace {
+
+using testing::DefaultRobotText;
+
+TEST(Params, DefaultFileLoads) {
+  const RobotFile f = LoadRobotFile(testing::DefaultRobotPath());
+  EXPECT_DOUBLE_EQ(f.model.arm.link[0].length, 0.45);
+  EXPECT_DOUBLE_EQ(f.model.arm.link[1].inertia, 0.045);
+  EXPECT_DOUBLE_EQ(f.model.arm.gear_ratio[1], 100);
+  EXPECT_DOUBLE_EQ(f.model.arm.joint_min[0], -2.6);
+  EXPECT_DOUBLE_EQ(f.model.arm.joint_max[1], 2.6);
+  EXPECT_DOUBLE_EQ(f.model.pendulum.inertia, 0.0196);
+  EXPECT_DOUBLE_EQ(f.model.gravity, 9.81);
+  EXPECT_TRUE(f.plant.friction.enabled);
+  EXPECT_DOUBLE_EQ(f.plant.friction.stribeck_velocity[0], 0.05);
+  EXPECT_TRUE(f.plant.elasticity.enabled);
+  EXPECT_EQ(f.plant.tilt_sensor.type, TiltSensorParams::Type::kHall);
+  EXPECT_DOUBLE_EQ(f.plant.tilt_sensor.quantization, 0.003);
+  EXPECT_DOUBLE_EQ(f.workspace.reach_max, 0.75);
+  // Nominal and true parameters agree unless plant.true_parameters says otherwise.
+  EXPECT_DOUBLE_EQ(f.plant.model.pendulum.length, f.model.pendulum.length);
+  EXPECT_NEAR(f.model.arm.ReflectedRotorInertia()[0], 0.068, 1e-12);
+}
+
+// Replaces the first occurrence of `from` (must exist) in the default file's text.
+std::string Edit(const std::string& from, const std::string& to) {
+  std::string text = DefaultRobotText();
+  const auto pos = text.find(from);
+  EXPECT_NE(pos, std::string::npos) << "test setup: '" << from << "' is not in the default file";
+  if (pos != std::string::npos) text.replace(pos, from.size(), to);
+  return text;
+}
+
+// Expects the text to be rejected with a message matching every regex in `must_match`.
+void ExpectRejected(const std::string& text, const std::vector<std::string>& must_match) {
+  try {
+    ParseRobotFile(text, "bad.yaml");
+    ADD_FAILURE() << "accepted a bad file; expected an error matching " << must_match.front();
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(msg.rfind("bad.yaml", 0), 0u) << "the message must start with the file name: " << msg;
+    for (const std::string& re : must_match) {
+      EXPECT_TRUE(std::regex_search(msg, std::regex(re))) << "'" << msg << "' does not match '" << re << "'";
+    }
+  }
+}
+
+struct BadCase {
+  const char* name;
+  const char* from;
+  const char* to;
+  std::vector<std::string> expect;
+};
+
+class BadFile : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadFile, IsRejectedNamingKeyAndRule) {
+  const BadCase& c = GetParam();
+  ExpectRejected(Edit(c.from, c.to), c.expect);
+}
+
+const BadCase kBadCases[] = {
+    {"missing_key", "mass: 8.0, ", "", {"missing key 'robot\\.link1\\.mass'"}},
+    {"missing_section", "pendulum: {mass", "pendulumm: {mass", {"unknown key 'pendulumm'"}},
+    {"unknown_key", "gear_ratio: [100, 100]", "gear_ratio: [100, 100]\n  gear_ration: 3",
+     {"unknown key 'robot\\.gear_ration'", "expected one of"}},
+    {"wrong_type", "mass: 8.0", "mass: heavy", {"robot\\.link1\\.mass", "expected a number", "'heavy'"}},
+    {"not_finite", "mass: 4.0", "mass: .nan", {"robot\\.link2\\.mass", "finite"}},
+    {"infinite", "inertia: 0.15", "inertia: .inf", {"robot\\.link1\\.inertia", "finite"}},
+    {"negative_mass", "mass: 8.0", "mass: -8.0", {"robot\\.link1\\.mass", "must be > 0", "-8"}},
+    {"com_beyond_length", "com: 0.175", "com: 0.5", {"robot\\.link2\\.com", "com <= length"}},
+    {"pendulum_inertia_below_mc2", "inertia: 0.0196", "inertia: 0.01",
+     {"pendulum\\.inertia", "mass\\*com\\^2", "parallel-axis"}},
+    {"pendulum_com_beyond_length", "com: 0.35", "com: 0.8", {"pendulum\\.com", "com <= length"}},
+    {"vector_length", "torque_limit: [40, 20]", "torque_limit: [40]", {"robot\\.torque_limit", "2 numbers"}},
+    {"negative_torque_limit", "torque_limit: [40, 20]", "torque_limit: [40, -20]",
+     {"robot\\.torque_limit\\[1\\]", "> 0"}},
+    {"gear_ratio_below_one", "gear_ratio: [100, 100]", "gear_ratio: [0.5, 100]",
+     {"robot\\.gear_ratio\\[0\\]", ">= 1"}},
+    {"joint_limits_inverted", "[[-2.6, 2.6], [-2.6, 2.6]]", "[[2.6, -2.6], [-2.6, 2.6]]",
+     {"robot\\.joint_limit\\[0\\]", "lower limit must be below"}},
+    {"negative_gravity", "gravity: 9.81", "gravity: -9.81", {"'gravity'", "> 0"}},
+    {"reach_beyond_arm", "reach: [0.25, 0.75]", "reach: [0.25, 0.95]",
+     {"workspace\\.reach\\[1\\]", "l1 \\+ l2"}},
+    {"box_inverted", "x: [0.0, 0.70]", "x: [0.70, 0.0]", {"workspace\\.box\\.x", "x_min < x_max"}},
+    {"negative_coulomb", "coulomb: [2.0, 1.2]", "coulomb: [-2.0, 1.2]",
+     {"plant\\.friction\\.coulomb\\[0\\]", ">= 0"}},
+    {"ripple_above_coulomb", "ripple_amplitude: [0.3, 0.2]", "ripple_amplitude: [3.0, 0.2]",
+     {"plant\\.friction\\.ripple_amplitude\\[0\\]", "change sign"}},
+    {"zero_stribeck_velocity", "stribeck_velocity: [0.05, 0.05]", "stribeck_velocity: [0.0, 0.05]",
+     {"plant\\.friction\\.stribeck_velocity\\[0\\]", "> 0"}},
+    {"variation_too_large", "variation: 0.1", "variation: 1.5", {"plant\\.friction\\.variation", "\\[0, 1\\)"}},
+    {"friction_misspelt_none", "  friction:            ", "  friction: nothing\n  frictionx:", {"plant"}},
+    {"substep_too_long", "substep: 1.0e-4", "substep: 1.0e-3", {"plant\\.substep", "1e-4"}},
+    {"fall_tilt_beyond_domain", "fall_tilt: 0.5", "fall_tilt: 2.0", {"plant\\.fall_tilt", "pi/2"}},
+    {"negative_seed", "seed: 1", "seed: -1", {"plant\\.seed", ">= 0"}},
+    {"fractional_seed", "seed: 1", "seed: 1.5", {"plant\\.seed", "whole number"}},
+    {"unknown_tilt_type", "type: hall", "type: laser", {"plant\\.sensors\\.tilt\\.type", "'hall' or 'encoder'"}},
+    {"negative_noise", "noise_std: 5.0e-4", "noise_std: -5.0e-4", {"plant\\.sensors\\.tilt\\.noise_std", ">= 0"}},
+    {"encoder_counts_fraction", "counts_per_rev: [4096, 4096]", "counts_per_rev: [4096.5, 4096]",
+     {"plant\\.sensors\\.joint_encoder\\.counts_per_rev\\[0\\]", "whole number"}},
+    {"negative_stiffness", "stiffness: [2.5e4, 1.0e4]", "stiffness: [-2.5e4, 1.0e4]",
+     {"plant\\.elasticity\\.stiffness\\[0\\]", "> 0"}},
+    {"true_parameters_bad_word", "true_parameters: nominal", "true_parameters: same",
+     {"plant\\.true_parameters", "'nominal' or a mapping"}},
+    {"true_parameters_unknown_key", "true_parameters: nominal", "true_parameters: {pendulum: {lenght: 0.8}}",
+     {"unknown key 'plant\\.true_parameters\\.pendulum\\.lenght'"}},
+    {"true_parameters_impossible", "true_parameters: nominal", "true_parameters: {pendulum: {com: 0.9}}",
+     {"plant\\.true_parameters\\.pendulum\\.com", "com <= length"}},
+    {"yaml_syntax", "link1: {length: 0.45,", "link1: {length: [0.45,", {"not valid YAML"}},
+};
+
+INSTANTIATE_TEST_SUITE_P(AllKinds, BadFile, ::testing::ValuesIn(kBadCases),
+                         [](const ::testing::TestParamInfo<BadCase>& info) { return info.param.name; });
+
+TEST(Params, ErrorsGiveTheLine) {
+  // "mass: -8.0" is on the line of robot.link1 in the default file.
+  const std::string text = Edit("mass: 8.0", "mass: -8.0");
+  int line = 1;
+  for (char c : text.substr(0, text.find("mass: -8.0"))) line += c == '\n';
+  ExpectRejected(text, {"^bad\\.yaml:" + std::to_string(line) + ": "});
+}
+
+TEST(Params, TrueParametersOverrideOnlyThePlant) {
+  const RobotFile f = ParseRobotFile(Edit("true_parameters: nominal", "true_parameters: {pendulum: {length: 0.84, "
+                                                                       "com: 0.42, inertia: 0.028224}}"),
+                                     "mismatch.yaml");
+  EXPECT_DOUBLE_EQ(f.model.pendulum.length, 0.7);
+  EXPECT_DOUBLE_EQ(f.plant.model.pendulum.length, 0.84);
+  EXPECT_DOUBLE_EQ(f.plant.model.pendulum.mass, 0.12);  // not overridden: nominal
+}
+
+TEST(Params, FrictionAndElasticityCanBeSwitchedOff) {
+  std::string text = DefaultRobotText();
+  const auto b = text.find("  friction:");
+  const auto e = text.find("  sensors:");
+  text.replace(b, e - b, "  friction: none\n  elasticity: none\n");
+  const RobotFile f = ParseRobotFile(text, "rigid.yaml");
+  EXPECT_FALSE(f.plant.friction.enabled);
+  EXPECT_FALSE(f.plant.elasticity.enabled);
+}
+
+TEST(Params, UnreadableFileIsNamed) {
+  try {
+    LoadRobotFile("/nonexistent/robot.yaml");
+    ADD_FAILURE() << "accepted a missing file";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/robot.yaml"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Params, HandBuiltParametersAreValidatedToo) {
+  ModelParams m = testing::DefaultRobot().model;
+  m.pendulum.inertia = 0.5 * m.pendulum.mass * m.pendulum.com * m.pendulum.com;
+  EXPECT_THROW(Validate(m, "test"), Error);
+  PlantParams p = testing::DefaultRobot().plant;
+  p.substep = 2e-4;
+  EXPECT_THROW(Validate(p, "test"), Error);
+  EXPECT_NO_THROW(Validate(testing::DefaultRobot().plant.Ideal(), "test"));
+}
+
+TEST(Params, IdealSwitchesEverythingOff) {
+  const PlantParams p = testing::DefaultRobot().plant.Ideal();
+  EXPECT_FALSE(p.friction.enabled);
+  EXPECT_FALSE(p.elasticity.enabled);
+  EXPECT_EQ(p.tilt_sensor.quantization, 0);
+  EXPECT_EQ(p.tilt_sensor.noise_std, 0);
+  EXPECT_TRUE(p.tilt_sensor.offset.isZero());
+}
+
+}  // namespace
+}  // namespace scara
