@@ -36,7 +36,7 @@ plant:
     variation: 0.1                     # relative run-to-run spread of coulomb, viscous, stribeck_torque (seeded)
   elasticity:                          # two-mass joints; "elasticity: none" makes them rigid
     stiffness: [2.5e4, 1.0e4]          # N m/rad, joint side
-    damping: [4.0, 1.6]                # N m s/rad, joint side
+    damping: [30.0, 8.0]               # N m s/rad, joint side (about 10 % of critical for the link mode)
   sensors:
     joint_encoder: {counts_per_rev: [4096, 4096]}   # counts per motor revolution (motor side, before the gear)
     tilt:                              # Hall sensors in the end effector: angles in the end-effector frame

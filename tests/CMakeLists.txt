@@ -33,3 +33,11 @@ endif()
 add_test(NAME cli_test COMMAND ${CMAKE_COMMAND} -E env SCARA_BIN=$<TARGET_FILE:scara-balance>
          bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_test PROPERTIES LABELS cli)
+
+# The installed CMake package, used by a separate project (not under the sanitizers: the consumer is an
+# ordinary build and cannot link an instrumented library).
+if(NOT SCARA_SANITIZE)
+  add_test(NAME install_consumer_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+  set_tests_properties(install_consumer_test PROPERTIES LABELS install)
+endif()
