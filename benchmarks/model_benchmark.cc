@@ -79,7 +79,8 @@ void RunPlantSecond(benchmark::State& st, const scara::PlantParams& params) {
     for (int k = 0; k < 500; ++k) plant.Advance(Eigen::Vector2d(2.0 * u(rng), u(rng)), 0.002);
     benchmark::DoNotOptimize(plant.state());
   }
-  st.counters["x_real_time"] = benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
+  st.counters["x_real_time"] =
+      benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
 }
 
 void BM_IdealPlantOneSecond(benchmark::State& st) { RunPlantSecond(st, Robot().plant.Ideal()); }

@@ -88,7 +88,8 @@ TEST(ArmKinematics, JacobianDotTimesQdotMatchesFiniteDifferences) {
     const Vec2<double> q = x.head<2>(), dq = x.segment<2>(4);
     // Along q(t) = q + dq t: d^2/dt^2 p(q(t)) = Jdot dq (no ddq term).
     const Vec2<double> fd = (ForwardKinematics<double>(a, q + h * dq) - 2 * ForwardKinematics<double>(a, q) +
-                             ForwardKinematics<double>(a, q - h * dq)) / (h * h);
+                             ForwardKinematics<double>(a, q - h * dq)) /
+                            (h * h);
     EXPECT_LT((JacobianDotTimesQdot<double>(a, q, dq) - fd).norm(), 1e-4 * (1 + fd.norm()));
   }
 }
@@ -104,7 +105,9 @@ TEST(ArmKinematics, InverseAccelerationKinematicsReproducesThePivotAcceleration)
     const Vec2<double> ddp(u(rng), u(rng));
     const Vec2<double> ddq = InverseAccelerationKinematics<double>(a, q, dq, ddp);
     // The pivot path of q(t) = q + dq t + ddq t^2 / 2, differentiated twice by central differences.
-    auto p = [&](double t) { return ForwardKinematics<double>(a, Vec2<double>(q + dq * t + 0.5 * ddq * t * t)); };
+    auto p = [&](double t) {
+      return ForwardKinematics<double>(a, Vec2<double>(q + dq * t + 0.5 * ddq * t * t));
+    };
     const Vec2<double> fd = (p(h) - 2 * p(0) + p(-h)) / (h * h);
     EXPECT_LT((fd - ddp).norm(), 1e-5 * (1 + ddp.norm() + ddq.norm())) << "state " << x.transpose();
   }

@@ -160,7 +160,8 @@ TEST(CoupledModel, PendulumRowsAreThePendulumOnTheMovingPivot) {
     const State<double> x = testing::RandomState(rng);
     const Vec4<double> a = model.Accelerations<double>(x, RandomTorque(rng));
     const Vec2<double> q = x.head<2>(), dq = x.segment<2>(4);
-    const Vec2<double> ddp = Jacobian<double>(p.arm, q) * a.head<2>() + JacobianDotTimesQdot<double>(p.arm, q, dq);
+    const Vec2<double> ddp =
+        Jacobian<double>(p.arm, q) * a.head<2>() + JacobianDotTimesQdot<double>(p.arm, q, dq);
     const Vec2<double> th_dd =
         PendulumAcceleration<double>(p.pendulum, p.gravity, x.segment<2>(2), x.segment<2>(6), ddp);
     EXPECT_LT((th_dd - a.tail<2>()).norm(), 1e-9 * (1 + th_dd.norm()));
@@ -180,7 +181,8 @@ TEST(CoupledModel, ArmRowsAreTheArmUnderThePendulumsReaction) {
     CoupledData<double> d;
     model.Compute<double>(x, &d);
     const Vec3<double> f = model.PivotForce<double>(d, a);
-    const Vec2<double> lhs = ArmMassMatrix<double>(p.arm, q) * a.head<2>() + ArmCoriolis<double>(p.arm, q, dq);
+    const Vec2<double> lhs =
+        ArmMassMatrix<double>(p.arm, q) * a.head<2>() + ArmCoriolis<double>(p.arm, q, dq);
     const Vec2<double> rhs = tau - Jacobian<double>(p.arm, q).transpose() * f.head<2>();
     EXPECT_LT((lhs - rhs).norm(), 1e-9 * (1 + tau.norm()));
   }
@@ -238,8 +240,9 @@ TEST(CoupledModel, LinearisationAtUprightRestDecouplesIntoTheTwoPlanes) {
     Mat2<double> swap;  // (alpha, beta) respond to (y_ddot, x_ddot)
     swap << 0, 1, 1, 0;
     EXPECT_LT((dth_dd_dtau - lin.B(1) * swap * Jp * dq_dd_dtau).norm(), 1e-10);
-    EXPECT_LT((dth_dd_dth - (lin.A(1, 0) * Mat2<double>::Identity() + lin.B(1) * swap * Jp * dq_dd_dth)).norm(),
-              1e-10);
+    EXPECT_LT(
+        (dth_dd_dth - (lin.A(1, 0) * Mat2<double>::Identity() + lin.B(1) * swap * Jp * dq_dd_dth)).norm(),
+        1e-10);
     // No dependence on the rates at rest (the velocity terms are quadratic).
     for (int r = 0; r < 4; ++r)
       for (int c = 4; c < 8; ++c) EXPECT_NEAR(a[r].v[c], 0.0, 1e-12);
@@ -267,7 +270,8 @@ TEST(CoupledModel, JetDerivativesMatchFiniteDifferences) {
         tp[c - 8] += h;
         tm[c - 8] -= h;
       }
-      const State<double> fd = (model.Derivative<double>(xp, tp) - model.Derivative<double>(xm, tm)) / (2 * h);
+      const State<double> fd =
+          (model.Derivative<double>(xp, tp) - model.Derivative<double>(xm, tm)) / (2 * h);
       for (int r = 0; r < 8; ++r) {
         EXPECT_NEAR(dx[r].v[c], fd[r], 1e-5 * (1 + std::fabs(fd[r]))) << "d f" << r << " / d z" << c;
       }

@@ -31,8 +31,8 @@ TEST(PolygonFriction, InterpolatesAndExtends) {
 TEST(PolygonFriction, IsContinuous) {
   const PolygonFriction f({OddPolygon(2.0, 1.5), OddPolygon(1.2, 0.8)});
   for (double v : f.joints()[0].velocity) {
-    EXPECT_NEAR(PolygonFriction::Evaluate(f.joints()[0], v - 1e-9), PolygonFriction::Evaluate(f.joints()[0], v + 1e-9),
-                1e-6);
+    EXPECT_NEAR(PolygonFriction::Evaluate(f.joints()[0], v - 1e-9),
+                PolygonFriction::Evaluate(f.joints()[0], v + 1e-9), 1e-6);
   }
 }
 
@@ -53,7 +53,8 @@ TEST(SteadyStateFriction, FollowsTheLaw) {
   // At speed: Coulomb + ripple + viscous; Stribeck gone.
   const double q = 0.3, v = 2.0;
   const double expected = p.coulomb[0] + p.ripple_amplitude[0] * std::sin(2 * M_PI * q / p.ripple_period[0]) +
-                          p.stribeck_torque[0] * std::exp(-std::pow(v / p.stribeck_velocity[0], 2)) + p.viscous[0] * v;
+                          p.stribeck_torque[0] * std::exp(-std::pow(v / p.stribeck_velocity[0], 2)) +
+                          p.viscous[0] * v;
   EXPECT_NEAR(f.Sliding(0, q, v, 0), expected, 1e-12);
   // Odd in the velocity at a fixed position.
   EXPECT_NEAR(f.Sliding(1, q, -0.07, 0), -f.Sliding(1, q, 0.07, 0), 1e-12);

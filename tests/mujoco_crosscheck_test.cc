@@ -88,8 +88,7 @@ std::string BuildMjcf(const ModelParams& p, const MjcfSpec& spec) {
   s << std::setprecision(17);
   s << "<mujoco model=\"scara_balance_crosscheck\">\n"
     << "  <compiler angle=\"radian\" inertiafromgeom=\"false\"/>\n"
-    << "  <option timestep=\"" << kTimestep << "\" gravity=\"0 0 " << -p.gravity
-    << "\" integrator=\"RK4\">\n"
+    << "  <option timestep=\"" << kTimestep << "\" gravity=\"0 0 " << -p.gravity << "\" integrator=\"RK4\">\n"
     << "    <flag contact=\"disable\" constraint=\"disable\" energy=\"enable\"/>\n"
     << "  </option>\n"
     << "  <default><joint limited=\"false\" damping=\"0\" frictionloss=\"0\" stiffness=\"0\"/></default>\n"
@@ -102,8 +101,8 @@ std::string BuildMjcf(const ModelParams& p, const MjcfSpec& spec) {
     << "      <body name=\"link2\" pos=\"" << a.length << " 0 0\">\n"
     << "        <joint name=\"j2\" type=\"hinge\" axis=\"0 0 1\" armature=\"" << armature[1] << "\"/>\n"
     << "        <inertial pos=\"" << b.com << " 0 0\" mass=\"" << b.mass << "\" diaginertia=\""
-    << extra.link_ixx_iyy_scale * b.inertia << " " << extra.link_ixx_iyy_scale * b.inertia << " "
-    << b.inertia << "\"/>\n";
+    << extra.link_ixx_iyy_scale * b.inertia << " " << extra.link_ixx_iyy_scale * b.inertia << " " << b.inertia
+    << "\"/>\n";
   if (spec.attachment == Attachment::kBall) {
     s << "        <body name=\"pendulum\" pos=\"" << b.length << " 0 0\">\n"
       << "          <joint name=\"p0\" type=\"ball\"/>\n"
@@ -389,16 +388,17 @@ Worst ExpectAgreementOnRandomStates(const CoupledModel& model, MujocoArm* mj, in
     w.ddq = std::max(w.ddq, e_ddq);
     w.u_ddot = std::max(w.u_ddot, e_u);
     w.force = std::max(w.force, e_f);
-    EXPECT_LT(e_ddq, kAccelerationTol) << "state " << i << " x = " << x.transpose() << " tau = "
-                                       << tau.transpose() << "\n ours ddq " << o.ddq.transpose()
-                                       << "\n mujoco   " << r.ddq.transpose();
+    EXPECT_LT(e_ddq, kAccelerationTol)
+        << "state " << i << " x = " << x.transpose() << " tau = " << tau.transpose() << "\n ours ddq "
+        << o.ddq.transpose() << "\n mujoco   " << r.ddq.transpose();
     EXPECT_LT(e_u, kAccelerationTol) << "state " << i << " x = " << x.transpose() << "\n ours u_ddot "
                                      << o.u_ddot.transpose() << "\n mujoco      " << r.u_ddot.transpose();
     EXPECT_LT(e_f, kAccelerationTol) << "state " << i << " x = " << x.transpose() << "\n ours pivot force "
                                      << o.pivot_force.transpose() << "\n mujoco           "
                                      << r.pivot_force.transpose();
     // The notch's normal force is the pivot force's vertical component (gravity is along -z here).
-    EXPECT_LT(std::abs(o.normal_force - r.pivot_force.z()), kAccelerationTol * std::max(1.0, r.pivot_force.norm()))
+    EXPECT_LT(std::abs(o.normal_force - r.pivot_force.z()),
+              kAccelerationTol * std::max(1.0, r.pivot_force.norm()))
         << "state " << i << ": normal force ours " << o.normal_force << ", MuJoCo " << r.pivot_force.z();
   }
   return w;
@@ -418,8 +418,8 @@ std::string AttachmentName(const ::testing::TestParamInfo<Attachment>& info) {
   return info.param == Attachment::kBall ? "Ball" : "Gimbal";
 }
 
-INSTANTIATE_TEST_SUITE_P(Pendulum, MujocoCrosscheck, ::testing::Values(Attachment::kBall, Attachment::kGimbal),
-                         AttachmentName);
+INSTANTIATE_TEST_SUITE_P(Pendulum, MujocoCrosscheck,
+                         ::testing::Values(Attachment::kBall, Attachment::kGimbal), AttachmentName);
 
 // ddq, u_ddot and the pivot force on 200 random states and torques within the limits.
 TEST_P(MujocoCrosscheck, AccelerationsMatchOnRandomStates) {
@@ -530,7 +530,8 @@ const std::vector<TrajectoryCase>& TrajectoryCases() {
 //  * Gimbal (hinges only): both are 4th-order methods on smooth coordinates; the two discretisations differ
 //    by O(dt^4) and rounding, amplified by the unstable pendulum (e^{4.6 t} ~ 10 over 0.5 s). Measured max
 //    2.6e-13 on u, 1.6e-14 rad on q; bounds 1e-11 and 1e-12 rad (40-60x, rounding differs between builds).
-//  * Ball joint: MuJoCo 2.2's RK4 combines the stage velocities of the quaternion in the tangent space without
+//  * Ball joint: MuJoCo 2.2's RK4 combines the stage velocities of the quaternion in the tangent space
+//  without
 //    the dexp correction, which is only 2nd-order accurate on SO(3). Measured over 0.1 s of trajectory 3
 //    against a dt = 1e-5 solution: MuJoCo's error falls 4x per halving of dt (2.0e-8, 5.1e-9, 1.3e-9,
 //    3.2e-10 for dt = 4e-4 .. 5e-5) while ours falls 16x (6.4e-14, 4.4e-15, ...). So here MuJoCo itself is
@@ -541,7 +542,8 @@ struct TrajectoryTolerance {
   double u, q, axial_spin;
 };
 TrajectoryTolerance TrajectoryToleranceFor(Attachment a) {
-  return a == Attachment::kBall ? TrajectoryTolerance{1e-7, 3e-10, 5e-8} : TrajectoryTolerance{1e-11, 1e-12, 1e-9};
+  return a == Attachment::kBall ? TrajectoryTolerance{1e-7, 3e-10, 5e-8}
+                                : TrajectoryTolerance{1e-11, 1e-12, 1e-9};
 }
 
 TEST_P(MujocoCrosscheck, TrajectoriesMatch) {
@@ -583,8 +585,9 @@ TEST_P(MujocoCrosscheck, TrajectoriesMatch) {
     EXPECT_LT(max_axial_spin, tol.axial_spin) << "MuJoCo's pendulum started spinning about its axis";
     worst_spin = std::max(worst_spin, max_axial_spin);
   }
-  std::printf("max trajectory error vs MuJoCo: q %.3g rad, u %.3g, (alpha, beta) %.3g rad, axial spin %.3g rad/s\n",
-              worst_q, worst_u, worst_theta, worst_spin);
+  std::printf(
+      "max trajectory error vs MuJoCo: q %.3g rad, u %.3g, (alpha, beta) %.3g rad, axial spin %.3g rad/s\n",
+      worst_q, worst_u, worst_theta, worst_spin);
 }
 
 // The cross-check must be able to fail: MuJoCo models that differ from ours by 1 % in one parameter must be
@@ -630,10 +633,11 @@ TEST_P(MujocoCrosscheck, CatchesAWrongReferenceModel) {
       mj.Step();
     }
     const MjSnapshot r = mj.Forward();
-    const double traj = std::max((r.q - x.head<2>()).norm(), (r.u - TiltDirection<double>(x.segment<2>(2))).norm());
+    const double traj =
+        std::max((r.q - x.head<2>()).norm(), (r.u - TiltDirection<double>(x.segment<2>(2))).norm());
     EXPECT_GT(traj, 10 * TrajectoryToleranceFor(GetParam()).u) << name << " was not detected in a trajectory";
-    std::printf("%-22s max relative acceleration error %.3g, trajectory error after 0.1 s %.3g\n", name.c_str(),
-                worst, traj);
+    std::printf("%-22s max relative acceleration error %.3g, trajectory error after 0.1 s %.3g\n",
+                name.c_str(), worst, traj);
   }
 }
 

@@ -45,7 +45,8 @@ TEST(Pendulum, TiltKinematicsMatchFiniteDifferences) {
     EXPECT_LT((k.u_dot - k.U * dth).norm(), 1e-14);
     // theta(t) = th + dth t has no acceleration: u_ddot is the bias alone.
     const Vec3<double> udd = (TiltDirection<double>(th + h * dth) - 2 * TiltDirection<double>(th) +
-                              TiltDirection<double>(th - h * dth)) / (h * h);
+                              TiltDirection<double>(th - h * dth)) /
+                             (h * h);
     EXPECT_LT((k.u_ddot_bias - udd).norm(), 2e-4 * (1 + udd.norm())) << "theta " << th.transpose();
   }
 }
@@ -65,8 +66,8 @@ TEST(Pendulum, RotationIntoTheEndEffectorFrame) {
     const Vec2<double> back = RotateProjectionAngles<double>(RotateProjectionAngles<double>(th, yaw), -yaw);
     EXPECT_LT((back - th).norm(), 1e-13);
     // The total tilt angle (angle between u and z) does not depend on the frame.
-    EXPECT_NEAR(TiltDirection<double>(th).z(), TiltDirection<double>(RotateProjectionAngles<double>(th, yaw)).z(),
-                1e-14);
+    EXPECT_NEAR(TiltDirection<double>(th).z(),
+                TiltDirection<double>(RotateProjectionAngles<double>(th, yaw)).z(), 1e-14);
   }
 }
 
@@ -134,7 +135,8 @@ TEST(Pendulum, FullAndPlanarModelsAgreeForSmallAngles) {
       const Vec2<double> full = PendulumAcceleration<double>(Pend(), g(), th, dth, ddp);
       const Vec2<double> planar(PlanarPendulumAcceleration<double>(Pend(), g(), th[0], ddp[1]),
                                 PlanarPendulumAcceleration<double>(Pend(), g(), th[1], ddp[0]));
-      worst = std::max(worst, (full - planar).norm() / (eps * g() * Pend().mass * Pend().com / Pend().inertia));
+      worst =
+          std::max(worst, (full - planar).norm() / (eps * g() * Pend().mass * Pend().com / Pend().inertia));
     }
     EXPECT_LT(worst, 30 * eps * eps) << "eps " << eps;
   }

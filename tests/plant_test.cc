@@ -290,7 +290,8 @@ TEST(Plant, IsDeterministicForASeedAndVariesAcrossSeeds) {
   // The friction variation stays within its spread.
   for (std::uint64_t s = 0; s < 50; ++s) {
     const FrictionLawParams f = DrawFrictionVariation(Default().friction, s);
-    EXPECT_LE(std::fabs(f.coulomb[0] / Default().friction.coulomb[0] - 1), Default().friction.variation + 1e-12);
+    EXPECT_LE(std::fabs(f.coulomb[0] / Default().friction.coulomb[0] - 1),
+              Default().friction.variation + 1e-12);
   }
 }
 

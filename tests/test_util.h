@@ -6,8 +6,8 @@
 #include <sstream>
 #include <string>
 
-#include "scara/params/params.h"
 #include "scara/model/scalar.h"
+#include "scara/params/params.h"
 
 namespace scara::testing {
 

@@ -9,7 +9,8 @@
 #include "scara/common/error.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"scara-balance: a SCARA robot balancing an inverted pendulum (simulation, control, identification)"};
+  CLI::App app{
+      "scara-balance: a SCARA robot balancing an inverted pendulum (simulation, control, identification)"};
   app.require_subcommand(1);
   std::function<int()> simulate = scara::cli::AddSimulateCommand(app);
   try {

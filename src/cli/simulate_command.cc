@@ -14,8 +14,8 @@
 namespace scara::cli {
 
 State<double> ParseInitialState(const std::string& spec, const std::string& option) {
-  static const std::map<std::string, int> kIndex = {{"q1", 0},    {"q2", 1},     {"alpha", 2},  {"beta", 3},
-                                                    {"dq1", 4},   {"dq2", 5},    {"dalpha", 6}, {"dbeta", 7}};
+  static const std::map<std::string, int> kIndex = {{"q1", 0},  {"q2", 1},  {"alpha", 2},  {"beta", 3},
+                                                    {"dq1", 4}, {"dq2", 5}, {"dalpha", 6}, {"dbeta", 7}};
   State<double> x = State<double>::Zero();
   std::map<std::string, bool> seen;
   std::stringstream ss(spec);
@@ -27,8 +27,9 @@ State<double> ParseInitialState(const std::string& spec, const std::string& opti
                        option << ": expected NAME=VALUE entries separated by commas, got '" << item << "'");
     const std::string name = item.substr(0, eq), value = item.substr(eq + 1);
     const auto it = kIndex.find(name);
-    SCARA_THROW_UNLESS(it != kIndex.end(), option << ": unknown state '" << name
-                                                  << "' (expected q1, q2, dq1, dq2, alpha, beta, dalpha, dbeta)");
+    SCARA_THROW_UNLESS(
+        it != kIndex.end(),
+        option << ": unknown state '" << name << "' (expected q1, q2, dq1, dq2, alpha, beta, dalpha, dbeta)");
     SCARA_THROW_UNLESS(!seen[name], option << ": '" << name << "' is given twice");
     seen[name] = true;
     std::size_t used = 0;
@@ -58,8 +59,9 @@ std::function<int()> AddSimulateCommand(CLI::App& app) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("simulate", "Run the plant open loop under a torque schedule");
   cmd->add_option("--params", o->params, "Robot parameter file (YAML, SI units)")->capture_default_str();
-  cmd->add_flag("--ideal", o->ideal,
-                "Exact rigid-body plant: no friction, no elasticity, no sensor noise, offset or quantisation");
+  cmd->add_flag(
+      "--ideal", o->ideal,
+      "Exact rigid-body plant: no friction, no elasticity, no sensor noise, offset or quantisation");
   cmd->add_option("--initial", o->initial,
                   "Initial state q1=..,q2=..,dq1=..,dq2=..,alpha=..,beta=..,dalpha=..,dbeta=.. "
                   "(rad, rad/s; omitted values are 0)");
@@ -79,7 +81,8 @@ std::function<int()> AddSimulateCommand(CLI::App& app) {
   return [o]() {
     SCARA_THROW_UNLESS(std::isfinite(o->duration) && o->duration > 0,
                        "--duration: must be a time > 0 s, got " << o->duration);
-    SCARA_THROW_UNLESS(std::isfinite(o->dt_out) && o->dt_out > 0, "--dt-out: must be > 0 s, got " << o->dt_out);
+    SCARA_THROW_UNLESS(std::isfinite(o->dt_out) && o->dt_out > 0,
+                       "--dt-out: must be > 0 s, got " << o->dt_out);
     const RobotFile file = LoadRobotFile(o->params);
     const State<double> x0 = ParseInitialState(o->initial);
     const TorqueSchedule schedule = ReadTorqueCsv(o->torque_csv);

@@ -1,11 +1,11 @@
 #include "scara/io/csv.h"
 
+#include <unistd.h>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <sstream>
-#include <unistd.h>
 
 #include "scara/common/error.h"
 
@@ -46,7 +46,8 @@ TorqueSchedule ReadTorqueCsv(const std::string& path) {
   std::ifstream in(path);
   SCARA_THROW_UNLESS(in.good(), path << ": cannot read the torque file");
   std::string line;
-  SCARA_THROW_UNLESS(std::getline(in, line), path << ":1: the torque file is empty; expected the header t,tau1,tau2");
+  SCARA_THROW_UNLESS(std::getline(in, line),
+                     path << ":1: the torque file is empty; expected the header t,tau1,tau2");
   const std::vector<std::string> header = SplitCsv(line);
   SCARA_THROW_UNLESS(header == (std::vector<std::string>{"t", "tau1", "tau2"}),
                      path << ":1: expected the header 't,tau1,tau2', got '" << Trim(line) << "'");
@@ -68,13 +69,15 @@ TorqueSchedule ReadTorqueCsv(const std::string& path) {
       } catch (const std::exception&) {
         ok = false;
       }
-      SCARA_THROW_UNLESS(ok && used == fields[i].size(),
-                         path << ":" << line_no << ": column '" << names[i] << "': expected a number, got '"
-                              << fields[i] << "'");
+      SCARA_THROW_UNLESS(ok && used == fields[i].size(), path << ":" << line_no << ": column '" << names[i]
+                                                              << "': expected a number, got '" << fields[i]
+                                                              << "'");
       SCARA_THROW_UNLESS(std::isfinite(v[i]), path << ":" << line_no << ": column '" << names[i]
-                                                   << "': expected a finite number, got '" << fields[i] << "'");
+                                                   << "': expected a finite number, got '" << fields[i]
+                                                   << "'");
     }
-    SCARA_THROW_UNLESS(v[0] >= 0, path << ":" << line_no << ": column 't': times must be >= 0 s, got " << v[0]);
+    SCARA_THROW_UNLESS(v[0] >= 0,
+                       path << ":" << line_no << ": column 't': times must be >= 0 s, got " << v[0]);
     SCARA_THROW_UNLESS(schedule.t.empty() || v[0] > schedule.t.back(),
                        path << ":" << line_no << ": column 't': times must increase strictly, got " << v[0]
                             << " after " << schedule.t.back());
@@ -89,7 +92,10 @@ AtomicFileWriter::AtomicFileWriter(const std::string& path) : path_(path) {
   const std::filesystem::path dir = target.has_parent_path() ? target.parent_path() : ".";
   SCARA_THROW_UNLESS(std::filesystem::is_directory(dir),
                      path << ": cannot write the output, the folder '" << dir.string() << "' does not exist");
-  temp_path_ = (dir / ("." + target.filename().string() + ".tmp." + std::to_string(::getpid()))).string();
+  // Built by appending: GCC 12 warns falsely (-Wrestrict) on `"." + std::string&&`.
+  std::string name = ".";
+  name.append(target.filename().string()).append(".tmp.").append(std::to_string(::getpid()));
+  temp_path_ = (dir / name).string();
   out_.open(temp_path_);
   SCARA_THROW_UNLESS(out_.good(), path << ": cannot write the output (temporary file " << temp_path_ << ")");
   out_.precision(10);

@@ -11,24 +11,44 @@ void CoupledModel::Compute(const State<T>& x, CoupledData<T>* d) const {
   const ModelParams& p = params_;
   const Vec2<T> q = x.template segment<2>(0), theta = x.template segment<2>(2);
   const Vec2<T> dq = x.template segment<2>(4), dtheta = x.template segment<2>(6);
-  const double m = p.pendulum.mass, mc = p.pendulum.mass * p.pendulum.com, J = p.pendulum.inertia;
+  const T m(p.pendulum.mass), mc(p.pendulum.mass * p.pendulum.com), J(p.pendulum.inertia);
   d->trig = ArmTrig<T>(q);
   d->Jp = Jacobian(p.arm, d->trig);
   d->jdot_dq = JacobianDotTimesQdot(p.arm, d->trig, dq);
   d->tilt = ComputeTiltKinematics(theta, dtheta);
-  const Mat2<T> Uh = d->tilt.U.template topRows<2>();  // horizontal rows of U
+  const Mat2<T>& Jp = d->Jp;
+  const Eigen::Matrix<T, 3, 2>& U = d->tilt.U;
+  const Vec3<T>& bias = d->tilt.u_ddot_bias;
 
-  d->M.template topLeftCorner<2, 2>() = ArmMassMatrix(p.arm, d->trig, rotor_) + T(m) * d->Jp.transpose() * d->Jp;
-  d->M.template topRightCorner<2, 2>() = T(mc) * d->Jp.transpose() * Uh;
-  d->M.template bottomLeftCorner<2, 2>() = d->M.template topRightCorner<2, 2>().transpose();
-  d->M.template bottomRightCorner<2, 2>() = T(J) * d->tilt.U.transpose() * d->tilt.U;
+  // The blocks written out entry by entry (symmetric ones once): this runs 40 000 times per simulated second.
+  const Mat2<T> Ma = ArmMassMatrix(p.arm, d->trig, rotor_);
+  Mat4<T>& M = d->M;
+  M(0, 0) = Ma(0, 0) + m * (Jp(0, 0) * Jp(0, 0) + Jp(1, 0) * Jp(1, 0));
+  M(0, 1) = Ma(0, 1) + m * (Jp(0, 0) * Jp(0, 1) + Jp(1, 0) * Jp(1, 1));
+  M(1, 1) = Ma(1, 1) + m * (Jp(0, 1) * Jp(0, 1) + Jp(1, 1) * Jp(1, 1));
+  for (int i = 0; i < 2; ++i) {  // m c Jp^T U_h
+    for (int k = 0; k < 2; ++k) {
+      M(i, 2 + k) = mc * (Jp(0, i) * U(0, k) + Jp(1, i) * U(1, k));
+      M(2 + k, i) = M(i, 2 + k);
+    }
+  }
+  M(2, 2) = J * (U(0, 0) * U(0, 0) + U(1, 0) * U(1, 0) + U(2, 0) * U(2, 0));
+  M(2, 3) = J * (U(0, 0) * U(0, 1) + U(1, 0) * U(1, 1) + U(2, 0) * U(2, 1));
+  M(3, 3) = J * (U(0, 1) * U(0, 1) + U(1, 1) * U(1, 1) + U(2, 1) * U(2, 1));
+  M(1, 0) = M(0, 1);
+  M(3, 2) = M(2, 3);
 
-  const Vec2<T> bias_h = d->tilt.u_ddot_bias.template head<2>();
-  d->rhs_without_torque.template head<2>() =
-      -ArmCoriolis(p.arm, d->trig, dq) - d->Jp.transpose() * (T(m) * d->jdot_dq + T(mc) * bias_h);
-  const Vec3<T> f = T(J) * d->tilt.u_ddot_bias +
-                    Vec3<T>(T(mc) * d->jdot_dq[0], T(mc) * d->jdot_dq[1], T(mc * p.gravity));
-  d->rhs_without_torque.template tail<2>() = -(d->tilt.U.transpose() * f);
+  const Vec2<T> V = ArmCoriolis(p.arm, d->trig, dq);
+  // Arm rows: -V - Jp^T (m Jdot dq + m c b_h).
+  const T gx = m * d->jdot_dq[0] + mc * bias[0], gy = m * d->jdot_dq[1] + mc * bias[1];
+  d->rhs_without_torque[0] = -V[0] - (Jp(0, 0) * gx + Jp(1, 0) * gy);
+  d->rhs_without_torque[1] = -V[1] - (Jp(0, 1) * gx + Jp(1, 1) * gy);
+  // Pendulum rows: -U^T (J b + m c (Jdot dq, 0) + m g c e_z).
+  const T fx = J * bias[0] + mc * d->jdot_dq[0];
+  const T fy = J * bias[1] + mc * d->jdot_dq[1];
+  const T fz = J * bias[2] + mc * T(p.gravity);
+  d->rhs_without_torque[2] = -(U(0, 0) * fx + U(1, 0) * fy + U(2, 0) * fz);
+  d->rhs_without_torque[3] = -(U(0, 1) * fx + U(1, 1) * fy + U(2, 1) * fz);
 }
 
 namespace {

@@ -46,7 +46,8 @@ double SteadyStateFriction::Sliding(int j, double q, double v, double direction)
   const FrictionLawParams& p = params_;
   const double sign = v > 0 ? 1.0 : (v < 0 ? -1.0 : direction);
   const double x = v / p.stribeck_velocity[j];
-  const double level = p.coulomb[j] + p.ripple_amplitude[j] * std::sin(2 * std::numbers::pi * q / p.ripple_period[j]) +
+  const double level = p.coulomb[j] +
+                       p.ripple_amplitude[j] * std::sin(2 * std::numbers::pi * q / p.ripple_period[j]) +
                        p.stribeck_torque[j] * std::exp(-x * x);
   return sign * level + p.viscous[j] * v;
 }

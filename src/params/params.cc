@@ -14,7 +14,8 @@ namespace {
 using internal::YamlValue;
 
 // Reports a broken physical rule for the dotted key `key` with the offending value.
-using Reporter = std::function<void(const std::string& key, const std::string& rule, const std::string& value)>;
+using Reporter =
+    std::function<void(const std::string& key, const std::string& rule, const std::string& value)>;
 
 std::string Str(double v) {
   std::ostringstream os;
@@ -43,8 +44,8 @@ void CheckModel(const ModelParams& p, const Reporter& r, const std::string& robo
     const LinkParams& l = p.arm.link[i];
     CheckFinitePositive(l.length, r, k + ".length");
     CheckFiniteNonNegative(l.com, r, k + ".com");
-    Check(l.com <= l.length, r, k + ".com", "the centre of mass must lie on the link (com <= length = " +
-          Str(l.length) + ")", l.com);
+    Check(l.com <= l.length, r, k + ".com",
+          "the centre of mass must lie on the link (com <= length = " + Str(l.length) + ")", l.com);
     CheckFinitePositive(l.mass, r, k + ".mass");
     CheckFinitePositive(l.inertia, r, k + ".inertia");
   }
@@ -127,8 +128,8 @@ void CheckPlant(const PlantParams& p, const Reporter& r, const std::string& robo
   for (int j = 0; j < 2; ++j) {
     const double c = p.joint_encoder.counts_per_rev[j];
     Check(std::isfinite(c) && c >= 1 && c == std::floor(c), r,
-          "plant.sensors.joint_encoder.counts_per_rev[" + std::to_string(j) + "]", "must be a whole number >= 1",
-          c);
+          "plant.sensors.joint_encoder.counts_per_rev[" + std::to_string(j) + "]",
+          "must be a whole number >= 1", c);
   }
   const TiltSensorParams& t = p.tilt_sensor;
   if (t.type == TiltSensorParams::Type::kHall) {
@@ -166,7 +167,8 @@ LinkParams ReadLink(const YamlValue& v) {
 
 // Reads robot keys into `arm`; with `partial`, only the keys present (plant.true_parameters).
 void ReadArm(const YamlValue& v, ArmParams& arm, bool partial) {
-  v.AllowOnly({"link1", "link2", "gear_ratio", "rotor_inertia", "torque_limit", "velocity_limit", "joint_limit"});
+  v.AllowOnly(
+      {"link1", "link2", "gear_ratio", "rotor_inertia", "torque_limit", "velocity_limit", "joint_limit"});
   auto want = [&](const char* key) { return !partial || v.Has(key); };
   for (int i = 0; i < 2; ++i) {
     const std::string key = "link" + std::to_string(i + 1);
@@ -229,8 +231,8 @@ WorkspaceParams ReadWorkspace(const YamlValue& v) {
 FrictionLawParams ReadFrictionLaw(const YamlValue& v) {
   FrictionLawParams f;
   if (v.IsWord("none")) return f;
-  v.AllowOnly({"coulomb", "viscous", "stribeck_torque", "stribeck_velocity", "ripple_amplitude", "ripple_period",
-               "variation"});
+  v.AllowOnly({"coulomb", "viscous", "stribeck_torque", "stribeck_velocity", "ripple_amplitude",
+               "ripple_period", "variation"});
   f.enabled = true;
   f.coulomb = v.At("coulomb").Vector2();
   f.viscous = v.At("viscous").Vector2();
@@ -321,7 +323,8 @@ void Validate(const ModelParams& p, const std::string& where) {
 void Validate(const PlantParams& p, const std::string& where) {
   PlantParams checked = p;
   // An ideal plant reads exact joint angles (counts_per_rev = 0); that is not a user-facing setting.
-  if ((checked.joint_encoder.counts_per_rev.array() == 0).all()) checked.joint_encoder.counts_per_rev.setOnes();
+  if ((checked.joint_encoder.counts_per_rev.array() == 0).all())
+    checked.joint_encoder.counts_per_rev.setOnes();
   CheckPlant(checked, HandReporter(where), "plant.robot", "plant.pendulum");
 }
 
@@ -353,7 +356,8 @@ RobotFile ParseRobotFile(const std::string& yaml_text, const std::string& name) 
   const YamlValue truth = plant.At("true_parameters");
   std::string plant_robot = "robot", plant_pend = "pendulum";
   if (!truth.IsWord("nominal")) {
-    if (!truth.IsMap()) truth.Fail("expected 'nominal' or a mapping with 'robot' and/or 'pendulum' overrides");
+    if (!truth.IsMap())
+      truth.Fail("expected 'nominal' or a mapping with 'robot' and/or 'pendulum' overrides");
     truth.AllowOnly({"robot", "pendulum"});
     if (truth.Has("robot")) {
       ReadArm(truth.At("robot"), p.model.arm, /*partial=*/true);
@@ -378,6 +382,8 @@ RobotFile ParseRobotFile(const std::string& yaml_text, const std::string& name) 
   return file;
 }
 
-RobotFile LoadRobotFile(const std::string& path) { return ParseRobotFile(internal::ReadTextFile(path), path); }
+RobotFile LoadRobotFile(const std::string& path) {
+  return ParseRobotFile(internal::ReadTextFile(path), path);
+}
 
 }  // namespace scara

@@ -27,7 +27,8 @@ std::string YamlValue::Shown() const {
 }
 
 void YamlValue::Fail(const std::string& rule) const {
-  throw Error(Location() + ": key '" + (path_.empty() ? "<root>" : path_) + "': " + rule + ", got " + Shown());
+  throw Error(Location() + ": key '" + (path_.empty() ? "<root>" : path_) + "': " + rule + ", got " +
+              Shown());
 }
 
 bool YamlValue::Has(const std::string& key) const { return node_.IsMap() && node_[key].IsDefined(); }

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
 #include <yaml-cpp/yaml.h>
+#include <Eigen/Core>
 
 namespace scara::internal {
 
@@ -34,15 +34,15 @@ class YamlValue {
   // True when this value is the plain word `word` (e.g. "none").
   bool IsWord(const std::string& word) const;
 
-  double Number() const;                 // a finite number
-  double Positive() const;               // > 0
-  double NonNegative() const;            // >= 0
-  std::int64_t Integer() const;          // a whole number
+  double Number() const;         // a finite number
+  double Positive() const;       // > 0
+  double NonNegative() const;    // >= 0
+  std::int64_t Integer() const;  // a whole number
   std::string String() const;
-  Eigen::Vector2d Vector2() const;       // a sequence of two finite numbers
+  Eigen::Vector2d Vector2() const;  // a sequence of two finite numbers
   Eigen::Vector2d PositiveVector2() const;
   Eigen::Vector2d NonNegativeVector2() const;
-  std::vector<double> Numbers() const;   // a sequence of finite numbers of any length
+  std::vector<double> Numbers() const;  // a sequence of finite numbers of any length
 
   // Throws "<file>:<line>: key '<path>': <rule>, got <value>".
   [[noreturn]] void Fail(const std::string& rule) const;

@@ -11,11 +11,16 @@ namespace scara {
 
 const char* ToString(EventType type) {
   switch (type) {
-    case EventType::kPendulumFallen: return "pendulum_fallen";
-    case EventType::kPendulumJumped: return "pendulum_jumped";
-    case EventType::kJointLimit: return "joint_limit";
-    case EventType::kVelocityLimit: return "velocity_limit";
-    case EventType::kWorkspaceLimit: return "workspace_limit";
+    case EventType::kPendulumFallen:
+      return "pendulum_fallen";
+    case EventType::kPendulumJumped:
+      return "pendulum_jumped";
+    case EventType::kJointLimit:
+      return "joint_limit";
+    case EventType::kVelocityLimit:
+      return "velocity_limit";
+    case EventType::kWorkspaceLimit:
+      return "workspace_limit";
   }
   return "unknown";
 }
@@ -76,7 +81,8 @@ void Plant::Reset(const State<double>& x0, double t0) {
   SCARA_THROW_UNLESS(x0.allFinite() && std::isfinite(t0), "Plant::Reset: the initial state must be finite");
   SCARA_THROW_UNLESS(std::fabs(x0[2]) < params_.fall_tilt && std::fabs(x0[3]) < params_.fall_tilt,
                      "Plant::Reset: the initial tilt (alpha=" << x0[2] << ", beta=" << x0[3]
-                     << ") rad must be inside plant.fall_tilt = " << params_.fall_tilt << " rad");
+                                                              << ") rad must be inside plant.fall_tilt = "
+                                                              << params_.fall_tilt << " rad");
   t_ = t0;
   x_ = x0;
   motor_q_ = x0.segment<2>(0);
@@ -125,9 +131,8 @@ Plant::Vector12 Plant::Derivative(const Vector12& X, const Mode& mode, Eigen::Ve
   if (params_.elasticity.enabled) {
     // Two-mass joints: the spring drives the links, the motor carries torque, friction and rotor inertia.
     const Eigen::Vector2d qm = X.segment<2>(8), dqm = X.segment<2>(10);
-    const Eigen::Vector2d tau_spring =
-        params_.elasticity.stiffness.cwiseProduct(qm - x.segment<2>(0)) +
-        params_.elasticity.damping.cwiseProduct(dqm - x.segment<2>(4));
+    const Eigen::Vector2d tau_spring = params_.elasticity.stiffness.cwiseProduct(qm - x.segment<2>(0)) +
+                                       params_.elasticity.damping.cwiseProduct(dqm - x.segment<2>(4));
     ddQ = CoupledModel::Accelerations<double>(data, tau_spring);
     dX.segment<2>(8) = dqm;
     for (int j = 0; j < 2; ++j) {
@@ -272,7 +277,8 @@ void Plant::Advance(const Eigen::Vector2d& tau_command, double duration) {
   SCARA_THROW_UNLESS(std::isfinite(duration) && duration >= 0,
                      "Plant::Advance: the duration must be finite and >= 0, got " << duration);
   if (halted_ || duration == 0) return;
-  tau_applied_ = tau_command.cwiseMax(-params_.model.arm.torque_limit).cwiseMin(params_.model.arm.torque_limit);
+  tau_applied_ =
+      tau_command.cwiseMax(-params_.model.arm.torque_limit).cwiseMin(params_.model.arm.torque_limit);
   const int n = std::max(1, static_cast<int>(std::ceil(duration / params_.substep - 1e-9)));
   const double h = duration / n;
   const double t_end = t_ + duration;
@@ -302,13 +308,14 @@ void Plant::CheckEvents(const CoupledData<double>& data, const Vec4<double>& ddQ
   for (int j = 0; j < 2; ++j) {
     const bool out = x_[j] < arm.joint_min[j] || x_[j] > arm.joint_max[j];
     if (out && !in_joint_violation_[j]) {
-      Record(EventType::kJointLimit, {{"joint", j + 1.0}, {"q", x_[j]}, {"min", arm.joint_min[j]},
-                                      {"max", arm.joint_max[j]}});
+      Record(EventType::kJointLimit,
+             {{"joint", j + 1.0}, {"q", x_[j]}, {"min", arm.joint_min[j]}, {"max", arm.joint_max[j]}});
     }
     in_joint_violation_[j] = out;
     const bool fast = std::fabs(x_[4 + j]) > arm.velocity_limit[j];
     if (fast && !in_velocity_violation_[j]) {
-      Record(EventType::kVelocityLimit, {{"joint", j + 1.0}, {"dq", x_[4 + j]}, {"limit", arm.velocity_limit[j]}});
+      Record(EventType::kVelocityLimit,
+             {{"joint", j + 1.0}, {"dq", x_[4 + j]}, {"limit", arm.velocity_limit[j]}});
     }
     in_velocity_violation_[j] = fast;
   }

@@ -22,12 +22,11 @@ namespace internal {
 }  // namespace scara
 
 // Throws scara::Error with `message` (a stream expression) unless `condition` holds.
-#define SCARA_THROW_UNLESS(condition, message)                                           \
-  do {                                                                                   \
-    if (!(condition)) {                                                                  \
-      std::ostringstream scara_throw_unless_stream;                                      \
-      scara_throw_unless_stream << message;                                              \
-      ::scara::internal::ThrowError(#condition, scara_throw_unless_stream.str(), __FILE__, \
-                                    __LINE__);                                           \
-    }                                                                                    \
+#define SCARA_THROW_UNLESS(condition, message)                                                        \
+  do {                                                                                                \
+    if (!(condition)) {                                                                               \
+      std::ostringstream scara_throw_unless_stream;                                                   \
+      scara_throw_unless_stream << message;                                                           \
+      ::scara::internal::ThrowError(#condition, scara_throw_unless_stream.str(), __FILE__, __LINE__); \
+    }                                                                                                 \
   } while (false)

@@ -11,8 +11,8 @@ namespace scara {
 
 // A piecewise-constant joint torque schedule: row i holds from t[i] until t[i+1]; zero before t[0].
 struct TorqueSchedule {
-  std::vector<double> t;               // s, strictly increasing
-  std::vector<Eigen::Vector2d> tau;    // N m, joint side
+  std::vector<double> t;             // s, strictly increasing
+  std::vector<Eigen::Vector2d> tau;  // N m, joint side
   Eigen::Vector2d At(double time) const;
   // The first change time strictly after `time`, or +infinity.
   double NextChangeAfter(double time) const;

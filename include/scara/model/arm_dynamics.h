@@ -19,7 +19,8 @@ enum class RotorInertia { kIncluded, kExcluded };
 
 // M(q), kg m^2, symmetric positive definite.
 template <typename T>
-Mat2<T> ArmMassMatrix(const ArmParams& arm, const ArmTrig<T>& t, RotorInertia rotor = RotorInertia::kIncluded) {
+Mat2<T> ArmMassMatrix(const ArmParams& arm, const ArmTrig<T>& t,
+                      RotorInertia rotor = RotorInertia::kIncluded) {
   const LinkParams& a = arm.link[0];
   const LinkParams& b = arm.link[1];
   const double h0 = b.mass * a.length * b.com;  // kg m^2

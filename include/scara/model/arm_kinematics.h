@@ -63,7 +63,8 @@ template <typename T>
 Vec2<T> JacobianDotTimesQdot(const ArmParams& arm, const ArmTrig<T>& t, const Vec2<T>& dq) {
   const T l1(arm.link[0].length), l2(arm.link[1].length);
   const T w1 = dq[0], w12 = dq[0] + dq[1];
-  return Vec2<T>(-l1 * t.c1 * w1 * w1 - l2 * t.c12 * w12 * w12, -l1 * t.s1 * w1 * w1 - l2 * t.s12 * w12 * w12);
+  return Vec2<T>(-l1 * t.c1 * w1 * w1 - l2 * t.c12 * w12 * w12,
+                 -l1 * t.s1 * w1 * w1 - l2 * t.s12 * w12 * w12);
 }
 template <typename T>
 Vec2<T> JacobianDotTimesQdot(const ArmParams& arm, const Vec2<T>& q, const Vec2<T>& dq) {

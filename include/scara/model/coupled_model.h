@@ -83,16 +83,21 @@ class CoupledModel {
   RotorInertia rotor_;
 };
 
-#define SCARA_DECL_CM_COMPUTE(T) template void CoupledModel::Compute<T>(const State<T>&, CoupledData<T>*) const
-#define SCARA_DECL_CM_SOLVE(T) template Vec4<T> CoupledModel::SolveMassMatrix<T>(const CoupledData<T>&, const Vec4<T>&)
+#define SCARA_DECL_CM_COMPUTE(T) \
+  template void CoupledModel::Compute<T>(const State<T>&, CoupledData<T>*) const
+#define SCARA_DECL_CM_SOLVE(T) \
+  template Vec4<T> CoupledModel::SolveMassMatrix<T>(const CoupledData<T>&, const Vec4<T>&)
 #define SCARA_DECL_CM_ACCD(T) \
   template Vec4<T> CoupledModel::Accelerations<T>(const CoupledData<T>&, const Vec2<T>&)
-#define SCARA_DECL_CM_ACC(T) template Vec4<T> CoupledModel::Accelerations<T>(const State<T>&, const Vec2<T>&) const
-#define SCARA_DECL_CM_DER(T) template State<T> CoupledModel::Derivative<T>(const State<T>&, const Vec2<T>&) const
+#define SCARA_DECL_CM_ACC(T) \
+  template Vec4<T> CoupledModel::Accelerations<T>(const State<T>&, const Vec2<T>&) const
+#define SCARA_DECL_CM_DER(T) \
+  template State<T> CoupledModel::Derivative<T>(const State<T>&, const Vec2<T>&) const
 #define SCARA_DECL_CM_M(T) template Mat4<T> CoupledModel::MassMatrix<T>(const State<T>&) const
 #define SCARA_DECL_CM_PF(T) \
   template Vec3<T> CoupledModel::PivotForce<T>(const CoupledData<T>&, const Vec4<T>&) const
-#define SCARA_DECL_CM_NF(T) template T CoupledModel::NormalForce<T>(const CoupledData<T>&, const Vec4<T>&) const
+#define SCARA_DECL_CM_NF(T) \
+  template T CoupledModel::NormalForce<T>(const CoupledData<T>&, const Vec4<T>&) const
 SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_COMPUTE);
 SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_SOLVE);
 SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_ACCD);

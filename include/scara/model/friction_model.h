@@ -34,8 +34,8 @@ class NoFriction final : public FrictionModel {
 };
 
 // A continuous piecewise-linear friction curve per joint with kSegments segments: breakpoints velocity[0] <
-// ... < velocity[kSegments] (rad/s) and the friction torques there (N m). Between breakpoints it interpolates;
-// beyond the outer ones it extends the outer segments.
+// ... < velocity[kSegments] (rad/s) and the friction torques there (N m). Between breakpoints it
+// interpolates; beyond the outer ones it extends the outer segments.
 class PolygonFriction final : public FrictionModel {
  public:
   static constexpr int kSegments = 5;

@@ -20,18 +20,18 @@ namespace scara {
 // u_ddot = U theta_ddot + u_ddot_bias.
 template <typename T>
 struct TiltKinematics {
-  Vec3<T> u;                     // unit vector pivot -> tip
-  Eigen::Matrix<T, 3, 2> U;      // d u / d (alpha, beta)
-  Vec3<T> u_dot;                 // 1/s
-  Vec3<T> u_ddot_bias;           // 1/s^2, the part of u_ddot quadratic in theta_dot
+  Vec3<T> u;                 // unit vector pivot -> tip
+  Eigen::Matrix<T, 3, 2> U;  // d u / d (alpha, beta)
+  Vec3<T> u_dot;             // 1/s
+  Vec3<T> u_ddot_bias;       // 1/s^2, the part of u_ddot quadratic in theta_dot
 };
 
 template <typename T>
 TiltKinematics<T> ComputeTiltKinematics(const Vec2<T>& theta, const Vec2<T>& theta_dot) {
   // u = w / |w| with w = (tan beta, tan alpha, 1). With P = I - u u^T and s = |w|:
   //   du = P dw / s,   ddu = (P ddw - u (du . dw) - 2 (u . dw) du) / s,
-  // and dw = D dtheta, ddw = D ddtheta + (2 tan(beta) sec^2(beta) dbeta^2, 2 tan(alpha) sec^2(alpha) dalpha^2, 0)
-  // with D = d w / d theta. P is applied as v - u (u . v) rather than formed.
+  // and dw = D dtheta, ddw = D ddtheta + (2 tan(beta) sec^2(beta) dbeta^2, 2 tan(alpha) sec^2(alpha)
+  // dalpha^2, 0) with D = d w / d theta. P is applied as v - u (u . v) rather than formed.
   using std::sqrt;
   using std::tan;
   const T a = tan(theta[0]);  // tan alpha
@@ -89,8 +89,8 @@ template <typename T>
 Vec2<T> PendulumAcceleration(const PendulumParams& p, double gravity, const Vec2<T>& theta,
                              const Vec2<T>& theta_dot, const Vec2<T>& ddp_pivot_W) {
   const TiltKinematics<T> k = ComputeTiltKinematics(theta, theta_dot);
-  const Vec3<T> f = T(p.inertia) * k.u_ddot_bias +
-                    T(p.mass * p.com) * Vec3<T>(ddp_pivot_W[0], ddp_pivot_W[1], T(gravity));
+  const Vec3<T> f =
+      T(p.inertia) * k.u_ddot_bias + T(p.mass * p.com) * Vec3<T>(ddp_pivot_W[0], ddp_pivot_W[1], T(gravity));
   const Mat2<T> JUtU = T(p.inertia) * k.U.transpose() * k.U;
   const Vec2<T> rhs = -(k.U.transpose() * f);
   const T det = JUtU(0, 0) * JUtU(1, 1) - JUtU(0, 1) * JUtU(1, 0);
@@ -117,8 +117,9 @@ struct PlanarLinearModel {
 };
 PlanarLinearModel PlanarPendulumModel(const PendulumParams& p, double gravity);
 
-#define SCARA_DECL_TILTK(T) template TiltKinematics<T> ComputeTiltKinematics<T>(const Vec2<T>&, const Vec2<T>&)
-#define SCARA_DECL_PENDACC(T)                                                                         \
+#define SCARA_DECL_TILTK(T) \
+  template TiltKinematics<T> ComputeTiltKinematics<T>(const Vec2<T>&, const Vec2<T>&)
+#define SCARA_DECL_PENDACC(T)                                                                             \
   template Vec2<T> PendulumAcceleration<T>(const PendulumParams&, double, const Vec2<T>&, const Vec2<T>&, \
                                            const Vec2<T>&)
 SCARA_EXTERN_TEMPLATES(SCARA_DECL_TILTK);

@@ -6,16 +6,16 @@
 // are in the headers.
 #pragma once
 
-#include <Eigen/Core>
 #include <ceres/jet.h>
+#include <Eigen/Core>
 
 namespace scara {
 
 // Sizes of the coupled arm + pendulum model.
-inline constexpr int kNumJoints = 2;     // q1, q2
-inline constexpr int kNumDof = 4;        // q1, q2, alpha, beta
-inline constexpr int kStateSize = 8;     // the dof and their rates
-inline constexpr int kControlSize = 2;   // joint torques
+inline constexpr int kNumJoints = 2;    // q1, q2
+inline constexpr int kNumDof = 4;       // q1, q2, alpha, beta
+inline constexpr int kStateSize = 8;    // the dof and their rates
+inline constexpr int kControlSize = 2;  // joint torques
 
 using AutoDiff = ceres::Jet<double, kStateSize + kControlSize>;
 

@@ -24,9 +24,9 @@ struct LinkParams {
 // The two-joint SCARA arm; joint-side quantities unless a name says otherwise.
 struct ArmParams {
   std::array<LinkParams, 2> link;
-  Eigen::Vector2d gear_ratio = Eigen::Vector2d::Ones();  // motor turns per joint turn
-  Eigen::Vector2d rotor_inertia = Eigen::Vector2d::Zero();  // kg m^2, motor side (reflected: n^2 Jr)
-  Eigen::Vector2d torque_limit = Eigen::Vector2d::Zero();   // N m, joint side
+  Eigen::Vector2d gear_ratio = Eigen::Vector2d::Ones();      // motor turns per joint turn
+  Eigen::Vector2d rotor_inertia = Eigen::Vector2d::Zero();   // kg m^2, motor side (reflected: n^2 Jr)
+  Eigen::Vector2d torque_limit = Eigen::Vector2d::Zero();    // N m, joint side
   Eigen::Vector2d velocity_limit = Eigen::Vector2d::Zero();  // rad/s
   Eigen::Vector2d joint_min = Eigen::Vector2d::Zero();       // rad
   Eigen::Vector2d joint_max = Eigen::Vector2d::Zero();       // rad
@@ -54,14 +54,15 @@ struct ModelParams {
 
 // Pivot (end-effector) workspace in the world frame: an annulus around joint 1 and a box.
 struct WorkspaceParams {
-  double reach_min = 0;  // m
-  double reach_max = 0;  // m
+  double reach_min = 0;         // m
+  double reach_max = 0;         // m
   double x_min = 0, x_max = 0;  // m
   double y_min = 0, y_max = 0;  // m
 };
 
 // The plant's friction law per joint (joint side), see docs/model.md "Friction":
-//   steady state  F(q, v) = sign(v) [ Fc (1 + r(q)) + Fs exp(-(v/vs)^2) ] + b v,  r(q) = (A/Fc) sin(2 pi q / P)
+//   steady state  F(q, v) = sign(v) [ Fc (1 + r(q)) + Fs exp(-(v/vs)^2) ] + b v,  r(q) = (A/Fc) sin(2 pi q /
+//   P)
 // and sticking at v = 0 while the torque needed to stay put is below the breakaway level.
 struct FrictionLawParams {
   bool enabled = false;
@@ -93,7 +94,7 @@ struct TiltSensorParams {
   double quantization = 0;  // rad, Hall: step of the converter (0: none); encoder: 2 pi / counts_per_rev
   double noise_std = 0;     // rad, white Gaussian noise on each angle (Hall only)
   Eigen::Vector2d offset = Eigen::Vector2d::Zero();  // rad, constant offset of (alpha_E, beta_E)
-  int counts_per_rev = 0;   // encoder only
+  int counts_per_rev = 0;                            // encoder only
 };
 
 // The simulated robot. Its arm and pendulum are its own (by default equal to the nominal ones; the
@@ -105,9 +106,9 @@ struct PlantParams {
   JointEncoderParams joint_encoder;
   TiltSensorParams tilt_sensor;
   WorkspaceParams workspace;
-  double substep = 1e-4;     // s, RK4 step, at most 1e-4
-  double fall_tilt = 0.5;    // rad, the pendulum counts as fallen past this |alpha| or |beta|
-  std::uint64_t seed = 1;    // seeds the friction variation and the sensor noise
+  double substep = 1e-4;   // s, RK4 step, at most 1e-4
+  double fall_tilt = 0.5;  // rad, the pendulum counts as fallen past this |alpha| or |beta|
+  std::uint64_t seed = 1;  // seeds the friction variation and the sensor noise
 
   // The exact rigid-body plant: friction, elasticity and every sensor effect switched off.
   PlantParams Ideal() const;

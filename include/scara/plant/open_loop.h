@@ -11,15 +11,15 @@ namespace scara {
 
 // One output sample of the true plant.
 struct PlantSample {
-  double t = 0;                  // s
-  State<double> x;               // true link-side state
-  Eigen::Vector2d tau;           // N m, applied (saturated) torque held over the next interval
-  Eigen::Vector2d motor_angle;   // rad, joint side
-  Eigen::Vector2d friction;      // N m
-  double normal_force = 0;       // N
-  Eigen::Vector2d p_pivot_W;     // m, end effector (pivot) position
-  Vec3<double> p_tip_W;          // m, pivot + length * u, pivot at z = 0
-  double energy = 0;             // J
+  double t = 0;                 // s
+  State<double> x;              // true link-side state
+  Eigen::Vector2d tau;          // N m, applied (saturated) torque held over the next interval
+  Eigen::Vector2d motor_angle;  // rad, joint side
+  Eigen::Vector2d friction;     // N m
+  double normal_force = 0;      // N
+  Eigen::Vector2d p_pivot_W;    // m, end effector (pivot) position
+  Vec3<double> p_tip_W;         // m, pivot + length * u, pivot at z = 0
+  double energy = 0;            // J
 };
 
 struct OpenLoopResult {

@@ -6,8 +6,8 @@
 // Advance() call (one control sample). Sticking (Karnopp-type, docs/model.md "Friction"): a joint whose
 // velocity is exactly zero stays at rest as long as the torque needed to hold it, computed from the coupled
 // dynamics, is below its breakaway torque; otherwise it slides. A sliding joint whose velocity crosses zero
-// within a substep is stopped where it crosses zero, and the stick test decides the rest of the substep. The mode is fixed within
-// a substep, so there is no chatter and no stiff bristle state.
+// within a substep is stopped where it crosses zero, and the stick test decides the rest of the substep. The
+// mode is fixed within a substep, so there is no chatter and no stiff bristle state.
 #pragma once
 
 #include <cstdint>
@@ -24,11 +24,11 @@
 namespace scara {
 
 enum class EventType {
-  kPendulumFallen,   // |alpha| or |beta| beyond plant.fall_tilt; the run halts
-  kPendulumJumped,   // the notch's normal force would turn negative; the run halts
-  kJointLimit,       // a joint angle left robot.joint_limit
-  kVelocityLimit,    // a joint rate beyond robot.velocity_limit
-  kWorkspaceLimit,   // the pivot left the workspace annulus or box
+  kPendulumFallen,  // |alpha| or |beta| beyond plant.fall_tilt; the run halts
+  kPendulumJumped,  // the notch's normal force would turn negative; the run halts
+  kJointLimit,      // a joint angle left robot.joint_limit
+  kVelocityLimit,   // a joint rate beyond robot.velocity_limit
+  kWorkspaceLimit,  // the pivot left the workspace annulus or box
 };
 const char* ToString(EventType type);
 
