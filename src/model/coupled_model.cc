@@ -51,31 +51,33 @@ void CoupledModel::Compute(const State<T>& x, CoupledData<T>* d) const {
   d->rhs_without_torque[3] = -(U(0, 1) * fx + U(1, 1) * fy + U(2, 1) * fz);
 }
 
-namespace {
-// Inverse of a symmetric 2x2 matrix.
-template <typename T>
-Mat2<T> InverseSymmetric2(const Mat2<T>& A) {
-  const T inv_det = T(1) / (A(0, 0) * A(1, 1) - A(0, 1) * A(1, 0));
-  Mat2<T> inv;
-  inv << A(1, 1) * inv_det, -A(0, 1) * inv_det, -A(1, 0) * inv_det, A(0, 0) * inv_det;
-  return inv;
-}
-}  // namespace
-
 template <typename T>
 Vec4<T> CoupledModel::SolveMassMatrix(const CoupledData<T>& d, const Vec4<T>& b) {
-  // M = [A B; B^T C] with C = J U^T U: eliminate the pendulum rows (Schur complement S = A - B C^-1 B^T).
-  const Mat2<T> A = d.M.template topLeftCorner<2, 2>();
-  const Mat2<T> B = d.M.template topRightCorner<2, 2>();
-  const Mat2<T> C_inv = InverseSymmetric2<T>(d.M.template bottomRightCorner<2, 2>());
-  const Mat2<T> BC_inv = B * C_inv;
-  const Mat2<T> S = A - BC_inv * B.transpose();
-  const Vec2<T> b1 = b.template head<2>(), b2 = b.template tail<2>();
-  const Vec2<T> x1 = InverseSymmetric2<T>(S) * (b1 - BC_inv * b2);
-  const Vec2<T> x2 = C_inv * (b2 - B.transpose() * x1);
-  Vec4<T> out;
-  out << x1, x2;
-  return out;
+  // M = [A B; B^T C] with C = J U^T U. Eliminating the pendulum rows with the adjugate of C keeps the two
+  // divisions independent of each other (they overlap in the pipeline):
+  //   S' = det(C) A - B adj(C) B^T = det(C) (A - B C^-1 B^T),   r' = det(C) b1 - B adj(C) b2,
+  //   x1 = S'^-1 r',   x2 = adj(C) (b2 - B^T x1) / det(C).
+  const Mat4<T>& M = d.M;
+  const T c00 = M(2, 2), c01 = M(2, 3), c11 = M(3, 3);
+  const T det_c = c00 * c11 - c01 * c01;
+  const T inv_det_c = T(1) / det_c;
+  // B adj(C), with B = M(0:2, 2:4).
+  const T e00 = M(0, 2) * c11 - M(0, 3) * c01, e01 = -M(0, 2) * c01 + M(0, 3) * c00;
+  const T e10 = M(1, 2) * c11 - M(1, 3) * c01, e11 = -M(1, 2) * c01 + M(1, 3) * c00;
+  const T s00 = det_c * M(0, 0) - (e00 * M(0, 2) + e01 * M(0, 3));
+  const T s01 = det_c * M(0, 1) - (e00 * M(1, 2) + e01 * M(1, 3));
+  const T s11 = det_c * M(1, 1) - (e10 * M(1, 2) + e11 * M(1, 3));
+  const T r0 = det_c * b[0] - (e00 * b[2] + e01 * b[3]);
+  const T r1 = det_c * b[1] - (e10 * b[2] + e11 * b[3]);
+  const T inv_det_s = T(1) / (s00 * s11 - s01 * s01);
+  Vec4<T> x;
+  x[0] = (s11 * r0 - s01 * r1) * inv_det_s;
+  x[1] = (s00 * r1 - s01 * r0) * inv_det_s;
+  const T y0 = b[2] - (M(0, 2) * x[0] + M(1, 2) * x[1]);
+  const T y1 = b[3] - (M(0, 3) * x[0] + M(1, 3) * x[1]);
+  x[2] = (c11 * y0 - c01 * y1) * inv_det_c;
+  x[3] = (c00 * y1 - c01 * y0) * inv_det_c;
+  return x;
 }
 
 template <typename T>
