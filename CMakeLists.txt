@@ -48,6 +48,13 @@ add_library(scara
   src/plant/plant.cc
   src/plant/open_loop.cc
   src/io/csv.cc
+  src/params/scenario.cc
+  src/hw/simulated_robot.cc
+  src/estimation/estimator.cc
+  src/control/riccati.cc
+  src/control/dynamic_compensation.cc
+  src/control/lqr_controller.cc
+  src/runtime/closed_loop.cc
 )
 add_library(scara::scara ALIAS scara)
 target_include_directories(scara PUBLIC
@@ -57,7 +64,7 @@ target_include_directories(scara PUBLIC
 target_link_libraries(scara PUBLIC Eigen3::Eigen Ceres::ceres PRIVATE yaml-cpp)
 
 # --- command line ------------------------------------------------------------------------------------
-add_executable(scara-balance src/cli/main.cc src/cli/simulate_command.cc)
+add_executable(scara-balance src/cli/main.cc src/cli/simulate_command.cc src/cli/run_command.cc)
 target_link_libraries(scara-balance PRIVATE scara CLI11::CLI11)
 
 # --- install as a CMake package ----------------------------------------------------------------------

@@ -20,6 +20,22 @@ workspace:
   reach: [0.25, 0.75]                  # m, annulus around joint 1: reach[0] <= |p| <= reach[1]
   box: {x: [0.0, 0.70], y: [-0.50, 0.60]}   # m
 
+# The controllers (the paper's loop: estimation, decoupled LQR, InvKinAcc, dynamic compensation).
+control:
+  sample_period: 0.002                 # s
+  computation_delay: 0                 # samples (0 or 1): the torque computed from a sample is applied that many samples later
+  estimation:
+    joint_rate_cutoff: 80.0            # Hz, first-order low-pass on the differentiated encoder angles
+    tilt_rate: {method: filtered_difference, cutoff: 25.0}   # Hz; or {method: kalman, process_noise: rad/s^2, measurement_noise: rad}
+    tilt_offset: [2.0e-3, -1.0e-3]     # rad, (alpha_E, beta_E) Hall offset found at start-up, subtracted in the EE frame
+  lqr:                                 # per plane: states (angle, angle rate, pivot position, pivot velocity), input pivot acceleration
+    Q: [2000.0, 100.0, 400.0, 40.0]    # 1/rad^2, s^2/rad^2, 1/m^2, s^2/m^2
+    R: 1.0                             # s^4/m^2
+  friction_compensation:               # F~ of eq. 13: "none", or a 5-segment polygon per joint (Fig. 5), joint side
+    joint1: {velocity: [-2.0, -0.5, -0.03, 0.03, 0.5, 2.0], torque: [-5.0, -2.75, -2.74, 2.74, 2.75, 5.0]}   # rad/s, N m
+    joint2: {velocity: [-2.0, -0.5, -0.03, 0.03, 0.5, 2.0], torque: [-2.8, -1.6, -1.64, 1.64, 1.6, 2.8]}
+  friction_lookahead: 0.004            # s: F~ is evaluated at the rate asked for this far ahead, dq + ddq_s * 0.004
+
 # The simulated robot.
 plant:
   seed: 1                              # seeds the friction variation and the sensor noise

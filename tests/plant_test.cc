@@ -197,7 +197,7 @@ TEST(Plant, EncodersCountMotorSideIncrements) {
   p.joint_encoder = Default().joint_encoder;
   Plant plant(p);
   plant.Reset(Upright(0.123456, -0.654321));
-  const SensorReading r = plant.Read();
+  const Measurement r = plant.Read();
   const double per_count = 2 * M_PI / (4096 * 100);
   EXPECT_EQ(r.joint_counts[0], static_cast<std::int64_t>(std::floor(0.123456 / per_count)));
   EXPECT_EQ(r.joint_counts[1], static_cast<std::int64_t>(std::floor(-0.654321 / per_count)));
@@ -229,7 +229,7 @@ TEST(Plant, HallSensorNoiseOffsetAndQuantisation) {
     const Eigen::Vector2d th_E = RotateProjectionAngles<double>(x.segment<2>(2), x[0] + x[1]);
     const double step = p.tilt_sensor.quantization;
     for (int i = 0; i < 5000; ++i) {
-      const SensorReading r = plant.Read();
+      const Measurement r = plant.Read();
       for (int k = 0; k < 2; ++k) {
         EXPECT_NEAR(r.tilt_E[k], r.tilt_counts[k] * step, 1e-15);
         EXPECT_LE(std::fabs(r.tilt_E[k] - th_E[k] - p.tilt_sensor.offset[k]),
@@ -265,7 +265,7 @@ TEST(Plant, PendulumEncoderInPlaceOfTheHallSensors) {
   State<double> x = Upright(0.0, 1.5);
   x[2] = 0.01;
   plant.Reset(x);
-  const SensorReading r1 = plant.Read(), r2 = plant.Read();
+  const Measurement r1 = plant.Read(), r2 = plant.Read();
   EXPECT_EQ(r1.tilt_E, r2.tilt_E);  // no noise
   EXPECT_NEAR(r1.tilt_counts[0] * 2 * M_PI / 4096, r1.tilt_E[0], 1e-15);
 }

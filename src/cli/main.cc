@@ -13,6 +13,8 @@ int main(int argc, char** argv) {
       "scara-balance: a SCARA robot balancing an inverted pendulum (simulation, control, identification)"};
   app.require_subcommand(1);
   std::function<int()> simulate = scara::cli::AddSimulateCommand(app);
+  std::function<int()> run = scara::cli::AddRunCommand(app);
+  std::function<int()> lqr = scara::cli::AddLqrCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -20,6 +22,8 @@ int main(int argc, char** argv) {
   }
   try {
     if (app.got_subcommand("simulate")) return simulate();
+    if (app.got_subcommand("run")) return run();
+    if (app.got_subcommand("lqr")) return lqr();
   } catch (const scara::Error& e) {
     std::cerr << "scara-balance: error: " << e.what() << "\n";
     return 1;

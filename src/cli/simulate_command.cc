@@ -13,10 +13,10 @@
 
 namespace scara::cli {
 
-State<double> ParseInitialState(const std::string& spec, const std::string& option) {
+State<double> ParseInitialState(const std::string& spec, const std::string& option, const State<double>& defaults) {
   static const std::map<std::string, int> kIndex = {{"q1", 0},  {"q2", 1},  {"alpha", 2},  {"beta", 3},
                                                     {"dq1", 4}, {"dq2", 5}, {"dalpha", 6}, {"dbeta", 7}};
-  State<double> x = State<double>::Zero();
+  State<double> x = defaults;
   std::map<std::string, bool> seen;
   std::stringstream ss(spec);
   std::string item;

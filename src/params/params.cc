@@ -1,5 +1,6 @@
 #include "scara/params/params.h"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <numbers>
@@ -147,6 +148,46 @@ void CheckPlant(const PlantParams& p, const Reporter& r, const std::string& robo
   CheckWorkspace(p.workspace, p.model.arm, r);
 }
 
+void CheckControl(const ControlParams& c, const Reporter& r) {
+  Check(std::isfinite(c.sample_period) && c.sample_period >= 1e-4 && c.sample_period <= 0.05, r,
+        "control.sample_period", "must lie in [1e-4, 0.05] s", c.sample_period);
+  Check(c.computation_delay == 0 || c.computation_delay == 1, r, "control.computation_delay",
+        "must be 0 or 1 samples", c.computation_delay);
+  const EstimationParams& e = c.estimation;
+  const double nyquist = 0.5 / c.sample_period;
+  Check(std::isfinite(e.joint_rate_cutoff) && e.joint_rate_cutoff > 0 && e.joint_rate_cutoff < nyquist, r,
+        "control.estimation.joint_rate_cutoff", "must lie in (0, " + Str(nyquist) + ") Hz (below Nyquist)",
+        e.joint_rate_cutoff);
+  if (e.tilt_rate == EstimationParams::TiltRate::kFilteredDifference) {
+    Check(std::isfinite(e.tilt_rate_cutoff) && e.tilt_rate_cutoff > 0 && e.tilt_rate_cutoff < nyquist, r,
+          "control.estimation.tilt_rate.cutoff", "must lie in (0, " + Str(nyquist) + ") Hz (below Nyquist)",
+          e.tilt_rate_cutoff);
+  } else {
+    CheckFinitePositive(e.process_noise, r, "control.estimation.tilt_rate.process_noise");
+    CheckFinitePositive(e.measurement_noise, r, "control.estimation.tilt_rate.measurement_noise");
+  }
+  Check(e.tilt_offset.allFinite(), r, "control.estimation.tilt_offset", "must be finite", e.tilt_offset[0]);
+  for (int i = 0; i < 4; ++i) {
+    CheckFinitePositive(c.lqr.q[i], r, "control.lqr.Q[" + std::to_string(i) + "]");
+  }
+  CheckFinitePositive(c.lqr.r, r, "control.lqr.R");
+  Check(std::isfinite(c.friction_lookahead) && c.friction_lookahead >= 0 && c.friction_lookahead <= 0.1, r,
+        "control.friction_lookahead", "must lie in [0, 0.1] s", c.friction_lookahead);
+  if (c.friction_compensation.enabled) {
+    for (int j = 0; j < 2; ++j) {
+      const std::string k = "control.friction_compensation.joint" + std::to_string(j + 1);
+      for (int i = 0; i < 6; ++i) {
+        Check(std::isfinite(c.friction_compensation.velocity[j][i]), r, k + ".velocity", "must be finite",
+              c.friction_compensation.velocity[j][i]);
+        Check(std::isfinite(c.friction_compensation.torque[j][i]), r, k + ".torque", "must be finite",
+              c.friction_compensation.torque[j][i]);
+        Check(i == 0 || c.friction_compensation.velocity[j][i] > c.friction_compensation.velocity[j][i - 1], r,
+              k + ".velocity", "breakpoints must increase strictly", c.friction_compensation.velocity[j][i]);
+      }
+    }
+  }
+}
+
 Reporter HandReporter(const std::string& where) {
   return [where](const std::string& key, const std::string& rule, const std::string& value) {
     throw Error(where + ": key '" + key + "': " + rule + ", got " + value);
@@ -280,6 +321,54 @@ void ReadSensors(const YamlValue& v, PlantParams& p) {
   }
 }
 
+ControlParams ReadControl(const YamlValue& v) {
+  v.AllowOnly({"sample_period", "computation_delay", "estimation", "lqr", "friction_compensation",
+               "friction_lookahead"});
+  ControlParams c;
+  c.sample_period = v.At("sample_period").Number();
+  c.computation_delay = static_cast<int>(v.At("computation_delay").Integer());
+  const YamlValue e = v.At("estimation");
+  e.AllowOnly({"joint_rate_cutoff", "tilt_rate", "tilt_offset"});
+  c.estimation.joint_rate_cutoff = e.At("joint_rate_cutoff").Number();
+  c.estimation.tilt_offset = e.At("tilt_offset").Vector2();
+  const YamlValue tr = e.At("tilt_rate");
+  const std::string method = tr.At("method").String();
+  if (method == "filtered_difference") {
+    tr.AllowOnly({"method", "cutoff"});
+    c.estimation.tilt_rate = EstimationParams::TiltRate::kFilteredDifference;
+    c.estimation.tilt_rate_cutoff = tr.At("cutoff").Number();
+  } else if (method == "kalman") {
+    tr.AllowOnly({"method", "process_noise", "measurement_noise"});
+    c.estimation.tilt_rate = EstimationParams::TiltRate::kKalman;
+    c.estimation.process_noise = tr.At("process_noise").Number();
+    c.estimation.measurement_noise = tr.At("measurement_noise").Number();
+  } else {
+    tr.At("method").Fail("expected 'filtered_difference' or 'kalman'");
+  }
+  const YamlValue lqr = v.At("lqr");
+  lqr.AllowOnly({"Q", "R"});
+  const std::vector<double> q = lqr.At("Q").Numbers();
+  if (q.size() != 4) lqr.At("Q").Fail("expected 4 weights (angle, angle rate, position, velocity)");
+  c.lqr.q = Eigen::Vector4d(q[0], q[1], q[2], q[3]);
+  c.lqr.r = lqr.At("R").Number();
+  c.friction_lookahead = v.At("friction_lookahead").Number();
+  const YamlValue fc = v.At("friction_compensation");
+  if (!fc.IsWord("none")) {
+    fc.AllowOnly({"joint1", "joint2"});
+    c.friction_compensation.enabled = true;
+    for (int j = 0; j < 2; ++j) {
+      const YamlValue jv = fc.At("joint" + std::to_string(j + 1));
+      jv.AllowOnly({"velocity", "torque"});
+      const std::vector<double> vel = jv.At("velocity").Numbers(), tau = jv.At("torque").Numbers();
+      if (vel.size() != 6) jv.At("velocity").Fail("expected 6 breakpoints (5 segments)");
+      if (tau.size() != 6) jv.At("torque").Fail("expected 6 torques, one per breakpoint");
+      std::copy(vel.begin(), vel.end(), c.friction_compensation.velocity[j].begin());
+      std::copy(tau.begin(), tau.end(), c.friction_compensation.torque[j].begin());
+    }
+  }
+  return c;
+}
+
 // Finds the node of a dotted key (with [i] indices) for the line number of a rule violation.
 std::string LocateKey(const YamlValue& root, const std::string& key) {
   YAML::Node node = root.node();
@@ -320,6 +409,8 @@ void Validate(const ModelParams& p, const std::string& where) {
   CheckModel(p, HandReporter(where), "robot", "pendulum");
 }
 
+void Validate(const ControlParams& p, const std::string& where) { CheckControl(p, HandReporter(where)); }
+
 void Validate(const PlantParams& p, const std::string& where) {
   PlantParams checked = p;
   // An ideal plant reads exact joint angles (counts_per_rev = 0); that is not a user-facing setting.
@@ -330,7 +421,7 @@ void Validate(const PlantParams& p, const std::string& where) {
 
 RobotFile ParseRobotFile(const std::string& yaml_text, const std::string& name) {
   const YamlValue root = internal::ParseYaml(yaml_text, name);
-  root.AllowOnly({"gravity", "robot", "workspace", "pendulum", "plant"});
+  root.AllowOnly({"gravity", "robot", "workspace", "pendulum", "control", "plant"});
   RobotFile file;
   file.path = name;
   ModelParams& m = file.model;
@@ -342,6 +433,7 @@ RobotFile ParseRobotFile(const std::string& yaml_text, const std::string& name) 
     ReadPendulum(pend, m.pendulum, /*partial=*/false);
   }
   file.workspace = ReadWorkspace(root.At("workspace"));
+  file.control = ReadControl(root.At("control"));
 
   const YamlValue plant = root.At("plant");
   plant.AllowOnly({"seed", "substep", "fall_tilt", "true_parameters", "friction", "elasticity", "sensors"});
@@ -378,6 +470,7 @@ RobotFile ParseRobotFile(const std::string& yaml_text, const std::string& name) 
   };
   CheckModel(m, file_reporter, "robot", "pendulum");
   CheckWorkspace(file.workspace, m.arm, file_reporter);
+  CheckControl(file.control, file_reporter);
   CheckPlant(p, file_reporter, plant_robot, plant_pend);
   return file;
 }

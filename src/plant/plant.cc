@@ -78,6 +78,7 @@ Plant::Plant(const PlantParams& params)
 }
 
 void Plant::Reset(const State<double>& x0, double t0) {
+  tip_force_W_.setZero();
   SCARA_THROW_UNLESS(x0.allFinite() && std::isfinite(t0), "Plant::Reset: the initial state must be finite");
   SCARA_THROW_UNLESS(std::fabs(x0[2]) < params_.fall_tilt && std::fabs(x0[3]) < params_.fall_tilt,
                      "Plant::Reset: the initial tilt (alpha=" << x0[2] << ", beta=" << x0[3]
@@ -124,6 +125,13 @@ Plant::Vector12 Plant::Derivative(const Vector12& X, const Mode& mode, Eigen::Ve
   CoupledData<double> local;
   CoupledData<double>& data = data_out != nullptr ? *data_out : local;
   model_.Compute<double>(x, &data);
+  // A force on the tip (p + L u) enters as the generalised force (Jp^T f_h, L U^T f).
+  Vec4<double> tip = Vec4<double>::Zero();
+  if (!tip_force_W_.isZero()) {
+    tip.head<2>() = data.Jp.transpose() * tip_force_W_.head<2>();
+    tip.tail<2>() = params_.model.pendulum.length * (data.tilt.U.transpose() * tip_force_W_);
+    data.rhs_without_torque += tip;
+  }
   Vector12 dX = Vector12::Zero();
   dX.head<4>() = x.tail<4>();
   Eigen::Vector2d f = Eigen::Vector2d::Zero();
@@ -286,7 +294,7 @@ void Plant::Advance(const Eigen::Vector2d& tau_command, double duration) {
   if (!halted_) t_ = t_end;  // no drift from summing substeps
 }
 
-SensorReading Plant::Read() { return sensors_.Sample(t_, motor_q_, x_.segment<2>(0), x_.segment<2>(2)); }
+Measurement Plant::Read() { return sensors_.Sample(t_, motor_q_, x_.segment<2>(0), x_.segment<2>(2)); }
 
 void Plant::Record(EventType type, std::vector<std::pair<std::string, double>> values) {
   events_.push_back(Event{t_, type, std::move(values)});

@@ -15,9 +15,9 @@ Sensors::Sensors(const PlantParams& params, std::uint64_t seed) : tilt_(params.t
   tilt_resolution_ = tilt_.quantization;
 }
 
-SensorReading Sensors::Sample(double t, const Eigen::Vector2d& motor_angle, const Eigen::Vector2d& link_angle,
+Measurement Sensors::Sample(double t, const Eigen::Vector2d& motor_angle, const Eigen::Vector2d& link_angle,
                               const Eigen::Vector2d& theta_W) {
-  SensorReading r;
+  Measurement r;
   r.t = t;
   for (int j = 0; j < 2; ++j) {
     if (joint_resolution_[j] > 0) {

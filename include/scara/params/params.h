@@ -114,11 +114,47 @@ struct PlantParams {
   PlantParams Ideal() const;
 };
 
-// A whole robot file: the nominal model the controllers use, the workspace and the plant.
+// State estimation from the measurements (docs/control.md "Estimation").
+struct EstimationParams {
+  enum class TiltRate { kFilteredDifference, kKalman };
+  double joint_rate_cutoff = 0;  // Hz, first-order low-pass on the differentiated encoder angles
+  TiltRate tilt_rate = TiltRate::kFilteredDifference;
+  double tilt_rate_cutoff = 0;   // Hz, filtered difference: first-order low-pass on the differentiated tilt
+  double process_noise = 0;      // rad/s^2, Kalman: std of the unmodelled tilt acceleration (white)
+  double measurement_noise = 0;  // rad, Kalman: std of one tilt sample (noise and quantisation)
+  Eigen::Vector2d tilt_offset = Eigen::Vector2d::Zero();  // rad, (alpha_E, beta_E) calibration, subtracted
+};
+
+// Weights of the per-plane LQR, states (angle, angle rate, pivot position, pivot velocity), input the pivot
+// acceleration: J = sum x^T Q x + r u^2.
+struct LqrParams {
+  Eigen::Vector4d q = Eigen::Vector4d::Zero();  // 1/rad^2, s^2/rad^2, 1/m^2, s^2/m^2
+  double r = 1;                                 // s^4/m^2
+};
+
+// A 5-segment friction polygon per joint (the paper's Fig. 5): breakpoint velocities and torques.
+struct FrictionPolygonParams {
+  bool enabled = false;
+  std::array<std::array<double, 6>, 2> velocity{};  // rad/s, strictly increasing per joint
+  std::array<std::array<double, 6>, 2> torque{};    // N m
+};
+
+struct ControlParams {
+  double sample_period = 0.002;  // s
+  int computation_delay = 0;     // samples (0 or 1) between a measurement and the torque computed from it
+  EstimationParams estimation;
+  LqrParams lqr;
+  FrictionPolygonParams friction_compensation;  // the controllers' friction model F~
+  double friction_lookahead = 0;  // s: F~ is evaluated at dq + ddq_desired * friction_lookahead
+};
+
+// A whole robot file: the nominal model the controllers use, the workspace, the controllers' settings and
+// the plant.
 struct RobotFile {
   std::string path;  // the file it was read from
   ModelParams model;
   WorkspaceParams workspace;
+  ControlParams control;
   PlantParams plant;
 };
 
@@ -131,5 +167,6 @@ RobotFile ParseRobotFile(const std::string& yaml_text, const std::string& name);
 // Each throws scara::Error whose message starts with `where` (e.g. "config/scara.yaml: robot").
 void Validate(const ModelParams& p, const std::string& where);
 void Validate(const PlantParams& p, const std::string& where);
+void Validate(const ControlParams& p, const std::string& where);
 
 }  // namespace scara

@@ -54,8 +54,11 @@ class Plant {
   // Does nothing once the plant has halted (pendulum fallen or out of its notch).
   void Advance(const Eigen::Vector2d& tau_command, double duration);
 
+  // An external force (N, world frame) on the pendulum's tip, held until changed: a push. Zero by default.
+  void SetTipForce(const Eigen::Vector3d& force_W) { tip_force_W_ = force_W; }
+
   // Samples the sensors now (draws sensor noise).
-  SensorReading Read();
+  Measurement Read();
 
   double time() const { return t_; }
   // The true link-side state (q1, q2, alpha, beta and rates).
@@ -110,6 +113,7 @@ class Plant {
   Eigen::Vector2d tau_applied_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d friction_ = Eigen::Vector2d::Zero();
   double normal_force_ = 0;
+  Eigen::Vector3d tip_force_W_ = Eigen::Vector3d::Zero();
   std::array<bool, 2> stuck_{false, false};
   bool halted_ = false;
   std::vector<Event> events_;

@@ -8,18 +8,10 @@
 
 #include <Eigen/Core>
 
+#include "scara/hw/measurement.h"
 #include "scara/params/params.h"
 
 namespace scara {
-
-// One sample of every sensor, as the robot's electronics deliver it.
-struct SensorReading {
-  double t = 0;                                         // s, time stamp
-  std::array<std::int64_t, 2> joint_counts{};           // motor-side encoder counts (0 = joint angle 0)
-  Eigen::Vector2d q_encoder = Eigen::Vector2d::Zero();  // rad, joint side: counts * 2 pi / (n cpr)
-  std::array<std::int64_t, 2> tilt_counts{};            // converter codes of (alpha_E, beta_E)
-  Eigen::Vector2d tilt_E = Eigen::Vector2d::Zero();     // rad, (alpha_E, beta_E) in the end-effector frame
-};
 
 class Sensors {
  public:
@@ -28,7 +20,7 @@ class Sensors {
   // Samples the sensors. `motor_angle` is the motor position in joint-side radians (= q for rigid joints),
   // `link_angle` the link angles (they set the end-effector frame) and theta_W the projection angles in the
   // world frame. Draws noise.
-  SensorReading Sample(double t, const Eigen::Vector2d& motor_angle, const Eigen::Vector2d& link_angle,
+  Measurement Sample(double t, const Eigen::Vector2d& motor_angle, const Eigen::Vector2d& link_angle,
                        const Eigen::Vector2d& theta_W);
 
   // Joint-side radians per encoder count (0 for exact angles).

@@ -1,0 +1,32 @@
+// The one interface every controller implements (the LQR now, the NMPC next), so that `--controller NAME`
+// swaps them with nothing else changed. A controller turns a state estimate into the rigid-body joint
+// torques it wants; the friction compensation and the supervisor, shared by all controllers, come after it.
+#pragma once
+
+#include <string>
+
+#include <Eigen/Core>
+
+#include "scara/estimation/estimator.h"
+
+namespace scara {
+
+struct Setpoint {
+  Eigen::Vector2d p_pivot_W = Eigen::Vector2d::Zero();  // m, x0: where the pivot should come to rest
+};
+
+struct ControlOutput {
+  Eigen::Vector2d tau_rigid_body = Eigen::Vector2d::Zero();        // N m, joint side, before friction comp.
+  Eigen::Vector2d pivot_acceleration_W = Eigen::Vector2d::Zero();  // m/s^2, what the controller asks of the pivot
+  Eigen::Vector2d ddq_desired = Eigen::Vector2d::Zero();           // rad/s^2
+};
+
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  virtual std::string Name() const = 0;
+  virtual void Reset() {}
+  virtual ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) = 0;
+};
+
+}  // namespace scara

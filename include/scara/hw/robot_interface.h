@@ -1,0 +1,28 @@
+// The boundary between the controller and the robot, as on the real machine: read() one measurement sample,
+// write() joint torques. Controllers only ever see this interface; the simulated plant is one
+// implementation, and an out-of-process robot (the real drives over a field bus, a hardware-in-the-loop plant
+// process over a network link) is just another.
+//
+// One sample: Read() returns the measurement at the current sample time; Write() hands over the joint
+// torques computed from it and ends the sample. The implementation then moves on to the next sample time (the
+// simulated robot integrates its plant over one sample period; a real one waits for the next clock tick).
+#pragma once
+
+#include <Eigen/Core>
+
+#include "scara/hw/measurement.h"
+
+namespace scara {
+
+class RobotInterface {
+ public:
+  virtual ~RobotInterface() = default;
+  // The measurement at the current sample time.
+  virtual Measurement Read() = 0;
+  // Joint torques for this sample (N m, joint side); ends the sample.
+  virtual void Write(const Eigen::Vector2d& tau_joint) = 0;
+  // The sample period, s.
+  virtual double sample_period() const = 0;
+};
+
+}  // namespace scara

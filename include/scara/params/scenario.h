@@ -1,0 +1,40 @@
+// A scenario: what one closed-loop run does — initial state, set point, disturbances, sensor settings and
+// duration. Loaded from YAML with the same strict rules as the robot file (experiments/scenarios/*.yaml).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "scara/model/scalar.h"
+#include "scara/params/params.h"
+
+namespace scara {
+
+// A horizontal force on the pendulum's tip for a while: a push.
+struct Push {
+  double time = 0;                                     // s, start
+  double duration = 0;                                 // s
+  Eigen::Vector2d force_W = Eigen::Vector2d::Zero();   // N, (x, y) world frame
+};
+
+struct Scenario {
+  std::string name;                                   // the file it came from, or "default"
+  double duration = 10;                               // s
+  State<double> initial = State<double>::Zero();      // the plant's initial state
+  Eigen::Vector2d setpoint_W = Eigen::Vector2d::Zero();  // m, x0 of the pivot
+  std::vector<Push> pushes;
+  std::optional<TiltSensorParams> tilt_sensor;        // replaces plant.sensors.tilt when set
+};
+
+// Loads and validates a scenario for `robot` (the initial pivot must be reachable, the set point inside the
+// workspace's reach, the tilt inside plant.fall_tilt). Throws scara::Error naming file, key and rule.
+Scenario LoadScenario(const std::string& path, const RobotFile& robot);
+Scenario ParseScenario(const std::string& yaml_text, const std::string& name, const RobotFile& robot);
+
+// The scenario without a file: at rest, upright, with the pivot at the set point (0.45, 0.30) m, 10 s.
+Scenario DefaultScenario(const RobotFile& robot);
+
+}  // namespace scara

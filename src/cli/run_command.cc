@@ -1,0 +1,125 @@
+#include <Eigen/Eigenvalues>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+
+#include "commands.h"
+#include "scara/common/error.h"
+#include "scara/control/lqr_controller.h"
+#include "scara/io/csv.h"
+#include "scara/params/params.h"
+#include "scara/params/scenario.h"
+#include "scara/runtime/closed_loop.h"
+
+namespace scara::cli {
+
+std::unique_ptr<Controller> MakeController(const std::string& name, const RobotFile& robot) {
+  if (name == "lqr") {
+    return std::make_unique<LqrController>(robot.model, robot.control.lqr, robot.control.sample_period);
+  }
+  throw Error("--controller: unknown controller '" + name + "' (expected: lqr)");
+}
+
+std::function<int()> AddRunCommand(CLI::App& app) {
+  struct Options {
+    std::string controller = "lqr";
+    std::string params = "config/scara.yaml";
+    std::string scenario;
+    std::string initial;
+    double duration = -1;
+    std::string output_dir;
+    bool ideal = false;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("run", "Run the closed loop (controller on the plant) and log it");
+  cmd->add_option("--controller", o->controller, "Controller: lqr")->capture_default_str();
+  cmd->add_option("--params", o->params, "Robot parameter file (YAML)")->capture_default_str();
+  cmd->add_option("--scenario", o->scenario,
+                  "Scenario file (YAML: initial state, set point, disturbances, sensors, duration); default: "
+                  "at rest upright at the pivot (0.45, 0.30) m for 10 s");
+  cmd->add_option("--initial", o->initial,
+                  "Override entries of the scenario's initial state: q1=..,q2=..,dq1=..,dq2=..,alpha=..,beta=..,"
+                  "dalpha=..,dbeta=.. (rad, rad/s)");
+  cmd->add_option("--duration", o->duration, "Override the scenario's duration, s");
+  cmd->add_option("--output-dir", o->output_dir, "Folder for log.csv and summary.json (created if missing)")
+      ->required();
+  cmd->add_flag("--ideal", o->ideal, "Run on the ideal plant (no friction, elasticity or sensor effects)");
+  return [o]() {
+    const RobotFile robot = LoadRobotFile(o->params);
+    Scenario scenario = o->scenario.empty() ? DefaultScenario(robot) : LoadScenario(o->scenario, robot);
+    if (!o->initial.empty()) {
+      const State<double> given = ParseInitialState(o->initial, "--initial", /*defaults=*/scenario.initial);
+      scenario.initial = given;
+    }
+    if (o->duration != -1) {
+      SCARA_THROW_UNLESS(std::isfinite(o->duration) && o->duration > 0,
+                         "--duration: must be a time > 0 s, got " << o->duration);
+      scenario.duration = o->duration;
+    }
+    std::unique_ptr<Controller> controller = MakeController(o->controller, robot);
+    const FrictionCompensation friction(MakeFrictionCompensationModel(robot.control.friction_compensation));
+    const ClosedLoopResult result =
+        RunClosedLoop(robot, o->ideal ? robot.plant.Ideal() : robot.plant, scenario, *controller, friction);
+    std::filesystem::create_directories(o->output_dir);
+    AtomicFileWriter log(o->output_dir + "/log.csv");
+    WriteLogCsv(result.log, log.stream());
+    AtomicFileWriter summary(o->output_dir + "/summary.json");
+    WriteSummaryJson(result.summary, summary.stream());
+    log.Commit();
+    summary.Commit();
+    const RunSummary& s = result.summary;
+    std::cout << std::setprecision(4) << s.controller << " on " << s.scenario << ": "
+              << (s.balanced ? "balanced" : (s.fell ? "FELL" : "not settled")) << ", max tilt " << s.max_tilt
+              << " rad, final pivot error " << s.final_pivot_error << " m, settled at "
+              << s.pivot_settling_time << " s, max torque " << s.max_torque << " N m -> " << o->output_dir
+              << "\n";
+    return 0;
+  };
+}
+
+std::function<int()> AddLqrCommand(CLI::App& app) {
+  struct Options {
+    std::string params = "config/scara.yaml";
+    bool json = false;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("lqr", "Print the per-plane LQR design: A, B, Q, R, sample period, gain K");
+  cmd->add_option("--params", o->params, "Robot parameter file (YAML)")->capture_default_str();
+  cmd->add_flag("--json", o->json, "Print JSON (the only format for now)");
+  return [o]() {
+    const RobotFile robot = LoadRobotFile(o->params);
+    const LqrController lqr(robot.model, robot.control.lqr, robot.control.sample_period);
+    auto matrix = [](const Eigen::MatrixXd& m) {
+      std::ostringstream os;
+      os << std::setprecision(12) << "[";
+      for (int r = 0; r < m.rows(); ++r) {
+        os << (r ? ", " : "") << "[";
+        for (int c = 0; c < m.cols(); ++c) os << (c ? ", " : "") << m(r, c);
+        os << "]";
+      }
+      return os.str() + "]";
+    };
+    const Eigen::MatrixXd poles = (lqr.discrete_model().Phi - lqr.discrete_model().Gamma * lqr.lqr().K)
+                                      .eigenvalues()
+                                      .cwiseAbs();
+    std::cout << std::setprecision(12) << "{\n  \"sample_period\": " << lqr.sample_period()
+              << ",\n  \"input\": \"pivot acceleration along the plane's axis, m/s^2; u = K (X0 - X)\",\n"
+              << "  \"planes\": [\n";
+    const char* names[2] = {"yz", "xz"};
+    const char* states[2] = {"[\"alpha\", \"dalpha\", \"y\", \"dy\"]", "[\"beta\", \"dbeta\", \"x\", \"dx\"]"};
+    for (int i = 0; i < 2; ++i) {
+      std::cout << "    {\"plane\": \"" << names[i] << "\", \"states\": " << states[i]
+                << ",\n     \"A\": " << matrix(lqr.plane_model().A) << ",\n     \"B\": "
+                << matrix(lqr.plane_model().B) << ",\n     \"Q\": "
+                << matrix(lqr.weights().q.asDiagonal().toDenseMatrix()) << ",\n     \"R\": [[" << lqr.weights().r
+                << "]],\n     \"K\": " << matrix(lqr.gain()) << ",\n     \"closed_loop_pole_moduli\": "
+                << matrix(poles.transpose()) << "}" << (i == 0 ? "," : "") << "\n";
+    }
+    std::cout << "  ]\n}\n";
+    (void)o->json;
+    return 0;
+  };
+}
+
+}  // namespace scara::cli

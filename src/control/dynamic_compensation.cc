@@ -1,0 +1,42 @@
+#include "scara/control/dynamic_compensation.h"
+
+#include <Eigen/Cholesky>
+
+#include "scara/common/error.h"
+
+namespace scara {
+
+RigidBodyCompensation::RigidBodyCompensation(const ModelParams& nominal) : model_(nominal) {}
+
+Eigen::Vector2d RigidBodyCompensation::Torque(const State<double>& x, const Eigen::Vector2d& ddq) const {
+  CoupledData<double> d;
+  model_.Compute<double>(x, &d);
+  const Mat4<double>& M = d.M;
+  // Pendulum rows: C ddtheta = r2 - B^T ddq.
+  const Eigen::Matrix2d C = M.bottomRightCorner<2, 2>();
+  const Eigen::Vector2d ddtheta =
+      C.ldlt().solve(d.rhs_without_torque.tail<2>() - M.bottomLeftCorner<2, 2>() * ddq);
+  // Arm rows: A ddq + B ddtheta = r1 + tau.
+  return M.topLeftCorner<2, 2>() * ddq + M.topRightCorner<2, 2>() * ddtheta - d.rhs_without_torque.head<2>();
+}
+
+FrictionCompensation::FrictionCompensation(std::shared_ptr<const FrictionModel> model) : model_(std::move(model)) {
+  SCARA_THROW_UNLESS(model_ != nullptr, "FrictionCompensation: needs a friction model (NoFriction for none)");
+}
+
+Eigen::Vector2d FrictionCompensation::Apply(const Eigen::Vector2d& q, const Eigen::Vector2d& dq,
+                                            const Eigen::Vector2d& tau) const {
+  return tau + model_->Torque(q, dq);
+}
+
+std::shared_ptr<const FrictionModel> MakeFrictionCompensationModel(const FrictionPolygonParams& p) {
+  if (!p.enabled) return std::make_shared<NoFriction>();
+  std::array<PolygonFriction::Joint, 2> joints;
+  for (int j = 0; j < 2; ++j) {
+    joints[j].velocity = p.velocity[j];
+    joints[j].torque = p.torque[j];
+  }
+  return std::make_shared<PolygonFriction>(joints, "control.friction_compensation");
+}
+
+}  // namespace scara

@@ -1,0 +1,174 @@
+#include "scara/runtime/closed_loop.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <ostream>
+
+#include "scara/control/supervisor.h"
+#include "scara/estimation/estimator.h"
+#include "scara/hw/simulated_robot.h"
+#include "scara/model/arm_kinematics.h"
+
+namespace scara {
+
+namespace {
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(q * v.size())) - (q > 0 ? 1 : 0));
+  return v[i];
+}
+
+std::string JsonString(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_params, const Scenario& scenario,
+                               Controller& controller, const FrictionCompensation& friction_compensation) {
+  PlantParams pp = plant_params;
+  if (scenario.tilt_sensor) pp.tilt_sensor = *scenario.tilt_sensor;
+  Plant plant(pp);
+  plant.Reset(scenario.initial);
+  const ControlParams& c = robot.control;
+  SimulatedRobot hw(plant, c.sample_period, c.computation_delay);
+  Estimator estimator(c.estimation, robot.model, c.sample_period);
+  Supervisor supervisor(robot.model.arm);
+  controller.Reset();
+  const Setpoint setpoint{scenario.setpoint_W};
+
+  ClosedLoopResult result;
+  RunSummary& s = result.summary;
+  s.controller = controller.Name();
+  s.scenario = scenario.name;
+  const long n = static_cast<long>(std::llround(scenario.duration / c.sample_period));
+  result.log.reserve(n + 1);
+  Eigen::Vector2d last_pivot_acceleration = Eigen::Vector2d::Zero();
+  std::size_t events_seen = 0;
+  double tilt_sq_sum = 0;
+  long tilt_samples = 0;
+  std::vector<double> compute_times;
+  compute_times.reserve(n);
+  for (long k = 0; k <= n && !plant.halted(); ++k) {
+    const double t = plant.time();
+    // Disturbances act on the plant, outside the controller's view.
+    Eigen::Vector3d push = Eigen::Vector3d::Zero();
+    for (const Push& p : scenario.pushes) {
+      if (t >= p.time - 1e-12 && t < p.time + p.duration - 1e-12) push.head<2>() += p.force_W;
+    }
+    plant.SetTipForce(push);
+
+    const Measurement m = hw.Read();
+    const auto start = std::chrono::steady_clock::now();
+    const StateEstimate estimate = estimator.Update(m, last_pivot_acceleration);
+    const ControlOutput out = controller.Compute(estimate, setpoint);
+    // Friction opposes the motion the joint is about to make: F~ is evaluated at the velocity the controller
+    // asks for a moment ahead, dq + ddq_s * control.friction_lookahead (near rest the measured rate alone
+    // would let encoder noise pick the direction of the compensation).
+    const Eigen::Vector2d dq_friction = estimate.dq + out.ddq_desired * c.friction_lookahead;
+    const Eigen::Vector2d tau =
+        supervisor.Limit(friction_compensation.Apply(estimate.q, dq_friction, out.tau_rigid_body));
+    const double compute = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    last_pivot_acceleration = out.pivot_acceleration_W;
+
+    LogRow row;
+    row.t = t;
+    row.x_true = plant.state();
+    row.x_estimate = estimate.AsState();
+    row.pivot_acceleration_W = out.pivot_acceleration_W;
+    row.tau_rigid_body = out.tau_rigid_body;
+    row.tau = tau;
+    row.p_pivot_W = ForwardKinematics<double>(plant.params().model.arm, Vec2<double>(row.x_true.head<2>()));
+    row.pivot_error = (row.p_pivot_W - scenario.setpoint_W).norm();
+    InWorkspace(robot.workspace, row.p_pivot_W, &row.workspace_violation);
+    row.compute_time = compute;
+    if (k < n) hw.Write(tau);  // the last sample only observes
+    for (; events_seen < plant.events().size(); ++events_seen) {
+      if (!row.events.empty()) row.events.push_back(';');
+      row.events.append(ToString(plant.events()[events_seen].type));
+    }
+    compute_times.push_back(compute);
+    s.max_tilt = std::max(s.max_tilt, row.x_true.segment<2>(2).cwiseAbs().maxCoeff());
+    if (t >= 1.0) {
+      tilt_sq_sum += row.x_true.segment<2>(2).squaredNorm();
+      ++tilt_samples;
+    }
+    s.max_workspace_violation = std::max(s.max_workspace_violation, row.workspace_violation);
+    s.max_torque = std::max(s.max_torque, tau.cwiseAbs().maxCoeff());
+    if (row.pivot_error > 0.01) s.pivot_settling_time = -1;
+    else if (s.pivot_settling_time < 0) s.pivot_settling_time = t;
+    result.log.push_back(row);
+  }
+  s.duration = plant.time();
+  s.events = plant.events();
+  s.fell = plant.halted();
+  s.rms_tilt = tilt_samples > 0 ? std::sqrt(tilt_sq_sum / tilt_samples) : 0;
+  s.final_pivot_error = result.log.back().pivot_error;
+  s.saturated_samples = supervisor.saturated_samples();
+  s.compute_median = Quantile(compute_times, 0.5);
+  s.compute_p99 = Quantile(compute_times, 0.99);
+  s.compute_max = compute_times.empty() ? 0 : *std::max_element(compute_times.begin(), compute_times.end());
+  // Balanced: not fallen, and over the last second upright (|tilt| < 0.02 rad) with the pivot within 1 cm.
+  bool settled = !s.fell && s.duration >= scenario.duration - 1e-9;
+  for (auto it = result.log.rbegin(); settled && it != result.log.rend() && it->t >= s.duration - 1.0; ++it) {
+    settled = it->x_true.segment<2>(2).cwiseAbs().maxCoeff() < 0.02 && it->pivot_error < 0.01;
+  }
+  s.balanced = settled;
+  return result;
+}
+
+void WriteLogCsv(const std::vector<LogRow>& log, std::ostream& out) {
+  out << "t,q1,q2,dq1,dq2,alpha,beta,dalpha,dbeta,est_q1,est_q2,est_dq1,est_dq2,est_alpha,est_beta,est_dalpha,"
+         "est_dbeta,ddx_s,ddy_s,tau_rb1,tau_rb2,tau1,tau2,pivot_x,pivot_y,pivot_error,workspace_violation,"
+         "compute_time,events\n";
+  out << std::setprecision(10);
+  const int order[8] = {0, 1, 4, 5, 2, 3, 6, 7};
+  for (const LogRow& r : log) {
+    out << r.t;
+    for (int i : order) out << "," << r.x_true[i];
+    for (int i : order) out << "," << r.x_estimate[i];
+    out << "," << r.pivot_acceleration_W.x() << "," << r.pivot_acceleration_W.y() << "," << r.tau_rigid_body[0]
+        << "," << r.tau_rigid_body[1] << "," << r.tau[0] << "," << r.tau[1] << "," << r.p_pivot_W.x() << ","
+        << r.p_pivot_W.y() << "," << r.pivot_error << "," << r.workspace_violation << "," << r.compute_time << ","
+        << r.events << "\n";
+  }
+}
+
+void WriteSummaryJson(const RunSummary& s, std::ostream& out) {
+  out << std::setprecision(10) << "{\n";
+  out << "  \"controller\": " << JsonString(s.controller) << ",\n";
+  out << "  \"scenario\": " << JsonString(s.scenario) << ",\n";
+  out << "  \"duration\": " << s.duration << ",\n";
+  out << "  \"balanced\": " << (s.balanced ? "true" : "false") << ",\n";
+  out << "  \"fell\": " << (s.fell ? "true" : "false") << ",\n";
+  out << "  \"max_tilt\": " << s.max_tilt << ",\n";
+  out << "  \"rms_tilt\": " << s.rms_tilt << ",\n";
+  out << "  \"final_pivot_error\": " << s.final_pivot_error << ",\n";
+  out << "  \"pivot_settling_time\": ";
+  if (s.pivot_settling_time >= 0) out << s.pivot_settling_time; else out << "null";
+  out << ",\n";
+  out << "  \"max_workspace_violation\": " << s.max_workspace_violation << ",\n";
+  out << "  \"max_torque\": " << s.max_torque << ",\n";
+  out << "  \"saturated_samples\": " << s.saturated_samples << ",\n";
+  out << "  \"compute_time_s\": {\"median\": " << s.compute_median << ", \"p99\": " << s.compute_p99
+      << ", \"max\": " << s.compute_max << "},\n";
+  out << "  \"events\": [";
+  for (std::size_t i = 0; i < s.events.size(); ++i) {
+    const Event& e = s.events[i];
+    out << (i ? ", " : "") << "{\"t\": " << e.t << ", \"type\": " << JsonString(ToString(e.type));
+    for (const auto& [k, v] : e.values) out << ", " << JsonString(k) << ": " << v;
+    out << "}";
+  }
+  out << "]\n}\n";
+}
+
+}  // namespace scara
