@@ -41,3 +41,8 @@ if(NOT SCARA_SANITIZE)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
   set_tests_properties(install_consumer_test PROPERTIES LABELS install)
 endif()
+
+scara_test(riccati_test)
+scara_test(estimator_test)
+scara_test(dynamic_compensation_test)
+scara_test(closed_loop_test)

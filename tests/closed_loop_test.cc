@@ -1,0 +1,98 @@
+// End to end: the paper's loop balances the pendulum on the full plant (friction, elasticity, noise, 0.003 rad
+// Hall quantisation) from alpha = 0.05, beta = -0.04 rad, brings the pivot back to x0 within 5 s and keeps
+// balancing for 60 s. The same run without friction compensation shows the test can fail.
+#include <gtest/gtest.h>
+
+#include "scara/common/error.h"
+#include "scara/control/lqr_controller.h"
+#include "scara/params/scenario.h"
+#include "scara/runtime/closed_loop.h"
+#include "test_util.h"
+
+namespace scara {
+namespace {
+
+Scenario TiltedStart(double duration) {
+  Scenario s = DefaultScenario(testing::DefaultRobot());
+  s.initial[2] = 0.05;
+  s.initial[3] = -0.04;
+  s.duration = duration;
+  return s;
+}
+
+ClosedLoopResult RunLqr(const Scenario& s, const FrictionPolygonParams& friction) {
+  const RobotFile& robot = testing::DefaultRobot();
+  LqrController lqr(robot.model, robot.control.lqr, robot.control.sample_period);
+  const FrictionCompensation fc(MakeFrictionCompensationModel(friction));
+  return RunClosedLoop(robot, robot.plant, s, lqr, fc);
+}
+
+TEST(ClosedLoop, LqrBalancesFromATiltAndHoldsForSixtySeconds) {
+  const ClosedLoopResult r = RunLqr(TiltedStart(60.0), testing::DefaultRobot().control.friction_compensation);
+  const RunSummary& s = r.summary;
+  EXPECT_FALSE(s.fell);
+  EXPECT_TRUE(s.balanced);
+  EXPECT_NEAR(s.duration, 60.0, 1e-9);
+  EXPECT_GE(s.pivot_settling_time, 0.0);
+  EXPECT_LE(s.pivot_settling_time, 5.0);
+  EXPECT_LT(s.final_pivot_error, 0.01);
+  // After the transient the tilt stays within a few quantisation steps (the limit cycle).
+  double late_tilt = 0;
+  for (const LogRow& row : r.log) {
+    if (row.t > 5.0) late_tilt = std::max(late_tilt, row.x_true.segment<2>(2).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(late_tilt, 0.015);
+  EXPECT_EQ(s.max_workspace_violation, 0.0);
+  EXPECT_LE(s.max_torque, 40.0);
+  EXPECT_EQ(r.log.size(), 30001u);
+}
+
+TEST(ClosedLoop, WithoutFrictionCompensationThePendulumFalls) {
+  const ClosedLoopResult r = RunLqr(TiltedStart(10.0), FrictionPolygonParams{});
+  EXPECT_TRUE(r.summary.fell || !r.summary.balanced);
+}
+
+TEST(ClosedLoop, ScenarioFilesAreCheckedLikeParameterFiles) {
+  const RobotFile& robot = testing::DefaultRobot();
+  const std::string good =
+      "duration: 5\ninitial: {pivot: [0.45, 0.30], elbow: positive, dq: [0, 0], tilt: [0.01, 0], "
+      "tilt_rate: [0, 0]}\nsetpoint: [0.45, 0.30]\ndisturbances: [{push: {time: 1.0, duration: 0.05, force: [1.0, 0.0]}}]\n"
+      "sensors: {tilt: {quantization: 0.001}}\n";
+  const Scenario s = ParseScenario(good, "good.yaml", robot);
+  EXPECT_EQ(s.pushes.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.tilt_sensor->quantization, 0.001);
+  auto expect_error = [&](const std::string& from, const std::string& to, const std::string& fragment) {
+    std::string text = good;
+    text.replace(text.find(from), from.size(), to);
+    try {
+      ParseScenario(text, "bad.yaml", robot);
+      ADD_FAILURE() << "accepted " << text;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  expect_error("duration: 5", "duration: -5", "key 'duration': must be > 0");
+  expect_error("pivot: [0.45, 0.30]", "pivot: [1.45, 0.30]", "initial.pivot");
+  expect_error("elbow: positive", "elbow: left", "'positive' or 'negative'");
+  expect_error("tilt: [0.01, 0]", "tilt: [0.9, 0]", "fall_tilt");
+  expect_error("setpoint: [0.45, 0.30]", "setpoint: [0.0, 0.0]", "setpoint");
+  expect_error("force: [1.0, 0.0]", "force: [1.0]", "disturbances[0].push.force");
+  expect_error("quantization: 0.001", "quantisation: 0.001", "unknown key 'sensors.tilt.quantisation'");
+  expect_error("duration: 5\n", "", "missing key 'duration'");
+}
+
+TEST(ClosedLoop, APushIsRejected) {
+  Scenario s = DefaultScenario(testing::DefaultRobot());
+  s.duration = 12.0;
+  s.pushes.push_back(Push{2.0, 0.05, Eigen::Vector2d(0.2, 0.1)});  // 0.011 N s at the tip: ~0.4 rad/s of tilt rate
+  const ClosedLoopResult r = RunLqr(s, testing::DefaultRobot().control.friction_compensation);
+  EXPECT_TRUE(r.summary.balanced);
+  double tilt_after_push = 0;
+  for (const LogRow& row : r.log) {
+    if (row.t > 2.0 && row.t < 3.0) tilt_after_push = std::max(tilt_after_push, row.x_true.segment<2>(2).norm());
+  }
+  EXPECT_GT(tilt_after_push, 0.015);  // the push really tilted it
+}
+
+}  // namespace
+}  // namespace scara
