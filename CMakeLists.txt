@@ -55,6 +55,7 @@ add_library(scara
   src/control/dynamic_compensation.cc
   src/control/lqr_controller.cc
   src/runtime/closed_loop.cc
+  src/runtime/experiments.cc
 )
 add_library(scara::scara ALIAS scara)
 target_include_directories(scara PUBLIC
@@ -64,7 +65,8 @@ target_include_directories(scara PUBLIC
 target_link_libraries(scara PUBLIC Eigen3::Eigen Ceres::ceres PRIVATE yaml-cpp)
 
 # --- command line ------------------------------------------------------------------------------------
-add_executable(scara-balance src/cli/main.cc src/cli/simulate_command.cc src/cli/run_command.cc)
+add_executable(scara-balance src/cli/main.cc src/cli/simulate_command.cc src/cli/run_command.cc
+  src/cli/experiment_command.cc)
 target_link_libraries(scara-balance PRIVATE scara CLI11::CLI11)
 
 # --- install as a CMake package ----------------------------------------------------------------------

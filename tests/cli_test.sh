@@ -77,5 +77,25 @@ check "fall: fewer rows than 5 s" test "$(wc -l < "$work/fall.csv")" -lt 2500
 check "--help explains --initial" grep -q -- "--initial" "$work/help"
 check "--help explains --ideal" grep -q -- "--ideal" "$work/help"
 
+# The closed loop: run writes log.csv and summary.json with the documented fields.
+"$bin" run --controller lqr --params "$src/config/scara.yaml" --initial alpha=0.05,beta=-0.04 --duration 6 \
+  --output-dir "$work/run" > "$work/stdout" 2> "$work/stderr"
+check "run exits 0" test $? -eq 0
+for key in balanced fell max_tilt rms_tilt final_pivot_error max_workspace_violation max_torque events compute_time_s; do
+  check "summary.json has $key" grep -q "\"$key\"" "$work/run/summary.json"
+done
+check "run balanced" grep -q '"balanced": true' "$work/run/summary.json"
+check "log.csv has 3001 rows" test "$(($(wc -l < "$work/run/log.csv") - 1))" -eq 3001
+"$bin" lqr --params "$src/config/scara.yaml" --json > "$work/lqr.json"
+check "lqr --json prints K for both planes" test "$(grep -c '"K"' "$work/lqr.json")" -eq 2
+# Bad scenario: named, non-zero exit, no output folder contents.
+printf 'duration: 5\ninitial: {pivot: [2.0, 0.0], elbow: positive, dq: [0, 0], tilt: [0, 0], tilt_rate: [0, 0]}\nsetpoint: [0.45, 0.3]\ndisturbances: []\nsensors: nominal\n' > "$work/bad_scenario.yaml"
+"$bin" run --params "$src/config/scara.yaml" --scenario "$work/bad_scenario.yaml" --output-dir "$work/badrun" > /dev/null 2> "$work/stderr"
+check "bad scenario: non-zero exit" test $? -ne 0
+check "bad scenario: names the key" grep -q "initial.pivot" "$work/stderr"
+check "bad scenario: no log written" test ! -e "$work/badrun/log.csv"
+"$bin" run --controller pid --output-dir "$work/badrun" > /dev/null 2> "$work/stderr"
+check "unknown controller: named" grep -q "unknown controller 'pid'" "$work/stderr"
+
 echo "$pass passed, $fail failed"
 test "$fail" -eq 0

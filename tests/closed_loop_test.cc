@@ -47,6 +47,19 @@ TEST(ClosedLoop, LqrBalancesFromATiltAndHoldsForSixtySeconds) {
   EXPECT_EQ(r.log.size(), 30001u);
 }
 
+TEST(ClosedLoop, BalancesWithAOneSampleComputationDelay) {
+  RobotFile robot = testing::DefaultRobot();
+  robot.control.computation_delay = 1;
+  LqrController lqr(robot.model, robot.control.lqr, robot.control.sample_period);
+  const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
+  const ClosedLoopResult delayed = RunClosedLoop(robot, robot.plant, TiltedStart(20.0), lqr, fc);
+  EXPECT_TRUE(delayed.summary.balanced);
+  // The delay is real: the first sample's torque is not applied in the first sample.
+  const ClosedLoopResult prompt =
+      RunClosedLoop(testing::DefaultRobot(), robot.plant, TiltedStart(0.1), lqr, fc);
+  EXPECT_NE(delayed.log[3].x_true, prompt.log[3].x_true);
+}
+
 TEST(ClosedLoop, WithoutFrictionCompensationThePendulumFalls) {
   const ClosedLoopResult r = RunLqr(TiltedStart(10.0), FrictionPolygonParams{});
   EXPECT_TRUE(r.summary.fell || !r.summary.balanced);

@@ -6,7 +6,11 @@
 
 #include <CLI/CLI.hpp>
 
+#include <memory>
+
+#include "scara/control/controller.h"
 #include "scara/model/scalar.h"
+#include "scara/params/params.h"
 
 namespace scara::cli {
 
@@ -16,6 +20,12 @@ std::function<int()> AddSimulateCommand(CLI::App& app);
 // Registers `run` (closed loop) and `lqr` (the LQR design as JSON).
 std::function<int()> AddRunCommand(CLI::App& app);
 std::function<int()> AddLqrCommand(CLI::App& app);
+
+// Registers `experiment limit-cycle` and `experiment max-tilt`.
+std::function<int()> AddExperimentCommand(CLI::App& app);
+
+// The controller called `name` (lqr), or scara::Error naming --controller.
+std::unique_ptr<Controller> MakeController(const std::string& name, const RobotFile& robot);
 
 // Parses "q1=..,q2=..,dq1=..,dq2=..,alpha=..,beta=..,dalpha=..,dbeta=.." (rad, rad/s; omitted values 0).
 // Throws scara::Error naming the option and the bad entry.

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   std::function<int()> simulate = scara::cli::AddSimulateCommand(app);
   std::function<int()> run = scara::cli::AddRunCommand(app);
   std::function<int()> lqr = scara::cli::AddLqrCommand(app);
+  std::function<int()> experiment = scara::cli::AddExperimentCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -24,6 +25,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("simulate")) return simulate();
     if (app.got_subcommand("run")) return run();
     if (app.got_subcommand("lqr")) return lqr();
+    if (app.got_subcommand("experiment")) return experiment();
   } catch (const scara::Error& e) {
     std::cerr << "scara-balance: error: " << e.what() << "\n";
     return 1;
