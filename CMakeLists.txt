@@ -23,7 +23,9 @@ if(SCARA_WERROR)
   add_compile_options(-Werror)
 endif()
 if(SCARA_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # GCC 12 reports false -Wmaybe-uninitialized inside libstdc++'s <regex> when sanitizing.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+                      -Wno-maybe-uninitialized)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -2,7 +2,8 @@
 // (after Pinocchio's benchmark/timings.cpp). Run: build/benchmarks/model_benchmark
 //
 // BM_IdealPlantOneSecond reports, besides the time per simulated second, the counter
-// "x_real_time": simulated seconds per wall-clock second on one core (the requirement is >= 200).
+// "x_real_time": simulated seconds per wall-clock second on one core (the requirement is >= 200); the plant
+// benchmarks use real time, so a busy machine shows up as a lower rate.
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -67,7 +68,8 @@ void BM_CoupledMassMatrixDouble(benchmark::State& st) {
 }
 BENCHMARK(BM_CoupledMassMatrixDouble);
 
-// One simulated second of the plant, held torque changing every 2 ms (one control sample).
+// One simulated second of the plant, held torque changing every 2 ms (one control sample), the sensors read
+// once per sample as a control loop does. Rates are per wall-clock second (UseRealTime).
 void RunPlantSecond(benchmark::State& st, const scara::PlantParams& params) {
   scara::Plant plant(params);
   std::mt19937 rng(7);
@@ -76,7 +78,10 @@ void RunPlantSecond(benchmark::State& st, const scara::PlantParams& params) {
   x0 << 0.0, 1.5, 0.01, -0.01, 0, 0, 0, 0;
   for (auto _ : st) {
     plant.Reset(x0);
-    for (int k = 0; k < 500; ++k) plant.Advance(Eigen::Vector2d(2.0 * u(rng), u(rng)), 0.002);
+    for (int k = 0; k < 500; ++k) {
+      plant.Advance(Eigen::Vector2d(2.0 * u(rng), u(rng)), 0.002);
+      benchmark::DoNotOptimize(plant.Read());
+    }
     benchmark::DoNotOptimize(plant.state());
   }
   st.counters["x_real_time"] =
@@ -84,10 +89,10 @@ void RunPlantSecond(benchmark::State& st, const scara::PlantParams& params) {
 }
 
 void BM_IdealPlantOneSecond(benchmark::State& st) { RunPlantSecond(st, Robot().plant.Ideal()); }
-BENCHMARK(BM_IdealPlantOneSecond)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_IdealPlantOneSecond)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_FullPlantOneSecond(benchmark::State& st) { RunPlantSecond(st, Robot().plant); }
-BENCHMARK(BM_FullPlantOneSecond)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FullPlantOneSecond)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_SensorRead(benchmark::State& st) {
   scara::Plant plant(Robot().plant);

@@ -2,6 +2,7 @@
 // differences, and the inverse acceleration kinematics (eq. 11) against finite differences of the FK.
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
 #include <random>
 
 #include "scara/common/error.h"
@@ -59,6 +60,7 @@ TEST(ArmKinematics, InverseKinematicsOutsideTheReachIsAnError) {
   EXPECT_THROW(InverseKinematics(a, Eigen::Vector2d(0.05, 0.0), Elbow::kPositive), Error);
   try {
     InverseKinematics(a, Eigen::Vector2d(1.0, 0.0), Elbow::kPositive);
+    ADD_FAILURE() << "no error outside the reach";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("outside the reach"), std::string::npos) << e.what();
   }
@@ -127,6 +129,19 @@ TEST(ArmKinematics, JetDerivativeOfForwardKinematicsIsTheJacobian) {
   const Mat2<double> J = Jacobian<double>(a, q);
   for (int r = 0; r < 2; ++r) {
     for (int c = 0; c < 2; ++c) EXPECT_NEAR(p[r].v[c], J(r, c), 1e-14);
+  }
+}
+
+TEST(ArmKinematics, JetDerivativeOfInverseKinematicsIsTheInverseJacobian) {
+  const ArmParams& a = Arm();
+  const Vec2<double> q(0.4, 1.1);
+  const Vec2<double> p = ForwardKinematics<double>(a, q);
+  const Vec2<AutoDiff> pj(AutoDiff(p[0], 0), AutoDiff(p[1], 1));
+  const Vec2<AutoDiff> qj = InverseKinematics<AutoDiff>(a, pj, Elbow::kPositive);
+  const Mat2<double> Jinv = Jacobian<double>(a, q).inverse();
+  for (int r = 0; r < 2; ++r) {
+    EXPECT_NEAR(qj[r].a, q[r], 1e-12);
+    for (int c = 0; c < 2; ++c) EXPECT_NEAR(qj[r].v[c], Jinv(r, c), 1e-9);
   }
 }
 

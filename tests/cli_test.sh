@@ -29,6 +29,11 @@ second=$(sed -n 3p "$work/out.csv" | cut -d, -f1)
 check "second row at t = 0.002" test "$second" = "0.002"
 q2=$(sed -n 2p "$work/out.csv" | cut -d, -f3)
 check "initial q2 is 1.5" test "$q2" = "1.5"
+check "sensor columns are written" grep -q "enc_q1,enc_q2,tilt_alpha_E,tilt_beta_E" "$work/out.csv"
+# A duration off the output grid ends with a row at the duration.
+"$bin" simulate --params "$src/config/scara.yaml" --initial q2=1.5 --torque-csv "$work/tau.csv" --duration 0.011 \
+  --output "$work/offgrid.csv" > /dev/null 2>&1
+check "off-grid duration: last row at 0.011" test "$(tail -1 "$work/offgrid.csv" | cut -d, -f1)" = "0.011"
 
 # --ideal and --dt-out.
 "$bin" simulate --ideal --params "$src/config/scara.yaml" --initial q2=1.5 --torque-csv "$work/tau.csv" \
@@ -74,8 +79,9 @@ check "fall: event reported" grep -q "pendulum_fallen" "$work/stdout"
 check "fall: fewer rows than 5 s" test "$(wc -l < "$work/fall.csv")" -lt 2500
 
 "$bin" simulate --help > "$work/help" 2>&1
-check "--help explains --initial" grep -q -- "--initial" "$work/help"
-check "--help explains --ideal" grep -q -- "--ideal" "$work/help"
+for opt in --params --ideal --initial --torque-csv --duration --output --dt-out; do
+  check "--help explains $opt" grep -q -- "$opt" "$work/help"
+done
 
 # The closed loop: run writes log.csv and summary.json with the documented fields.
 "$bin" run --controller lqr --params "$src/config/scara.yaml" --initial alpha=0.05,beta=-0.04 --duration 6 \
@@ -94,7 +100,7 @@ printf 'duration: 5\ninitial: {pivot: [2.0, 0.0], elbow: positive, dq: [0, 0], t
 check "bad scenario: non-zero exit" test $? -ne 0
 check "bad scenario: names the key" grep -q "initial.pivot" "$work/stderr"
 check "bad scenario: no log written" test ! -e "$work/badrun/log.csv"
-"$bin" run --controller pid --output-dir "$work/badrun" > /dev/null 2> "$work/stderr"
+"$bin" run --controller pid --params "$src/config/scara.yaml" --output-dir "$work/badrun" > /dev/null 2> "$work/stderr"
 check "unknown controller: named" grep -q "unknown controller 'pid'" "$work/stderr"
 
 echo "$pass passed, $fail failed"

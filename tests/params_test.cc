@@ -95,7 +95,7 @@ const BadCase kBadCases[] = {
     {"gear_ratio_below_one",
      "gear_ratio: [100, 100]",
      "gear_ratio: [0.5, 100]",
-     {"robot\\.gear_ratio\\[0\\]", ">= 1"}},
+     {"robot\\.gear_ratio\\[0\\]", "\\[1, 10000\\]"}},
     {"joint_limits_inverted",
      "[[-2.6, 2.6], [-2.6, 2.6]]",
      "[[2.6, -2.6], [-2.6, 2.6]]",
@@ -122,7 +122,20 @@ const BadCase kBadCases[] = {
      "variation: 0.1",
      "variation: 1.5",
      {"plant\\.friction\\.variation", "\\[0, 1\\)"}},
-    {"friction_misspelt_none", "  friction:            ", "  friction: nothing\n  frictionx:", {"plant"}},
+    {"duplicate_key", "mass: 8.0,", "mass: 8.0, mass: -3.0,", {"robot\\.link1\\.mass' is given twice"}},
+    {"quoted_number", "mass: 8.0", "mass: \"8.0\"", {"robot\\.link1\\.mass", "quoted string"}},
+    {"huge_gear_ratio", "gear_ratio: [100, 100]", "gear_ratio: [1e200, 100]", {"robot\\.gear_ratio\\[0\\]", "10000"}},
+    {"box_outside_reach", "x: [0.0, 0.70]", "x: [5.0, 6.0]", {"workspace\\.box", "overlap"}},
+    {"too_stiff_for_substep", "stiffness: [2.5e4, 1.0e4]", "stiffness: [1.0e8, 1.0e4]",
+     {"plant\\.elasticity\\.stiffness\\[0\\]", "too stiff for the substep"}},
+    {"bad_computation_delay", "computation_delay: 0", "computation_delay: 2", {"control\\.computation_delay", "0 or 1"}},
+    {"bad_tilt_rate_method", "method: filtered_difference", "method: magic", {"control\\.estimation\\.tilt_rate\\.method"}},
+    {"negative_lqr_weight", "Q: [2000.0,", "Q: [-2000.0,", {"control\\.lqr\\.Q\\[0\\]", "> 0"}},
+    {"polygon_not_increasing", "velocity: [-2.0, -0.5, -0.03, 0.03, 0.5, 2.0], torque: [-5.0",
+     "velocity: [-2.0, -0.5, 0.03, 0.03, 0.5, 2.0], torque: [-5.0",
+     {"control\\.friction_compensation\\.joint1\\.velocity", "increase strictly"}},
+    {"polygon_wrong_size", "torque: [-2.8, -1.6, -1.64, 1.64, 1.6, 2.8]", "torque: [-2.8, 1.6, 2.8]",
+     {"control\\.friction_compensation\\.joint2\\.torque", "6 torques"}},
     {"substep_too_long", "substep: 1.0e-4", "substep: 1.0e-3", {"plant\\.substep", "1e-4"}},
     {"fall_tilt_beyond_domain", "fall_tilt: 0.5", "fall_tilt: 2.0", {"plant\\.fall_tilt", "pi/2"}},
     {"negative_seed", "seed: 1", "seed: -1", {"plant\\.seed", ">= 0"}},
@@ -187,6 +200,26 @@ TEST(Params, FrictionAndElasticityCanBeSwitchedOff) {
   const RobotFile f = ParseRobotFile(text, "rigid.yaml");
   EXPECT_FALSE(f.plant.friction.enabled);
   EXPECT_FALSE(f.plant.elasticity.enabled);
+}
+
+TEST(Params, PendulumEncoderInPlaceOfTheHallSensors) {
+  std::string text = DefaultRobotText();
+  const auto b = text.find("    tilt:");
+  text.replace(b, std::string::npos, "    tilt: {type: encoder, counts_per_rev: 4096, offset: [0.0, 0.0]}\n");
+  const RobotFile f = ParseRobotFile(text, "encoder.yaml");
+  EXPECT_EQ(f.plant.tilt_sensor.type, TiltSensorParams::Type::kEncoder);
+  EXPECT_NEAR(f.plant.tilt_sensor.quantization, 2 * M_PI / 4096, 1e-15);
+  std::string overflow = text;
+  overflow.replace(overflow.find("4096, offset"), 4, "4294967297");
+  ExpectRejected(overflow, {"plant\\.sensors\\.tilt\\.counts_per_rev", "2\\^30"});
+}
+
+TEST(Params, FrictionMustBeNoneOrALaw) {
+  std::string text = DefaultRobotText();
+  const auto b = text.find("  friction:");
+  const auto e = text.find("  elasticity:");
+  text.replace(b, e - b, "  friction: nothing\n");
+  ExpectRejected(text, {"key 'plant\\.friction'", "expected a mapping"});
 }
 
 TEST(Params, UnreadableFileIsNamed) {

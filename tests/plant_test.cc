@@ -81,7 +81,7 @@ TEST(Plant, StaysStuckBelowBreakawayWithoutChatter) {
     p.friction = Default().friction;
     if (elastic) p.elasticity = Default().elasticity;
     Plant plant(p);
-    const State<double> x0 = Upright(0.1, 1.2);
+    const State<double> x0 = Upright(0.1, 1.2);  // the motors hold; with elasticity the links rest on the springs
     plant.Reset(x0);
     const double b0 = plant.friction_law().Breakaway(0, x0[0]);
     const double b1 = plant.friction_law().Breakaway(1, x0[1]);
@@ -338,10 +338,26 @@ TEST(Plant, LimitEventsAreRecordedOncePerCrossing) {
     workspace_events += e.type == EventType::kWorkspaceLimit;
   }
   EXPECT_EQ(joint_events, 1);
-  EXPECT_GE(workspace_events, 1);  // at q1 = 2.55 rad the pivot is far outside the box x >= 0
+  EXPECT_EQ(workspace_events, 1);  // outside the box x >= 0 all along: one crossing, one event
   const Event& first = plant.events().front();
   EXPECT_NEAR(first.t, 0.0, 1e-12);  // already outside the box at the start
   EXPECT_EQ(first.type, EventType::kWorkspaceLimit);
+}
+
+TEST(Plant, VelocityLimitEvent) {
+  Plant plant(FlippedGravity(Default().Ideal()));
+  State<double> x = Upright(0.0, 1.5);
+  x[4] = 7.5;  // beyond robot.velocity_limit = 7 rad/s
+  plant.Reset(x);
+  for (int k = 0; k < 10; ++k) plant.Advance(Eigen::Vector2d::Zero(), 0.002);
+  int n = 0;
+  for (const Event& e : plant.events()) {
+    if (e.type != EventType::kVelocityLimit) continue;
+    ++n;
+    EXPECT_EQ(e.values[0].second, 1.0);  // joint 1
+    EXPECT_GT(e.values[1].second, 7.0);
+  }
+  EXPECT_EQ(n, 1);
 }
 
 TEST(Plant, BadInputIsAnError) {

@@ -52,8 +52,10 @@ void CheckModel(const ModelParams& p, const Reporter& r, const std::string& robo
   }
   for (int j = 0; j < 2; ++j) {
     const std::string idx = "[" + std::to_string(j) + "]";
-    Check(std::isfinite(p.arm.gear_ratio[j]) && p.arm.gear_ratio[j] >= 1, r, robot + ".gear_ratio" + idx,
-          "must be a finite ratio >= 1", p.arm.gear_ratio[j]);
+    Check(std::isfinite(p.arm.gear_ratio[j]) && p.arm.gear_ratio[j] >= 1 && p.arm.gear_ratio[j] <= 1e4, r,
+          robot + ".gear_ratio" + idx, "must be a ratio in [1, 10000]", p.arm.gear_ratio[j]);
+    Check(p.arm.rotor_inertia[j] <= 1.0, r, robot + ".rotor_inertia" + idx,
+          "must be at most 1 kg m^2 (a motor rotor; is the unit right?)", p.arm.rotor_inertia[j]);
     CheckFiniteNonNegative(p.arm.rotor_inertia[j], r, robot + ".rotor_inertia" + idx);
     CheckFinitePositive(p.arm.torque_limit[j], r, robot + ".torque_limit" + idx);
     CheckFinitePositive(p.arm.velocity_limit[j], r, robot + ".velocity_limit" + idx);
@@ -93,10 +95,17 @@ void CheckWorkspace(const WorkspaceParams& w, const ArmParams& arm, const Report
         "must be finite with x_min < x_max = " + Str(w.x_max), w.x_min);
   Check(std::isfinite(w.y_min) && std::isfinite(w.y_max) && w.y_min < w.y_max, r, "workspace.box.y",
         "must be finite with y_min < y_max = " + Str(w.y_max), w.y_min);
+  // The box must meet the annulus: its nearest point to joint 1 within reach[1], its farthest beyond reach[0].
+  const double nx = std::clamp(0.0, w.x_min, w.x_max), ny = std::clamp(0.0, w.y_min, w.y_max);
+  const double fx = std::max(std::fabs(w.x_min), std::fabs(w.x_max)), fy = std::max(std::fabs(w.y_min), std::fabs(w.y_max));
+  Check(std::hypot(nx, ny) <= w.reach_max && std::hypot(fx, fy) >= w.reach_min, r, "workspace.box",
+        "the box and the reach annulus must overlap (the workspace would be empty); nearest box point at", std::hypot(nx, ny));
 }
 
 void CheckPlant(const PlantParams& p, const Reporter& r, const std::string& robot, const std::string& pend) {
   CheckModel(p.model, r, robot, pend);
+  Check(std::isfinite(p.substep) && p.substep > 0 && p.substep <= 1e-4, r, "plant.substep",
+        "must lie in (0, 1e-4] s", p.substep);
   const FrictionLawParams& f = p.friction;
   if (f.enabled) {
     Check(std::isfinite(f.variation) && f.variation >= 0 && f.variation < 1, r, "plant.friction.variation",
@@ -124,6 +133,15 @@ void CheckPlant(const PlantParams& p, const Reporter& r, const std::string& robo
       Check(p.model.arm.rotor_inertia[j] > 0, r, "robot.rotor_inertia[" + std::to_string(j) + "]",
             "must be > 0 when plant.elasticity is on (the motor side needs an inertia)",
             p.model.arm.rotor_inertia[j]);
+      // RK4 is stable to h w ~ 2.8; keep the motor-side spring mode w = sqrt(K / (n^2 Jr)) well resolved.
+      const double b = p.model.arm.ReflectedRotorInertia()[j];
+      if (b > 0 && p.elasticity.stiffness[j] > 0) {
+        const double w = std::sqrt(p.elasticity.stiffness[j] / b);
+        Check(w * p.substep <= 0.5, r, "plant.elasticity.stiffness[" + std::to_string(j) + "]",
+              "is too stiff for the substep: sqrt(K / (n^2 Jr)) * plant.substep must be <= 0.5, i.e. K <= " +
+                  Str(0.25 * b / (p.substep * p.substep)) + " N m/rad",
+              p.elasticity.stiffness[j]);
+      }
     }
   }
   for (int j = 0; j < 2; ++j) {
@@ -141,8 +159,6 @@ void CheckPlant(const PlantParams& p, const Reporter& r, const std::string& robo
           t.counts_per_rev);
   }
   Check(t.offset.allFinite(), r, "plant.sensors.tilt.offset", "must be finite", t.offset[0]);
-  Check(std::isfinite(p.substep) && p.substep > 0 && p.substep <= 1e-4, r, "plant.substep",
-        "must lie in (0, 1e-4] s", p.substep);
   Check(std::isfinite(p.fall_tilt) && p.fall_tilt > 0 && p.fall_tilt < 1.5, r, "plant.fall_tilt",
         "must lie in (0, 1.5) rad (the projection angles are singular at pi/2)", p.fall_tilt);
   CheckWorkspace(p.workspace, p.model.arm, r);
@@ -312,7 +328,9 @@ void ReadSensors(const YamlValue& v, PlantParams& p) {
   } else if (type == "encoder") {
     tilt.AllowOnly({"type", "counts_per_rev", "offset"});
     t.type = TiltSensorParams::Type::kEncoder;
-    t.counts_per_rev = static_cast<int>(tilt.At("counts_per_rev").Integer());
+    const std::int64_t counts = tilt.At("counts_per_rev").Integer();
+    if (counts < 1 || counts > (1 << 30)) tilt.At("counts_per_rev").Fail("must be a whole number in [1, 2^30]");
+    t.counts_per_rev = static_cast<int>(counts);
     t.quantization = 2 * std::numbers::pi / t.counts_per_rev;
     t.noise_std = 0;
     t.offset = tilt.At("offset").Vector2();
@@ -326,7 +344,9 @@ ControlParams ReadControl(const YamlValue& v) {
                "friction_lookahead"});
   ControlParams c;
   c.sample_period = v.At("sample_period").Number();
-  c.computation_delay = static_cast<int>(v.At("computation_delay").Integer());
+  const std::int64_t delay = v.At("computation_delay").Integer();
+  if (delay != 0 && delay != 1) v.At("computation_delay").Fail("must be 0 or 1 samples");
+  c.computation_delay = static_cast<int>(delay);
   const YamlValue e = v.At("estimation");
   e.AllowOnly({"joint_rate_cutoff", "tilt_rate", "tilt_offset"});
   c.estimation.joint_rate_cutoff = e.At("joint_rate_cutoff").Number();

@@ -1,5 +1,6 @@
 #include "yaml_reader.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -52,8 +53,16 @@ YamlValue YamlValue::Index(std::size_t i, std::size_t size, const std::string& w
 
 void YamlValue::AllowOnly(std::initializer_list<const char*> allowed) const {
   if (!node_.IsMap()) Fail("expected a mapping");
+  std::vector<std::string> seen;
   for (const auto& entry : node_) {
     const std::string key = entry.first.as<std::string>();
+    const std::string key_path = path_.empty() ? key : path_ + "." + key;
+    // yaml-cpp keeps the first of two equal keys silently; a repeated key is almost always a mistake.
+    if (std::find(seen.begin(), seen.end(), key) != seen.end()) {
+      throw Error(YamlValue(entry.first, file_, key_path).Location() + ": key '" + key_path +
+                  "' is given twice");
+    }
+    seen.push_back(key);
     bool known = false;
     for (const char* a : allowed) known = known || key == a;
     if (!known) {
@@ -70,6 +79,7 @@ bool YamlValue::IsWord(const std::string& word) const { return node_.IsScalar() 
 
 double YamlValue::Number() const {
   if (!node_.IsScalar()) Fail("expected a number");
+  if (node_.Tag() == "!") Fail("expected a number, not a quoted string");
   double value = 0;
   try {
     value = node_.as<double>();

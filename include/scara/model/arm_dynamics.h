@@ -1,8 +1,8 @@
 // Rigid-body dynamics of the SCARA arm alone (paper eq. 12), derived by Lagrange in docs/model.md:
 //   M(q) ddq + V(q, dq) = tau - F(q, dq)
 // The arm moves in the horizontal plane, so gravity does no work on it. The rotors' reflected inertia
-// n_i^2 Jr_i adds to M_ii (the gyroscopic cross term n_2 Jr_2 of a rotor riding on link 1 is 0.1 % of M_12
-// and is neglected, as in the usual reduced model of geared arms).
+// n_i^2 Jr_i adds to M_ii (the gyroscopic cross term n_2 Jr_2 of a rotor riding on link 1, 6.8e-4 kg m^2, is
+// neglected as in the usual reduced model of geared arms; see docs/model.md section 3).
 #pragma once
 
 #include <cmath>

@@ -87,13 +87,38 @@ Vec2<T> InverseAccelerationKinematics(const ArmParams& arm, const Vec2<T>& q, co
   return Vec2<T>((J(1, 1) * rhs[0] - J(0, 1) * rhs[1]) / det, (-J(1, 0) * rhs[0] + J(0, 0) * rhs[1]) / det);
 }
 
-// Joint angles (rad) that put the pivot at p_pivot_W (m), with the chosen elbow. Throws scara::Error when
-// the point is outside the reach annulus |l1 - l2| <= |p| <= l1 + l2.
-Eigen::Vector2d InverseKinematics(const ArmParams& arm, const Eigen::Vector2d& p_pivot_W, Elbow elbow);
+// Joint angles (rad) that put the pivot at p_pivot_W (m), with the chosen elbow; q1 in (-pi, pi]. Throws
+// scara::Error when the point is outside the reach annulus |l1 - l2| <= |p| <= l1 + l2.
+template <typename T>
+Vec2<T> InverseKinematics(const ArmParams& arm, const Vec2<T>& p_pivot_W, Elbow elbow) {
+  using std::atan2;
+  using std::sqrt;
+  using ceres::isfinite;
+  using std::isfinite;
+  const double l1 = arm.link[0].length, l2 = arm.link[1].length;
+  const T r2 = p_pivot_W.squaredNorm();
+  const T r = sqrt(r2);
+  SCARA_THROW_UNLESS(isfinite(p_pivot_W[0]) && isfinite(p_pivot_W[1]),
+                     "InverseKinematics: the target is not finite");
+  SCARA_THROW_UNLESS(r <= T(l1 + l2 + 1e-12) && r >= T(std::fabs(l1 - l2) - 1e-12),
+                     "InverseKinematics: the pivot target at distance " << r << " m is outside the reach ["
+                     << std::fabs(l1 - l2) << ", " << l1 + l2 << "] m");
+  T c2 = (r2 - T(l1 * l1 + l2 * l2)) / T(2 * l1 * l2);
+  if (c2 > T(1)) c2 = T(1);
+  if (c2 < T(-1)) c2 = T(-1);
+  const T s2 = T(elbow == Elbow::kPositive ? 1.0 : -1.0) * sqrt(T(1) - c2 * c2);
+  const T q2 = atan2(s2, c2);
+  T q1 = atan2(p_pivot_W[1], p_pivot_W[0]) - atan2(T(l2) * s2, T(l1) + T(l2) * c2);
+  if (q1 > T(M_PI)) q1 -= T(2 * M_PI);
+  if (q1 <= T(-M_PI)) q1 += T(2 * M_PI);
+  return Vec2<T>(q1, q2);
+}
 
 #define SCARA_DECL_IKA(T)                                                                             \
   template Vec2<T> InverseAccelerationKinematics<T>(const ArmParams&, const Vec2<T>&, const Vec2<T>&, \
                                                     const Vec2<T>&)
+#define SCARA_DECL_IK(T) template Vec2<T> InverseKinematics<T>(const ArmParams&, const Vec2<T>&, Elbow)
 SCARA_EXTERN_TEMPLATES(SCARA_DECL_IKA);
+SCARA_EXTERN_TEMPLATES(SCARA_DECL_IK);
 
 }  // namespace scara

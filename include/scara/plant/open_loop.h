@@ -20,6 +20,7 @@ struct PlantSample {
   Eigen::Vector2d p_pivot_W;    // m, end effector (pivot) position
   Vec3<double> p_tip_W;         // m, pivot + length * u, pivot at z = 0
   double energy = 0;            // J
+  Measurement measurement;      // what the sensors read at t (encoders, tilt sensor in the EE frame)
 };
 
 struct OpenLoopResult {
@@ -28,8 +29,9 @@ struct OpenLoopResult {
   bool halted = false;  // the pendulum fell or jumped out of its notch; samples end there
 };
 
-// Runs `plant` from x0 for `duration` s, torques from `schedule` (changes honoured exactly, also between
-// output samples), one sample every `dt_out` s from t = 0.
+// Runs `plant` from x0 for `duration` s (at most 1e6 s), torques from `schedule` (changes honoured exactly,
+// also between output samples), one sample every `dt_out` s from t = 0 and one at `duration` if that is not
+// on the grid.
 OpenLoopResult SimulateOpenLoop(Plant& plant, const State<double>& x0, const TorqueSchedule& schedule,
                                 double duration, double dt_out);
 
