@@ -79,18 +79,39 @@ TEST(Plant, StaysStuckBelowBreakawayWithoutChatter) {
   for (bool elastic : {false, true}) {
     PlantParams p = Default().Ideal();
     p.friction = Default().friction;
-    if (elastic) p.elasticity = Default().elasticity;
+    if (elastic) {
+      p.elasticity = Default().elasticity;
+      p.elasticity.damping.setZero();  // the links keep swinging on the springs
+    }
     Plant plant(p);
-    const State<double> x0 = Upright(0.1, 1.2);  // the motors hold; with elasticity the links rest on the springs
+    State<double> x0 = Upright(0.1, 1.2);
+    if (elastic) {
+      // Everything starts moving slowly; friction stops the motors, the links go on swinging on the springs
+      // and load the held motors with a varying torque.
+      x0[4] = 0.002;
+      x0[5] = -0.002;
+    }
     plant.Reset(x0);
     const double b0 = plant.friction_law().Breakaway(0, x0[0]);
     const double b1 = plant.friction_law().Breakaway(1, x0[1]);
-    for (int k = 0; k < 500; ++k) plant.Advance(Eigen::Vector2d(0.8 * b0, -0.8 * b1), 0.002);
-    // Not a creep, not a chatter: the motors stand exactly still (links settle on the spring if elastic).
-    EXPECT_EQ(plant.motor_velocity(), Eigen::Vector2d::Zero());
-    EXPECT_EQ(plant.motor_angle(), x0.head<2>()) << (elastic ? "elastic" : "rigid");
-    EXPECT_TRUE(plant.stuck()[0] && plant.stuck()[1]);
-    EXPECT_NEAR(plant.friction_torque()[0], 0.8 * b0, elastic ? 1e-3 : 1e-9);
+    const Eigen::Vector2d tau(0.6 * b0, -0.6 * b1);
+    for (int k = 0; k < 50; ++k) plant.Advance(tau, 0.002);
+    ASSERT_TRUE(plant.stuck()[0] && plant.stuck()[1]) << (elastic ? "elastic" : "rigid");
+    const Eigen::Vector2d held = plant.motor_angle();
+    double load_swing = 0;
+    for (int k = 0; k < 500; ++k) {
+      plant.Advance(tau, 0.002);
+      load_swing = std::max(load_swing, (plant.friction_torque() - tau).cwiseAbs().maxCoeff());
+      // Not a creep, not a chatter: the motors stand exactly still.
+      ASSERT_EQ(plant.motor_velocity(), Eigen::Vector2d::Zero()) << (elastic ? "elastic" : "rigid") << " k " << k;
+    }
+    EXPECT_EQ(plant.motor_angle(), held) << (elastic ? "elastic" : "rigid");
+    if (elastic) {
+      EXPECT_GT(load_swing, 0.05);  // the springs really loaded the held motors
+    } else {
+      EXPECT_EQ(held, x0.head<2>());
+      EXPECT_LT(load_swing, 1e-9);  // rigid and at rest: the holding torque is the applied torque
+    }
   }
 }
 

@@ -42,9 +42,12 @@ double SteadyStateFriction::Breakaway(int j, double q) const {
 }
 
 double SteadyStateFriction::Sliding(int j, double q, double v, double direction) const {
+  return SlidingInDirection(j, q, v, v > 0 ? 1.0 : (v < 0 ? -1.0 : direction));
+}
+
+double SteadyStateFriction::SlidingInDirection(int j, double q, double v, double sign) const {
   if (!params_.enabled) return 0;
   const FrictionLawParams& p = params_;
-  const double sign = v > 0 ? 1.0 : (v < 0 ? -1.0 : direction);
   const double x = v / p.stribeck_velocity[j];
   const double level = p.coulomb[j] +
                        p.ripple_amplitude[j] * std::sin(2 * std::numbers::pi * q / p.ripple_period[j]) +

@@ -149,14 +149,14 @@ Plant::Vector12 Plant::Derivative(const Vector12& X, const Mode& mode, Eigen::Ve
         dX[8 + j] = 0;
         dX[10 + j] = 0;
       } else {
-        f[j] = friction_law_.Sliding(j, qm[j], dqm[j], mode.direction[j]);
+        f[j] = friction_law_.SlidingInDirection(j, qm[j], dqm[j], mode.direction[j]);
         dX[10 + j] = (tau_applied_[j] - tau_spring[j] - f[j]) / reflected_rotor_inertia_[j];
       }
     }
   } else {
     Vec4<double> rhs = data.rhs_without_torque;
     for (int j = 0; j < 2; ++j) {
-      f[j] = mode.stuck[j] ? 0.0 : friction_law_.Sliding(j, x[j], x[4 + j], mode.direction[j]);
+      f[j] = mode.stuck[j] ? 0.0 : friction_law_.SlidingInDirection(j, x[j], x[4 + j], mode.direction[j]);
       rhs[j] += tau_applied_[j] - f[j];
     }
     ddQ = CoupledModel::SolveMassMatrix<double>(data, rhs);
@@ -200,7 +200,11 @@ Plant::Mode Plant::ChooseMode(const Vector12& X) {
   const int q_index = elastic ? 8 : 0;
   // Candidates for sticking: joints at rest. Free the one that needs the most holding torque relative to its
   // breakaway torque, then test the others again (their holding torque depends on it).
-  for (int j = 0; j < 2; ++j) mode.stuck[j] = X[v_index + j] == 0.0;
+  // Sliding joints keep the direction they have at the start of the substep for all of it.
+  for (int j = 0; j < 2; ++j) {
+    mode.stuck[j] = X[v_index + j] == 0.0;
+    mode.direction[j] = X[v_index + j] > 0 ? 1.0 : (X[v_index + j] < 0 ? -1.0 : 0.0);
+  }
   for (int pass = 0; pass < 2; ++pass) {
     if (!mode.stuck[0] && !mode.stuck[1]) break;
     Eigen::Vector2d f;

@@ -88,7 +88,7 @@ class Plant {
   using Vector12 = Eigen::Matrix<double, 12, 1>;
   struct Mode {
     std::array<bool, 2> stuck{false, false};
-    Eigen::Vector2d direction = Eigen::Vector2d::Zero();  // sliding direction where the velocity is 0
+    Eigen::Vector2d direction = Eigen::Vector2d::Zero();  // sliding direction of each joint for the substep
   };
   Vector12 Pack() const;
   void Unpack(const Vector12& X);
