@@ -40,6 +40,7 @@ include(GNUInstallDirs)
 # --- the library -------------------------------------------------------------------------------------
 add_library(scara
   src/common/error.cc
+  src/common/parse.cc
   src/params/yaml_reader.cc
   src/params/params.cc
   src/model/arm_kinematics.cc

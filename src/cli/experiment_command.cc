@@ -6,6 +6,7 @@
 
 #include "commands.h"
 #include "scara/common/error.h"
+#include "scara/common/parse.h"
 #include "scara/io/csv.h"
 #include "scara/params/params.h"
 #include "scara/runtime/experiments.h"
@@ -18,16 +19,9 @@ std::vector<double> ParseList(const std::string& text, const std::string& option
   std::stringstream ss(text);
   std::string item;
   while (std::getline(ss, item, ',')) {
-    std::size_t used = 0;
-    double v = NAN;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    SCARA_THROW_UNLESS(used == item.size() && !item.empty() && std::isfinite(v) && v >= 0,
-                       option << ": expected comma-separated numbers >= 0, got '" << item << "'");
-    out.push_back(v);
+    const std::optional<double> v = ParseFiniteNumber(item);
+    SCARA_THROW_UNLESS(v && *v >= 0, option << ": expected comma-separated numbers >= 0, got '" << item << "'");
+    out.push_back(*v);
   }
   SCARA_THROW_UNLESS(!out.empty(), option << ": expected at least one value");
   return out;

@@ -6,6 +6,7 @@
 
 #include "commands.h"
 #include "scara/common/error.h"
+#include "scara/common/parse.h"
 #include "scara/io/csv.h"
 #include "scara/params/params.h"
 #include "scara/plant/open_loop.h"
@@ -32,16 +33,9 @@ State<double> ParseInitialState(const std::string& spec, const std::string& opti
         option << ": unknown state '" << name << "' (expected q1, q2, dq1, dq2, alpha, beta, dalpha, dbeta)");
     SCARA_THROW_UNLESS(!seen[name], option << ": '" << name << "' is given twice");
     seen[name] = true;
-    std::size_t used = 0;
-    double v = NAN;
-    try {
-      v = std::stod(value, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    SCARA_THROW_UNLESS(used == value.size() && !value.empty() && std::isfinite(v),
-                       option << ": '" << name << "' needs a finite number, got '" << value << "'");
-    x[it->second] = v;
+    const std::optional<double> v = ParseFiniteNumber(value);
+    SCARA_THROW_UNLESS(v, option << ": '" << name << "' needs a finite number, got '" << value << "'");
+    x[it->second] = *v;
   }
   return x;
 }
