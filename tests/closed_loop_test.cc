@@ -1,6 +1,6 @@
-// End to end: the paper's loop balances the pendulum on the full plant (friction, elasticity, noise, 0.003 rad
-// Hall quantisation) from alpha = 0.05, beta = -0.04 rad, brings the pivot back to x0 within 5 s and keeps
-// balancing for 60 s. The same run without friction compensation shows the test can fail.
+// End to end: the paper's loop balances the pendulum on the full plant (friction, elasticity, noise, 0.003
+// rad Hall quantisation) from alpha = 0.05, beta = -0.04 rad, brings the pivot back to x0 within 5 s and
+// keeps balancing for 60 s. The same run without friction compensation shows the test can fail.
 #include <gtest/gtest.h>
 
 #include "scara/common/error.h"
@@ -69,7 +69,8 @@ TEST(ClosedLoop, ScenarioFilesAreCheckedLikeParameterFiles) {
   const RobotFile& robot = testing::DefaultRobot();
   const std::string good =
       "duration: 5\ninitial: {pivot: [0.45, 0.30], elbow: positive, dq: [0, 0], tilt: [0.01, 0], "
-      "tilt_rate: [0, 0]}\nsetpoint: [0.45, 0.30]\ndisturbances: [{push: {time: 1.0, duration: 0.05, force: [1.0, 0.0]}}]\n"
+      "tilt_rate: [0, 0]}\nsetpoint: [0.45, 0.30]\ndisturbances: [{push: {time: 1.0, duration: 0.05, force: "
+      "[1.0, 0.0]}}]\n"
       "sensors: {tilt: {quantization: 0.001}}\n";
   const Scenario s = ParseScenario(good, "good.yaml", robot);
   EXPECT_EQ(s.pushes.size(), 1u);
@@ -97,12 +98,14 @@ TEST(ClosedLoop, ScenarioFilesAreCheckedLikeParameterFiles) {
 TEST(ClosedLoop, APushIsRejected) {
   Scenario s = DefaultScenario(testing::DefaultRobot());
   s.duration = 12.0;
-  s.pushes.push_back(Push{2.0, 0.05, Eigen::Vector2d(0.2, 0.1)});  // 0.011 N s at the tip: ~0.4 rad/s of tilt rate
+  s.pushes.push_back(
+      Push{2.0, 0.05, Eigen::Vector2d(0.2, 0.1)});  // 0.011 N s at the tip: ~0.4 rad/s of tilt rate
   const ClosedLoopResult r = RunLqr(s, testing::DefaultRobot().control.friction_compensation);
   EXPECT_TRUE(r.summary.balanced);
   double tilt_after_push = 0;
   for (const LogRow& row : r.log) {
-    if (row.t > 2.0 && row.t < 3.0) tilt_after_push = std::max(tilt_after_push, row.x_true.segment<2>(2).norm());
+    if (row.t > 2.0 && row.t < 3.0)
+      tilt_after_push = std::max(tilt_after_push, row.x_true.segment<2>(2).norm());
   }
   EXPECT_GT(tilt_after_push, 0.015);  // the push really tilted it
 }

@@ -50,7 +50,8 @@ TEST(DynamicCompensation, TheIdealPlantFollowsTheDemandedAcceleration) {
 }
 
 TEST(DynamicCompensation, FrictionCompensationAddsTheModel) {
-  const FrictionCompensation fc(MakeFrictionCompensationModel(testing::DefaultRobot().control.friction_compensation));
+  const FrictionCompensation fc(
+      MakeFrictionCompensationModel(testing::DefaultRobot().control.friction_compensation));
   const Eigen::Vector2d tau(1.0, -2.0), q(0.1, 0.2), dq(0.5, -0.5);
   EXPECT_LT((fc.Apply(q, dq, tau) - tau - fc.model().Torque(q, dq)).norm(), 1e-15);
   EXPECT_NEAR(fc.Apply(q, dq, tau)[0] - tau[0], 2.75, 1e-12);  // the default polygon at 0.5 rad/s

@@ -103,7 +103,8 @@ TEST(Plant, StaysStuckBelowBreakawayWithoutChatter) {
       plant.Advance(tau, 0.002);
       load_swing = std::max(load_swing, (plant.friction_torque() - tau).cwiseAbs().maxCoeff());
       // Not a creep, not a chatter: the motors stand exactly still.
-      ASSERT_EQ(plant.motor_velocity(), Eigen::Vector2d::Zero()) << (elastic ? "elastic" : "rigid") << " k " << k;
+      ASSERT_EQ(plant.motor_velocity(), Eigen::Vector2d::Zero())
+          << (elastic ? "elastic" : "rigid") << " k " << k;
     }
     EXPECT_EQ(plant.motor_angle(), held) << (elastic ? "elastic" : "rigid");
     if (elastic) {

@@ -1,6 +1,6 @@
 // The discrete-time LQR: the DARE solution's residual, the closed loop's poles, and the gain against an
-// independently computed reference (the stable invariant subspace of the symplectic matrix, Vaughan's method),
-// plus the zero-order-hold discretisation against a series.
+// independently computed reference (the stable invariant subspace of the symplectic matrix, Vaughan's
+// method), plus the zero-order-hold discretisation against a series.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>

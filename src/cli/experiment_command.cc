@@ -20,7 +20,8 @@ std::vector<double> ParseList(const std::string& text, const std::string& option
   std::string item;
   while (std::getline(ss, item, ',')) {
     const std::optional<double> v = ParseFiniteNumber(item);
-    SCARA_THROW_UNLESS(v && *v >= 0, option << ": expected comma-separated numbers >= 0, got '" << item << "'");
+    SCARA_THROW_UNLESS(v && *v >= 0,
+                       option << ": expected comma-separated numbers >= 0, got '" << item << "'");
     out.push_back(*v);
   }
   SCARA_THROW_UNLESS(!out.empty(), option << ": expected at least one value");
@@ -41,9 +42,10 @@ std::function<int()> AddExperimentCommand(CLI::App& app) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("experiment", "Closed-loop experiments: limit-cycle, max-tilt");
   cmd->require_subcommand(1);
-  CLI::App* lc = cmd->add_subcommand("limit-cycle",
-                                     "The quantisation limit cycle (Fig. 10): balance from rest with each Hall step");
-  CLI::App* mt = cmd->add_subcommand("max-tilt", "The largest initial tilt the controller recovers (bisection)");
+  CLI::App* lc = cmd->add_subcommand(
+      "limit-cycle", "The quantisation limit cycle (Fig. 10): balance from rest with each Hall step");
+  CLI::App* mt =
+      cmd->add_subcommand("max-tilt", "The largest initial tilt the controller recovers (bisection)");
   for (CLI::App* c : {lc, mt}) {
     c->add_option("--params", o->params, "Robot parameter file (YAML)")->capture_default_str();
     c->add_option("--controller", o->controller, "Controller: lqr")->capture_default_str();
@@ -69,18 +71,21 @@ std::function<int()> AddExperimentCommand(CLI::App& app) {
       const std::vector<LimitCycle> cycles =
           MeasureLimitCycles(robot, make, ParseList(o->quantizations, "--quantization"), o->duration, 10.0);
       AtomicFileWriter table(o->output_dir + "/limit_cycles.csv");
-      table.stream() << "quantization,alpha_amplitude,dalpha_amplitude,beta_amplitude,pivot_rms_error,balanced\n";
+      table.stream()
+          << "quantization,alpha_amplitude,dalpha_amplitude,beta_amplitude,pivot_rms_error,balanced\n";
       AtomicFileWriter phase(o->output_dir + "/phase_plane.csv");
       phase.stream() << "quantization,t,alpha,dalpha\n";
       for (const LimitCycle& c : cycles) {
         table.stream() << c.quantization << "," << c.alpha_amplitude << "," << c.dalpha_amplitude << ","
                        << c.beta_amplitude << "," << c.pivot_rms_error << "," << (c.balanced ? 1 : 0) << "\n";
         for (std::size_t i = 0; i < c.t.size(); ++i) {
-          phase.stream() << c.quantization << "," << c.t[i] << "," << c.alpha[i] << "," << c.dalpha[i] << "\n";
+          phase.stream() << c.quantization << "," << c.t[i] << "," << c.alpha[i] << "," << c.dalpha[i]
+                         << "\n";
         }
         std::cout << std::setprecision(4) << "quantisation " << c.quantization << " rad: alpha amplitude "
-                  << c.alpha_amplitude << " rad, dalpha amplitude " << c.dalpha_amplitude << " rad/s, pivot rms "
-                  << c.pivot_rms_error << " m" << (c.balanced ? "" : " (FELL)") << "\n";
+                  << c.alpha_amplitude << " rad, dalpha amplitude " << c.dalpha_amplitude
+                  << " rad/s, pivot rms " << c.pivot_rms_error << " m" << (c.balanced ? "" : " (FELL)")
+                  << "\n";
       }
       table.Commit();
       phase.Commit();
@@ -91,12 +96,14 @@ std::function<int()> AddExperimentCommand(CLI::App& app) {
       const std::vector<TiltRecovery> rec =
           MeasureLargestTilt(robot, make, ParseList(o->directions, "--directions"), 10.0, o->resolution);
       AtomicFileWriter json(o->output_dir + "/max_tilt.json");
-      json.stream() << std::setprecision(6) << "{\n  \"controller\": \"" << name
-                    << "\",\n  \"criterion\": \"balanced after 10 s (upright within 0.02 rad, pivot within 0.01 m "
-                       "of x0 over the last second)\",\n  \"directions\": [\n";
+      json.stream()
+          << std::setprecision(6) << "{\n  \"controller\": \"" << name
+          << "\",\n  \"criterion\": \"balanced after 10 s (upright within 0.02 rad, pivot within 0.01 m "
+             "of x0 over the last second)\",\n  \"directions\": [\n";
       for (std::size_t i = 0; i < rec.size(); ++i) {
-        json.stream() << "    {\"direction\": " << rec[i].direction << ", \"largest_recovered_tilt\": "
-                      << rec[i].largest_tilt << ", \"smallest_failed_tilt\": " << rec[i].first_failure << "}"
+        json.stream() << "    {\"direction\": " << rec[i].direction
+                      << ", \"largest_recovered_tilt\": " << rec[i].largest_tilt
+                      << ", \"smallest_failed_tilt\": " << rec[i].first_failure << "}"
                       << (i + 1 < rec.size() ? "," : "") << "\n";
         std::cout << std::setprecision(4) << "direction " << rec[i].direction << " rad: recovers "
                   << rec[i].largest_tilt << " rad, fails at " << rec[i].first_failure << " rad\n";

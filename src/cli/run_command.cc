@@ -38,9 +38,10 @@ std::function<int()> AddRunCommand(CLI::App& app) {
   cmd->add_option("--scenario", o->scenario,
                   "Scenario file (YAML: initial state, set point, disturbances, sensors, duration); default: "
                   "at rest upright at the pivot (0.45, 0.30) m for 10 s");
-  cmd->add_option("--initial", o->initial,
-                  "Override entries of the scenario's initial state: q1=..,q2=..,dq1=..,dq2=..,alpha=..,beta=..,"
-                  "dalpha=..,dbeta=.. (rad, rad/s)");
+  cmd->add_option(
+      "--initial", o->initial,
+      "Override entries of the scenario's initial state: q1=..,q2=..,dq1=..,dq2=..,alpha=..,beta=..,"
+      "dalpha=..,dbeta=.. (rad, rad/s)");
   cmd->add_option("--duration", o->duration, "Override the scenario's duration, s");
   cmd->add_option("--output-dir", o->output_dir, "Folder for log.csv and summary.json (created if missing)")
       ->required();
@@ -84,7 +85,8 @@ std::function<int()> AddLqrCommand(CLI::App& app) {
     bool json = false;
   };
   auto o = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand("lqr", "Print the per-plane LQR design: A, B, Q, R, sample period, gain K");
+  CLI::App* cmd =
+      app.add_subcommand("lqr", "Print the per-plane LQR design: A, B, Q, R, sample period, gain K");
   cmd->add_option("--params", o->params, "Robot parameter file (YAML)")->capture_default_str();
   cmd->add_flag("--json", o->json, "Print JSON (the only format for now)");
   return [o]() {
@@ -100,21 +102,22 @@ std::function<int()> AddLqrCommand(CLI::App& app) {
       }
       return os.str() + "]";
     };
-    const Eigen::MatrixXd poles = (lqr.discrete_model().Phi - lqr.discrete_model().Gamma * lqr.lqr().K)
-                                      .eigenvalues()
-                                      .cwiseAbs();
+    const Eigen::MatrixXd poles =
+        (lqr.discrete_model().Phi - lqr.discrete_model().Gamma * lqr.lqr().K).eigenvalues().cwiseAbs();
     std::cout << std::setprecision(12) << "{\n  \"sample_period\": " << lqr.sample_period()
               << ",\n  \"input\": \"pivot acceleration along the plane's axis, m/s^2; u = K (X0 - X)\",\n"
               << "  \"planes\": [\n";
     const char* names[2] = {"yz", "xz"};
-    const char* states[2] = {"[\"alpha\", \"dalpha\", \"y\", \"dy\"]", "[\"beta\", \"dbeta\", \"x\", \"dx\"]"};
+    const char* states[2] = {"[\"alpha\", \"dalpha\", \"y\", \"dy\"]",
+                             "[\"beta\", \"dbeta\", \"x\", \"dx\"]"};
     for (int i = 0; i < 2; ++i) {
       std::cout << "    {\"plane\": \"" << names[i] << "\", \"states\": " << states[i]
-                << ",\n     \"A\": " << matrix(lqr.plane_model().A) << ",\n     \"B\": "
-                << matrix(lqr.plane_model().B) << ",\n     \"Q\": "
-                << matrix(lqr.weights().q.asDiagonal().toDenseMatrix()) << ",\n     \"R\": [[" << lqr.weights().r
-                << "]],\n     \"K\": " << matrix(lqr.gain()) << ",\n     \"closed_loop_pole_moduli\": "
-                << matrix(poles.transpose()) << "}" << (i == 0 ? "," : "") << "\n";
+                << ",\n     \"A\": " << matrix(lqr.plane_model().A)
+                << ",\n     \"B\": " << matrix(lqr.plane_model().B)
+                << ",\n     \"Q\": " << matrix(lqr.weights().q.asDiagonal().toDenseMatrix())
+                << ",\n     \"R\": [[" << lqr.weights().r << "]],\n     \"K\": " << matrix(lqr.gain())
+                << ",\n     \"closed_loop_pole_moduli\": " << matrix(poles.transpose()) << "}"
+                << (i == 0 ? "," : "") << "\n";
     }
     std::cout << "  ]\n}\n";
     (void)o->json;

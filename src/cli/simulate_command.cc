@@ -14,7 +14,8 @@
 
 namespace scara::cli {
 
-State<double> ParseInitialState(const std::string& spec, const std::string& option, const State<double>& defaults) {
+State<double> ParseInitialState(const std::string& spec, const std::string& option,
+                                const State<double>& defaults) {
   static const std::map<std::string, int> kIndex = {{"q1", 0},  {"q2", 1},  {"alpha", 2},  {"beta", 3},
                                                     {"dq1", 4}, {"dq2", 5}, {"dalpha", 6}, {"dbeta", 7}};
   State<double> x = defaults;
@@ -64,11 +65,13 @@ std::function<int()> AddSimulateCommand(CLI::App& app) {
                   "next, zero before the first")
       ->required();
   cmd->add_option("--duration", o->duration, "Simulated time, s")->required();
-  cmd->add_option("--output", o->output,
-                  "Output CSV: t,q1,q2,dq1,dq2,alpha,beta,dalpha,dbeta,tau1,tau2,ee_x,ee_y,tip_x,tip_y,tip_z,"
-                  "qm1,qm2,friction1,friction2,normal_force,energy, and the sensors enc_q1,enc_q2 (encoder angles, rad) "
-                  "and tilt_alpha_E,tilt_beta_E (tilt sensor reading in the end-effector frame, rad); written whole "
-                  "or not at all")
+  cmd->add_option(
+         "--output", o->output,
+         "Output CSV: t,q1,q2,dq1,dq2,alpha,beta,dalpha,dbeta,tau1,tau2,ee_x,ee_y,tip_x,tip_y,tip_z,"
+         "qm1,qm2,friction1,friction2,normal_force,energy, and the sensors enc_q1,enc_q2 (encoder angles, "
+         "rad) "
+         "and tilt_alpha_E,tilt_beta_E (tilt sensor reading in the end-effector frame, rad); written whole "
+         "or not at all")
       ->required();
   cmd->add_option("--dt-out", o->dt_out, "Output period, s")->capture_default_str();
   cmd->footer(

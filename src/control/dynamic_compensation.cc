@@ -20,7 +20,8 @@ Eigen::Vector2d RigidBodyCompensation::Torque(const State<double>& x, const Eige
   return M.topLeftCorner<2, 2>() * ddq + M.topRightCorner<2, 2>() * ddtheta - d.rhs_without_torque.head<2>();
 }
 
-FrictionCompensation::FrictionCompensation(std::shared_ptr<const FrictionModel> model) : model_(std::move(model)) {
+FrictionCompensation::FrictionCompensation(std::shared_ptr<const FrictionModel> model)
+    : model_(std::move(model)) {
   SCARA_THROW_UNLESS(model_ != nullptr, "FrictionCompensation: needs a friction model (NoFriction for none)");
 }
 

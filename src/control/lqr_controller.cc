@@ -10,13 +10,16 @@ LqrController::LqrController(const ModelParams& nominal, const LqrParams& weight
       sample_period_(sample_period),
       plane_(PlanarPendulumModel(nominal.pendulum, nominal.gravity)),
       discrete_(DiscretizeZeroOrderHold(plane_.A, plane_.B, sample_period)),
-      lqr_(SolveDiscreteLqr(discrete_, weights.q.asDiagonal().toDenseMatrix(), Eigen::MatrixXd::Constant(1, 1, weights.r))),
+      lqr_(SolveDiscreteLqr(discrete_, weights.q.asDiagonal().toDenseMatrix(),
+                            Eigen::MatrixXd::Constant(1, 1, weights.r))),
       compensation_(nominal) {}
 
 Eigen::Vector2d LqrController::PivotAcceleration(const StateEstimate& e, const Setpoint& sp) const {
   const Eigen::RowVector4d K = gain();
-  const Eigen::Vector4d x_yz(e.theta_W[0], e.dtheta_W[0], e.p_pivot_W.y() - sp.p_pivot_W.y(), e.v_pivot_W.y());
-  const Eigen::Vector4d x_xz(e.theta_W[1], e.dtheta_W[1], e.p_pivot_W.x() - sp.p_pivot_W.x(), e.v_pivot_W.x());
+  const Eigen::Vector4d x_yz(e.theta_W[0], e.dtheta_W[0], e.p_pivot_W.y() - sp.p_pivot_W.y(),
+                             e.v_pivot_W.y());
+  const Eigen::Vector4d x_xz(e.theta_W[1], e.dtheta_W[1], e.p_pivot_W.x() - sp.p_pivot_W.x(),
+                             e.v_pivot_W.x());
   return Eigen::Vector2d(-K.dot(x_xz), -K.dot(x_yz));
 }
 

@@ -30,15 +30,17 @@ Eigen::MatrixXd DareResidual(const DiscreteSystem& s, const Eigen::MatrixXd& Q, 
 
 DiscreteLqr SolveDiscreteLqr(const DiscreteSystem& sys, const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R) {
   const Eigen::Index n = sys.Phi.rows(), m = sys.Gamma.cols();
-  SCARA_THROW_UNLESS(sys.Phi.cols() == n && sys.Gamma.rows() == n && Q.rows() == n && Q.cols() == n &&
-                         R.rows() == m && R.cols() == m,
-                     "SolveDiscreteLqr: expected Phi n x n, Gamma n x m, Q n x n, R m x m with n = "
-                         << n << ", m = " << m);
+  SCARA_THROW_UNLESS(
+      sys.Phi.cols() == n && sys.Gamma.rows() == n && Q.rows() == n && Q.cols() == n && R.rows() == m &&
+          R.cols() == m,
+      "SolveDiscreteLqr: expected Phi n x n, Gamma n x m, Q n x n, R m x m with n = " << n << ", m = " << m);
   SCARA_THROW_UNLESS(Q.allFinite() && R.allFinite() && sys.Phi.allFinite() && sys.Gamma.allFinite(),
                      "SolveDiscreteLqr: the matrices must be finite");
-  SCARA_THROW_UNLESS((Q - Q.transpose()).norm() <= 1e-12 * (1 + Q.norm()), "SolveDiscreteLqr: Q must be symmetric");
-  SCARA_THROW_UNLESS(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(Q).eigenvalues().minCoeff() >= -1e-12 * Q.norm(),
-                     "SolveDiscreteLqr: Q must be positive semidefinite");
+  SCARA_THROW_UNLESS((Q - Q.transpose()).norm() <= 1e-12 * (1 + Q.norm()),
+                     "SolveDiscreteLqr: Q must be symmetric");
+  SCARA_THROW_UNLESS(
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(Q).eigenvalues().minCoeff() >= -1e-12 * Q.norm(),
+      "SolveDiscreteLqr: Q must be positive semidefinite");
   SCARA_THROW_UNLESS(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(R).eigenvalues().minCoeff() > 0,
                      "SolveDiscreteLqr: R must be positive definite");
   // Structure-preserving doubling: A_0 = Phi, G_0 = Gamma R^-1 Gamma^T, H_0 = Q;
@@ -60,16 +62,18 @@ DiscreteLqr SolveDiscreteLqr(const DiscreteSystem& sys, const Eigen::MatrixXd& Q
     H = 0.5 * (H_next + H_next.transpose());
     G = 0.5 * (G + G.transpose()).eval();
     out.iterations = k + 1;
-    SCARA_THROW_UNLESS(H.allFinite(), "SolveDiscreteLqr: the Riccati iteration diverged (is (Phi, Gamma) "
-                                      "stabilisable and (Phi, Q) detectable?)");
+    SCARA_THROW_UNLESS(H.allFinite(),
+                       "SolveDiscreteLqr: the Riccati iteration diverged (is (Phi, Gamma) "
+                       "stabilisable and (Phi, Q) detectable?)");
     if (change < 1e-15) break;
   }
   out.P = H;
   const Eigen::MatrixXd S = R + sys.Gamma.transpose() * H * sys.Gamma;
   out.K = S.ldlt().solve(sys.Gamma.transpose() * H * sys.Phi);
   out.residual = DareResidual(sys, Q, R, H).cwiseAbs().maxCoeff() / std::max(1.0, H.cwiseAbs().maxCoeff());
-  SCARA_THROW_UNLESS(out.residual < 1e-8, "SolveDiscreteLqr: no stabilising solution found (relative residual "
-                                              << out.residual << " after " << out.iterations << " doublings)");
+  SCARA_THROW_UNLESS(out.residual < 1e-8,
+                     "SolveDiscreteLqr: no stabilising solution found (relative residual "
+                         << out.residual << " after " << out.iterations << " doublings)");
   const Eigen::VectorXcd poles = (sys.Phi - sys.Gamma * out.K).eigenvalues();
   SCARA_THROW_UNLESS(poles.cwiseAbs().maxCoeff() < 1.0,
                      "SolveDiscreteLqr: the closed loop is not stable (largest pole modulus "

@@ -77,9 +77,9 @@ Estimator::Estimator(const EstimationParams& params, const ModelParams& nominal,
     : params_(params),
       nominal_(nominal),
       joint_rate_(params.joint_rate_cutoff, sample_period),
-      tilt_rate_(params.tilt_rate == EstimationParams::TiltRate::kFilteredDifference ? params.tilt_rate_cutoff
-                                                                                       : 1.0,
-                 sample_period),
+      tilt_rate_(
+          params.tilt_rate == EstimationParams::TiltRate::kFilteredDifference ? params.tilt_rate_cutoff : 1.0,
+          sample_period),
       kalman_yz_(nominal.pendulum, nominal.gravity, sample_period, std::max(params.process_noise, 1e-9),
                  std::max(params.measurement_noise, 1e-9)),
       kalman_xz_(nominal.pendulum, nominal.gravity, sample_period, std::max(params.process_noise, 1e-9),

@@ -10,8 +10,9 @@ SimulatedRobot::SimulatedRobot(Plant& plant, double sample_period, int computati
     : plant_(plant), sample_period_(sample_period), computation_delay_(computation_delay) {
   SCARA_THROW_UNLESS(std::isfinite(sample_period) && sample_period > 0,
                      "SimulatedRobot: the sample period must be > 0 s, got " << sample_period);
-  SCARA_THROW_UNLESS(computation_delay == 0 || computation_delay == 1,
-                     "SimulatedRobot: the computation delay must be 0 or 1 samples, got " << computation_delay);
+  SCARA_THROW_UNLESS(
+      computation_delay == 0 || computation_delay == 1,
+      "SimulatedRobot: the computation delay must be 0 or 1 samples, got " << computation_delay);
   for (int i = 0; i < computation_delay_; ++i) pending_.push_back(Eigen::Vector2d::Zero());
 }
 

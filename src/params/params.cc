@@ -95,11 +95,14 @@ void CheckWorkspace(const WorkspaceParams& w, const ArmParams& arm, const Report
         "must be finite with x_min < x_max = " + Str(w.x_max), w.x_min);
   Check(std::isfinite(w.y_min) && std::isfinite(w.y_max) && w.y_min < w.y_max, r, "workspace.box.y",
         "must be finite with y_min < y_max = " + Str(w.y_max), w.y_min);
-  // The box must meet the annulus: its nearest point to joint 1 within reach[1], its farthest beyond reach[0].
+  // The box must meet the annulus: its nearest point to joint 1 within reach[1], its farthest beyond
+  // reach[0].
   const double nx = std::clamp(0.0, w.x_min, w.x_max), ny = std::clamp(0.0, w.y_min, w.y_max);
-  const double fx = std::max(std::fabs(w.x_min), std::fabs(w.x_max)), fy = std::max(std::fabs(w.y_min), std::fabs(w.y_max));
+  const double fx = std::max(std::fabs(w.x_min), std::fabs(w.x_max)),
+               fy = std::max(std::fabs(w.y_min), std::fabs(w.y_max));
   Check(std::hypot(nx, ny) <= w.reach_max && std::hypot(fx, fy) >= w.reach_min, r, "workspace.box",
-        "the box and the reach annulus must overlap (the workspace would be empty); nearest box point at", std::hypot(nx, ny));
+        "the box and the reach annulus must overlap (the workspace would be empty); nearest box point at",
+        std::hypot(nx, ny));
 }
 
 void CheckPlant(const PlantParams& p, const Reporter& r, const std::string& robot, const std::string& pend) {
@@ -197,8 +200,9 @@ void CheckControl(const ControlParams& c, const Reporter& r) {
               c.friction_compensation.velocity[j][i]);
         Check(std::isfinite(c.friction_compensation.torque[j][i]), r, k + ".torque", "must be finite",
               c.friction_compensation.torque[j][i]);
-        Check(i == 0 || c.friction_compensation.velocity[j][i] > c.friction_compensation.velocity[j][i - 1], r,
-              k + ".velocity", "breakpoints must increase strictly", c.friction_compensation.velocity[j][i]);
+        Check(i == 0 || c.friction_compensation.velocity[j][i] > c.friction_compensation.velocity[j][i - 1],
+              r, k + ".velocity", "breakpoints must increase strictly",
+              c.friction_compensation.velocity[j][i]);
       }
     }
   }
@@ -329,7 +333,8 @@ void ReadSensors(const YamlValue& v, PlantParams& p) {
     tilt.AllowOnly({"type", "counts_per_rev", "offset"});
     t.type = TiltSensorParams::Type::kEncoder;
     const std::int64_t counts = tilt.At("counts_per_rev").Integer();
-    if (counts < 1 || counts > (1 << 30)) tilt.At("counts_per_rev").Fail("must be a whole number in [1, 2^30]");
+    if (counts < 1 || counts > (1 << 30))
+      tilt.At("counts_per_rev").Fail("must be a whole number in [1, 2^30]");
     t.counts_per_rev = static_cast<int>(counts);
     t.quantization = 2 * std::numbers::pi / t.counts_per_rev;
     t.noise_std = 0;

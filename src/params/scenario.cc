@@ -16,8 +16,8 @@ Eigen::Vector2d ReachablePivot(const YamlValue& v, const ArmParams& arm) {
   const double r = p.norm(), outer = arm.link[0].length + arm.link[1].length;
   const double inner = std::fabs(arm.link[0].length - arm.link[1].length);
   if (!(r > inner && r < outer)) {
-    v.Fail("the pivot must be inside the arm's reach (" + std::to_string(inner) + ", " + std::to_string(outer) +
-           ") m from joint 1");
+    v.Fail("the pivot must be inside the arm's reach (" + std::to_string(inner) + ", " +
+           std::to_string(outer) + ") m from joint 1");
   }
   return p;
 }
@@ -52,14 +52,16 @@ Scenario ParseScenario(const std::string& text, const std::string& name, const R
   } else {
     const Eigen::Vector2d p = ReachablePivot(init.At("pivot"), arm);
     const std::string elbow = init.At("elbow").String();
-    if (elbow != "positive" && elbow != "negative") init.At("elbow").Fail("expected 'positive' or 'negative'");
-    s.initial.head<2>() = InverseKinematics(arm, p, elbow == "positive" ? Elbow::kPositive : Elbow::kNegative);
+    if (elbow != "positive" && elbow != "negative")
+      init.At("elbow").Fail("expected 'positive' or 'negative'");
+    s.initial.head<2>() =
+        InverseKinematics(arm, p, elbow == "positive" ? Elbow::kPositive : Elbow::kNegative);
   }
   s.initial.segment<2>(4) = init.At("dq").Vector2();
   const Eigen::Vector2d tilt = init.At("tilt").Vector2();
   if (tilt.cwiseAbs().maxCoeff() >= robot.plant.fall_tilt) {
-    init.At("tilt").Fail("the tilt must be inside plant.fall_tilt = " + std::to_string(robot.plant.fall_tilt) +
-                         " rad");
+    init.At("tilt").Fail(
+        "the tilt must be inside plant.fall_tilt = " + std::to_string(robot.plant.fall_tilt) + " rad");
   }
   s.initial.segment<2>(2) = tilt;
   s.initial.segment<2>(6) = init.At("tilt_rate").Vector2();

@@ -63,10 +63,10 @@ OpenLoopResult SimulateOpenLoop(Plant& plant, const State<double>& x0, const Tor
 }
 
 std::vector<std::string> PlantSampleColumns() {
-  return {"t",     "q1",   "q2",        "dq1",       "dq2",          "alpha", "beta",  "dalpha",
-          "dbeta", "tau1", "tau2",      "ee_x",      "ee_y",         "tip_x", "tip_y", "tip_z",
-          "qm1",   "qm2",  "friction1", "friction2", "normal_force", "energy", "enc_q1", "enc_q2",
-          "tilt_alpha_E", "tilt_beta_E"};
+  return {"t",      "q1",     "q2",     "dq1",          "dq2",        "alpha",     "beta",
+          "dalpha", "dbeta",  "tau1",   "tau2",         "ee_x",       "ee_y",      "tip_x",
+          "tip_y",  "tip_z",  "qm1",    "qm2",          "friction1",  "friction2", "normal_force",
+          "energy", "enc_q1", "enc_q2", "tilt_alpha_E", "tilt_beta_E"};
 }
 
 void WriteSamplesCsv(const std::vector<PlantSample>& samples, std::ostream& out) {

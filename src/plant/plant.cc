@@ -296,8 +296,10 @@ void Plant::Advance(const Eigen::Vector2d& tau_command, double duration) {
   const double t_end = t_ + duration;
   for (int i = 0; i < n && !halted_; ++i) Substep(h);
   SCARA_THROW_UNLESS(x_.allFinite() && motor_q_.allFinite() && motor_dq_.allFinite(),
-                     "Plant: the simulation diverged before t = " << t_ << " s (state no longer finite); check the "
-                     "parameters (stiffness against plant.substep, extreme masses or ratios)");
+                     "Plant: the simulation diverged before t = "
+                         << t_
+                         << " s (state no longer finite); check the "
+                            "parameters (stiffness against plant.substep, extreme masses or ratios)");
   if (!halted_) t_ = t_end;  // no drift from summing substeps
 }
 

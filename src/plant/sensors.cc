@@ -16,7 +16,7 @@ Sensors::Sensors(const PlantParams& params, std::uint64_t seed) : tilt_(params.t
 }
 
 Measurement Sensors::Sample(double t, const Eigen::Vector2d& motor_angle, const Eigen::Vector2d& link_angle,
-                              const Eigen::Vector2d& theta_W) {
+                            const Eigen::Vector2d& theta_W) {
   Measurement r;
   r.t = t;
   for (int j = 0; j < 2; ++j) {

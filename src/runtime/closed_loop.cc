@@ -18,7 +18,8 @@ namespace {
 double Quantile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
-  const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(q * v.size())) - (q > 0 ? 1 : 0));
+  const std::size_t i =
+      std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(q * v.size())) - (q > 0 ? 1 : 0));
   return v[i];
 }
 
@@ -33,8 +34,9 @@ std::string JsonString(const std::string& s) {
 
 }  // namespace
 
-ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_params, const Scenario& scenario,
-                               Controller& controller, const FrictionCompensation& friction_compensation) {
+ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_params,
+                               const Scenario& scenario, Controller& controller,
+                               const FrictionCompensation& friction_compensation) {
   PlantParams pp = plant_params;
   if (scenario.tilt_sensor) pp.tilt_sensor = *scenario.tilt_sensor;
   Plant plant(pp);
@@ -104,8 +106,10 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
     }
     s.max_workspace_violation = std::max(s.max_workspace_violation, row.workspace_violation);
     s.max_torque = std::max(s.max_torque, tau.cwiseAbs().maxCoeff());
-    if (row.pivot_error > 0.01) s.pivot_settling_time = -1;
-    else if (s.pivot_settling_time < 0) s.pivot_settling_time = t;
+    if (row.pivot_error > 0.01)
+      s.pivot_settling_time = -1;
+    else if (s.pivot_settling_time < 0)
+      s.pivot_settling_time = t;
     result.log.push_back(row);
   }
   s.duration = plant.time();
@@ -127,7 +131,8 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
 }
 
 void WriteLogCsv(const std::vector<LogRow>& log, std::ostream& out) {
-  out << "t,q1,q2,dq1,dq2,alpha,beta,dalpha,dbeta,est_q1,est_q2,est_dq1,est_dq2,est_alpha,est_beta,est_dalpha,"
+  out << "t,q1,q2,dq1,dq2,alpha,beta,dalpha,dbeta,est_q1,est_q2,est_dq1,est_dq2,est_alpha,est_beta,est_"
+         "dalpha,"
          "est_dbeta,ddx_s,ddy_s,tau_rb1,tau_rb2,tau1,tau2,pivot_x,pivot_y,pivot_error,workspace_violation,"
          "compute_time,events\n";
   out << std::setprecision(10);
@@ -136,10 +141,10 @@ void WriteLogCsv(const std::vector<LogRow>& log, std::ostream& out) {
     out << r.t;
     for (int i : order) out << "," << r.x_true[i];
     for (int i : order) out << "," << r.x_estimate[i];
-    out << "," << r.pivot_acceleration_W.x() << "," << r.pivot_acceleration_W.y() << "," << r.tau_rigid_body[0]
-        << "," << r.tau_rigid_body[1] << "," << r.tau[0] << "," << r.tau[1] << "," << r.p_pivot_W.x() << ","
-        << r.p_pivot_W.y() << "," << r.pivot_error << "," << r.workspace_violation << "," << r.compute_time << ","
-        << r.events << "\n";
+    out << "," << r.pivot_acceleration_W.x() << "," << r.pivot_acceleration_W.y() << ","
+        << r.tau_rigid_body[0] << "," << r.tau_rigid_body[1] << "," << r.tau[0] << "," << r.tau[1] << ","
+        << r.p_pivot_W.x() << "," << r.p_pivot_W.y() << "," << r.pivot_error << "," << r.workspace_violation
+        << "," << r.compute_time << "," << r.events << "\n";
   }
 }
 
@@ -154,7 +159,10 @@ void WriteSummaryJson(const RunSummary& s, std::ostream& out) {
   out << "  \"rms_tilt\": " << s.rms_tilt << ",\n";
   out << "  \"final_pivot_error\": " << s.final_pivot_error << ",\n";
   out << "  \"pivot_settling_time\": ";
-  if (s.pivot_settling_time >= 0) out << s.pivot_settling_time; else out << "null";
+  if (s.pivot_settling_time >= 0)
+    out << s.pivot_settling_time;
+  else
+    out << "null";
   out << ",\n";
   out << "  \"max_workspace_violation\": " << s.max_workspace_violation << ",\n";
   out << "  \"max_torque\": " << s.max_torque << ",\n";

@@ -16,9 +16,10 @@ struct Setpoint {
 };
 
 struct ControlOutput {
-  Eigen::Vector2d tau_rigid_body = Eigen::Vector2d::Zero();        // N m, joint side, before friction comp.
-  Eigen::Vector2d pivot_acceleration_W = Eigen::Vector2d::Zero();  // m/s^2, what the controller asks of the pivot
-  Eigen::Vector2d ddq_desired = Eigen::Vector2d::Zero();           // rad/s^2
+  Eigen::Vector2d tau_rigid_body = Eigen::Vector2d::Zero();  // N m, joint side, before friction comp.
+  Eigen::Vector2d pivot_acceleration_W =
+      Eigen::Vector2d::Zero();                            // m/s^2, what the controller asks of the pivot
+  Eigen::Vector2d ddq_desired = Eigen::Vector2d::Zero();  // rad/s^2
 };
 
 class Controller {

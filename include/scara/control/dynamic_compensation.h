@@ -28,7 +28,8 @@ class FrictionCompensation {
  public:
   explicit FrictionCompensation(std::shared_ptr<const FrictionModel> model);
   // tau + F~(q, dq).
-  Eigen::Vector2d Apply(const Eigen::Vector2d& q, const Eigen::Vector2d& dq, const Eigen::Vector2d& tau) const;
+  Eigen::Vector2d Apply(const Eigen::Vector2d& q, const Eigen::Vector2d& dq,
+                        const Eigen::Vector2d& tau) const;
   const FrictionModel& model() const { return *model_; }
 
  private:

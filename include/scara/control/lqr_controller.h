@@ -1,6 +1,6 @@
-// The paper's decoupled LQR (section 4.3): per plane the 4th-order model of eq. 15, a discrete-time LQR at the
-// sample period; its output, the desired pivot acceleration toward the set point, goes through the inverse
-// acceleration kinematics (eq. 11) and the dynamic compensation (eq. 13).
+// The paper's decoupled LQR (section 4.3): per plane the 4th-order model of eq. 15, a discrete-time LQR at
+// the sample period; its output, the desired pivot acceleration toward the set point, goes through the
+// inverse acceleration kinematics (eq. 11) and the dynamic compensation (eq. 13).
 //   yz-plane: X = (alpha, dalpha, y, dy) -> y_ddot_s = K (X0 - X)
 //   xz-plane: X = (beta,  dbeta,  x, dx) -> x_ddot_s = K (X0 - X)
 // With the conventions of docs/model.md both planes have the same model and therefore the same gain.

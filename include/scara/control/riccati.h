@@ -9,12 +9,13 @@
 namespace scara {
 
 struct DiscreteSystem {
-  Eigen::MatrixXd Phi;    // x_{k+1} = Phi x_k + Gamma u_k
+  Eigen::MatrixXd Phi;  // x_{k+1} = Phi x_k + Gamma u_k
   Eigen::MatrixXd Gamma;
 };
 
 // Exact zero-order-hold discretisation of dx/dt = A x + B u over `sample_period` (s).
-DiscreteSystem DiscretizeZeroOrderHold(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, double sample_period);
+DiscreteSystem DiscretizeZeroOrderHold(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
+                                       double sample_period);
 
 struct DiscreteLqr {
   Eigen::MatrixXd P;  // the stabilising solution of the DARE

@@ -44,8 +44,8 @@ class FilteredDifference {
 // Kalman filter of one plane: state (angle, angle rate), input the pivot acceleration along the plane.
 class PlaneKalmanFilter {
  public:
-  PlaneKalmanFilter(const PendulumParams& pendulum, double gravity, double sample_period, double process_noise,
-                    double measurement_noise);
+  PlaneKalmanFilter(const PendulumParams& pendulum, double gravity, double sample_period,
+                    double process_noise, double measurement_noise);
   void Reset();
   // Predicts with the pivot acceleration applied over the last sample, then corrects with `angle`.
   Eigen::Vector2d Update(double angle, double pivot_acceleration);

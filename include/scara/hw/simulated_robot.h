@@ -10,9 +10,9 @@ namespace scara {
 
 class SimulatedRobot final : public RobotInterface {
  public:
-  // `plant` must outlive this object and be Reset() already. `computation_delay` (0 or 1 samples): with 1, the
-  // torque written in one sample is applied during the next one (as when the drives latch new set points at the
-  // next clock tick), and zero torque during the first.
+  // `plant` must outlive this object and be Reset() already. `computation_delay` (0 or 1 samples): with 1,
+  // the torque written in one sample is applied during the next one (as when the drives latch new set points
+  // at the next clock tick), and zero torque during the first.
   SimulatedRobot(Plant& plant, double sample_period, int computation_delay);
 
   Measurement Read() override;

@@ -91,18 +91,19 @@ Vec2<T> InverseAccelerationKinematics(const ArmParams& arm, const Vec2<T>& q, co
 // scara::Error when the point is outside the reach annulus |l1 - l2| <= |p| <= l1 + l2.
 template <typename T>
 Vec2<T> InverseKinematics(const ArmParams& arm, const Vec2<T>& p_pivot_W, Elbow elbow) {
-  using std::atan2;
-  using std::sqrt;
   using ceres::isfinite;
+  using std::atan2;
   using std::isfinite;
+  using std::sqrt;
   const double l1 = arm.link[0].length, l2 = arm.link[1].length;
   const T r2 = p_pivot_W.squaredNorm();
   const T r = sqrt(r2);
   SCARA_THROW_UNLESS(isfinite(p_pivot_W[0]) && isfinite(p_pivot_W[1]),
                      "InverseKinematics: the target is not finite");
   SCARA_THROW_UNLESS(r <= T(l1 + l2 + 1e-12) && r >= T(std::fabs(l1 - l2) - 1e-12),
-                     "InverseKinematics: the pivot target at distance " << r << " m is outside the reach ["
-                     << std::fabs(l1 - l2) << ", " << l1 + l2 << "] m");
+                     "InverseKinematics: the pivot target at distance "
+                         << r << " m is outside the reach [" << std::fabs(l1 - l2) << ", " << l1 + l2
+                         << "] m");
   T c2 = (r2 - T(l1 * l1 + l2 * l2)) / T(2 * l1 * l2);
   if (c2 > T(1)) c2 = T(1);
   if (c2 < T(-1)) c2 = T(-1);

@@ -69,7 +69,8 @@ class SteadyStateFriction final : public FrictionModel {
   double Sliding(int joint, double q, double v, double direction) const;
   // The same with the Coulomb and Stribeck part's sign fixed to `direction` whatever the sign of v: what an
   // integrator uses within one step of a joint known to slide that way (so that a step that overshoots zero
-  // velocity keeps braking, and the crossing can be located, instead of the friction flipping inside the step).
+  // velocity keeps braking, and the crossing can be located, instead of the friction flipping inside the
+  // step).
   double SlidingInDirection(int joint, double q, double v, double direction) const;
   // The largest friction torque the joint can hold at rest (breakaway), N m: Fc + A sin(2 pi q / P) + Fs.
   double Breakaway(int joint, double q) const;

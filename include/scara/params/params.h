@@ -145,7 +145,7 @@ struct ControlParams {
   EstimationParams estimation;
   LqrParams lqr;
   FrictionPolygonParams friction_compensation;  // the controllers' friction model F~
-  double friction_lookahead = 0;  // s: F~ is evaluated at dq + ddq_desired * friction_lookahead
+  double friction_lookahead = 0;                // s: F~ is evaluated at dq + ddq_desired * friction_lookahead
 };
 
 // A whole robot file: the nominal model the controllers use, the workspace, the controllers' settings and

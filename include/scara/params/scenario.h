@@ -15,18 +15,18 @@ namespace scara {
 
 // A horizontal force on the pendulum's tip for a while: a push.
 struct Push {
-  double time = 0;                                     // s, start
-  double duration = 0;                                 // s
-  Eigen::Vector2d force_W = Eigen::Vector2d::Zero();   // N, (x, y) world frame
+  double time = 0;                                    // s, start
+  double duration = 0;                                // s
+  Eigen::Vector2d force_W = Eigen::Vector2d::Zero();  // N, (x, y) world frame
 };
 
 struct Scenario {
-  std::string name;                                   // the file it came from, or "default"
-  double duration = 10;                               // s
-  State<double> initial = State<double>::Zero();      // the plant's initial state
+  std::string name;                                      // the file it came from, or "default"
+  double duration = 10;                                  // s
+  State<double> initial = State<double>::Zero();         // the plant's initial state
   Eigen::Vector2d setpoint_W = Eigen::Vector2d::Zero();  // m, x0 of the pivot
   std::vector<Push> pushes;
-  std::optional<TiltSensorParams> tilt_sensor;        // replaces plant.sensors.tilt when set
+  std::optional<TiltSensorParams> tilt_sensor;  // replaces plant.sensors.tilt when set
 };
 
 // Loads and validates a scenario for `robot` (the initial pivot must be reachable, the set point inside the

@@ -21,7 +21,7 @@ class Sensors {
   // `link_angle` the link angles (they set the end-effector frame) and theta_W the projection angles in the
   // world frame. Draws noise.
   Measurement Sample(double t, const Eigen::Vector2d& motor_angle, const Eigen::Vector2d& link_angle,
-                       const Eigen::Vector2d& theta_W);
+                     const Eigen::Vector2d& theta_W);
 
   // Joint-side radians per encoder count (0 for exact angles).
   Eigen::Vector2d joint_resolution() const { return joint_resolution_; }

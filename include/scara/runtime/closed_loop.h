@@ -16,8 +16,8 @@ namespace scara {
 
 struct LogRow {
   double t = 0;
-  State<double> x_true;           // plant truth
-  State<double> x_estimate;       // what the controller saw
+  State<double> x_true;                  // plant truth
+  State<double> x_estimate;              // what the controller saw
   Eigen::Vector2d pivot_acceleration_W;  // m/s^2 commanded
   Eigen::Vector2d tau_rigid_body;        // N m
   Eigen::Vector2d tau;                   // N m, written (after friction compensation and limits)
@@ -31,15 +31,15 @@ struct LogRow {
 struct RunSummary {
   std::string controller;
   std::string scenario;
-  double duration = 0;         // s simulated
-  bool balanced = false;       // upright, pivot settled at x0 at the end, not fallen
-  bool fell = false;           // the pendulum fell or jumped out of its notch
-  double max_tilt = 0;         // rad, max over the run of max(|alpha|, |beta|)
-  double rms_tilt = 0;         // rad, sqrt(mean(alpha^2 + beta^2)) after the first second
-  double final_pivot_error = 0;     // m
-  double pivot_settling_time = -1;  // s, from when on the pivot stays within 0.01 m of x0 (-1: never)
+  double duration = 0;                 // s simulated
+  bool balanced = false;               // upright, pivot settled at x0 at the end, not fallen
+  bool fell = false;                   // the pendulum fell or jumped out of its notch
+  double max_tilt = 0;                 // rad, max over the run of max(|alpha|, |beta|)
+  double rms_tilt = 0;                 // rad, sqrt(mean(alpha^2 + beta^2)) after the first second
+  double final_pivot_error = 0;        // m
+  double pivot_settling_time = -1;     // s, from when on the pivot stays within 0.01 m of x0 (-1: never)
   double max_workspace_violation = 0;  // m
-  double max_torque = 0;             // N m, max |tau| written
+  double max_torque = 0;               // N m, max |tau| written
   long saturated_samples = 0;
   std::vector<Event> events;
   double compute_median = 0, compute_p99 = 0, compute_max = 0;  // s per sample
@@ -52,8 +52,9 @@ struct ClosedLoopResult {
 
 // Runs `scenario` with `controller`; the plant is built from robot.plant (with the scenario's sensor
 // override) and the controller side from robot.model / robot.control.
-ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_params, const Scenario& scenario,
-                               Controller& controller, const FrictionCompensation& friction_compensation);
+ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_params,
+                               const Scenario& scenario, Controller& controller,
+                               const FrictionCompensation& friction_compensation);
 
 void WriteLogCsv(const std::vector<LogRow>& log, std::ostream& out);
 void WriteSummaryJson(const RunSummary& s, std::ostream& out);

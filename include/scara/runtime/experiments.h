@@ -17,11 +17,11 @@ namespace scara {
 using ControllerFactory = std::function<std::unique_ptr<Controller>(const RobotFile&)>;
 
 struct LimitCycle {
-  double quantization = 0;         // rad, Hall converter step
-  double alpha_amplitude = 0;      // rad, half the peak-to-peak of alpha after the transient
-  double dalpha_amplitude = 0;     // rad/s
-  double beta_amplitude = 0;       // rad
-  double pivot_rms_error = 0;      // m
+  double quantization = 0;      // rad, Hall converter step
+  double alpha_amplitude = 0;   // rad, half the peak-to-peak of alpha after the transient
+  double dalpha_amplitude = 0;  // rad/s
+  double beta_amplitude = 0;    // rad
+  double pivot_rms_error = 0;   // m
   bool balanced = false;
   std::vector<double> t, alpha, dalpha;  // the phase-plane trace after the transient (true values)
 };
@@ -33,13 +33,13 @@ std::vector<LimitCycle> MeasureLimitCycles(const RobotFile& robot, const Control
                                            double settle);
 
 struct TiltRecovery {
-  double direction = 0;       // rad: initial tilt (alpha, beta) = tilt * (cos, sin)(direction)
-  double largest_tilt = 0;    // rad, the largest initial tilt that still ends balanced
-  double first_failure = 0;   // rad, the smallest tilt found to fail
+  double direction = 0;      // rad: initial tilt (alpha, beta) = tilt * (cos, sin)(direction)
+  double largest_tilt = 0;   // rad, the largest initial tilt that still ends balanced
+  double first_failure = 0;  // rad, the smallest tilt found to fail
 };
 
-// Bisection on the initial tilt magnitude in each direction; "recovered" means RunSummary::balanced at the end
-// of a `duration` s run of the tilt-recovery scenario.
+// Bisection on the initial tilt magnitude in each direction; "recovered" means RunSummary::balanced at the
+// end of a `duration` s run of the tilt-recovery scenario.
 std::vector<TiltRecovery> MeasureLargestTilt(const RobotFile& robot, const ControllerFactory& make,
                                              const std::vector<double>& directions, double duration,
                                              double resolution);
