@@ -59,6 +59,7 @@ add_library(scara
   src/control/lqr_controller.cc
   src/runtime/closed_loop.cc
   src/runtime/experiments.cc
+  src/ident/polygon_fit.cc
 )
 add_library(scara::scara ALIAS scara)
 target_include_directories(scara PUBLIC

@@ -1,0 +1,52 @@
+// Fitting the paper's 5-segment friction polygon (Fig. 5) to steady-state (velocity, torque) measurements
+// with Ceres (issue 4, docs/identification.md).
+//
+// The polygon is continuous and piecewise linear with breakpoints v_0 < ... < v_5. Constant torques can only
+// hold steady speeds on the rising part of the friction curve, so the measurements leave a gap around zero
+// velocity: v_0 and v_5 sit at the fastest measured speeds, v_2 and v_3 at the slowest of each direction, and
+// the middle segment bridges the gap. One breakpoint inside each direction's range (v_1, v_4, parametrised by
+// a sigmoid so that they stay in their interval) and all six torques are fitted together. The polygon is NOT
+// forced to be odd-symmetric: harmonic-drive friction is often direction-dependent (the paper's Fig. 4 is not
+// symmetric either), and a symmetric one is the special case the data can still choose. A robust (Cauchy)
+// loss keeps outliers — a measurement taken before the transient had died away, a stick-slip episode — from
+// pulling the curve.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "scara/model/friction_model.h"
+
+namespace scara {
+
+struct FrictionSample {
+  double velocity = 0;  // rad/s, steady joint velocity
+  double torque = 0;    // N m, the constant torque that held it (= the friction torque in steady state)
+};
+
+struct PolygonFitOptions {
+  double robust_scale = 0.05;  // N m, Cauchy loss scale (about the measurement noise)
+  int max_iterations = 200;
+  int min_points_per_segment = 1;  // in each segment that holds measurements (all but the middle one)
+};
+
+struct PolygonFit {
+  PolygonFriction::Joint polygon;        // the fitted curve
+  std::array<double, 6> velocity_std{};  // rad/s, 1-sigma of the breakpoints (outer ones fixed: 0)
+  std::array<double, 6> torque_std{};    // N m, 1-sigma of the torques at the breakpoints
+  double rms_residual = 0;               // N m, over all samples
+  double max_abs_residual = 0;           // N m
+  int iterations = 0;
+  std::vector<int> points_per_segment;  // measurements in each of the 5 segments (the middle one: 0)
+};
+
+// Throws scara::Error (naming `what`) for too few points, non-finite data, velocities that do not span both
+// directions at more than one speed each or leave a segment with fewer than options.min_points_per_segment
+// points, or a solver failure.
+PolygonFit FitFrictionPolygon(const std::vector<FrictionSample>& samples, const PolygonFitOptions& options,
+                              const std::string& what);
+
+}  // namespace scara
