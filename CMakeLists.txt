@@ -60,6 +60,7 @@ add_library(scara
   src/runtime/closed_loop.cc
   src/runtime/experiments.cc
   src/ident/polygon_fit.cc
+  src/ident/friction_measurement.cc
 )
 add_library(scara::scara ALIAS scara)
 target_include_directories(scara PUBLIC
@@ -70,7 +71,8 @@ target_link_libraries(scara PUBLIC Eigen3::Eigen Ceres::ceres PRIVATE yaml-cpp)
 
 # --- command line ------------------------------------------------------------------------------------
 add_executable(scara-balance src/cli/main.cc src/cli/simulate_command.cc src/cli/run_command.cc
-  src/cli/experiment_command.cc)
+  src/cli/experiment_command.cc
+  src/cli/identify_command.cc)
 target_link_libraries(scara-balance PRIVATE scara CLI11::CLI11)
 
 # --- install as a CMake package ----------------------------------------------------------------------

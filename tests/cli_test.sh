@@ -103,5 +103,27 @@ check "bad scenario: no log written" test ! -e "$work/badrun/log.csv"
 "$bin" run --controller pid --params "$src/config/scara.yaml" --output-dir "$work/badrun" > /dev/null 2> "$work/stderr"
 check "unknown controller: named" grep -q "unknown controller 'pid'" "$work/stderr"
 
+# Friction identification: the polygon file, usable by run --friction.
+"$bin" identify friction --params "$src/config/scara.yaml" --repeats 1 --output "$work/friction.yaml" \
+  --data-dir "$work/fid" > /dev/null 2> "$work/stderr"
+check "identify friction exits 0" test $? -eq 0
+check "friction file has both joints" test "$(grep -c 'joint[12]: {velocity' "$work/friction.yaml")" -eq 2
+check "identify writes its data" test -s "$work/fid/measurements.csv" -a -s "$work/fid/polygon.csv" -a -s "$work/fid/summary.json"
+"$bin" run --params "$src/config/scara.yaml" --friction "$work/friction.yaml" --duration 2 --output-dir "$work/runf" > /dev/null 2>&1
+check "run --friction uses the identified file" test $? -eq 0
+printf 'friction_compensation:\n  joint1: {velocity: [1, 2, 3], torque: [1, 2, 3]}\n' > "$work/badfriction.yaml"
+"$bin" run --params "$src/config/scara.yaml" --friction "$work/badfriction.yaml" --output-dir "$work/runbad" > /dev/null 2> "$work/stderr"
+check "bad friction file: named" grep -q "friction_compensation.joint1.velocity" "$work/stderr"
+python3 - "$src/config/scara.yaml" "$work/nofriction.yaml" <<'PY'
+import re, sys
+s = open(sys.argv[1]).read()
+s = re.sub(r"  friction:  .*\n(    .*\n)+?  elasticity", "  friction: none\n  elasticity", s)
+open(sys.argv[2], "w").write(s)
+PY
+"$bin" identify friction --params "$work/nofriction.yaml" --output "$work/f2.yaml" > /dev/null 2> "$work/stderr"
+check "identify without plant friction: non-zero exit" test $? -ne 0
+check "identify without plant friction: named" grep -q "plant.friction" "$work/stderr"
+check "identify without plant friction: no file" test ! -e "$work/f2.yaml"
+
 echo "$pass passed, $fail failed"
 test "$fail" -eq 0

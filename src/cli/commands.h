@@ -24,6 +24,9 @@ std::function<int()> AddLqrCommand(CLI::App& app);
 // Registers `experiment limit-cycle` and `experiment max-tilt`.
 std::function<int()> AddExperimentCommand(CLI::App& app);
 
+// Registers `identify friction`.
+std::function<int()> AddIdentifyCommand(CLI::App& app);
+
 // The controller called `name` (lqr), or scara::Error naming --controller.
 std::unique_ptr<Controller> MakeController(const std::string& name, const RobotFile& robot);
 

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   std::function<int()> run = scara::cli::AddRunCommand(app);
   std::function<int()> lqr = scara::cli::AddLqrCommand(app);
   std::function<int()> experiment = scara::cli::AddExperimentCommand(app);
+  std::function<int()> identify = scara::cli::AddIdentifyCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -26,6 +27,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("run")) return run();
     if (app.got_subcommand("lqr")) return lqr();
     if (app.got_subcommand("experiment")) return experiment();
+    if (app.got_subcommand("identify")) return identify();
   } catch (const scara::Error& e) {
     std::cerr << "scara-balance: error: " << e.what() << "\n";
     return 1;

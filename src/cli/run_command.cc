@@ -30,6 +30,7 @@ std::function<int()> AddRunCommand(CLI::App& app) {
     double duration = -1;
     std::string output_dir;
     bool ideal = false;
+    std::string friction;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("run", "Run the closed loop (controller on the plant) and log it");
@@ -46,8 +47,12 @@ std::function<int()> AddRunCommand(CLI::App& app) {
   cmd->add_option("--output-dir", o->output_dir, "Folder for log.csv and summary.json (created if missing)")
       ->required();
   cmd->add_flag("--ideal", o->ideal, "Run on the ideal plant (no friction, elasticity or sensor effects)");
+  cmd->add_option("--friction", o->friction,
+                  "Friction file (from `identify friction`) to use for the friction compensation instead of "
+                  "control.friction_compensation");
   return [o]() {
-    const RobotFile robot = LoadRobotFile(o->params);
+    RobotFile robot = LoadRobotFile(o->params);
+    if (!o->friction.empty()) robot.control.friction_compensation = LoadFrictionPolygonFile(o->friction);
     Scenario scenario = o->scenario.empty() ? DefaultScenario(robot) : LoadScenario(o->scenario, robot);
     if (!o->initial.empty()) {
       const State<double> given = ParseInitialState(o->initial, "--initial", /*defaults=*/scenario.initial);

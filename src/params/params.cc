@@ -167,6 +167,8 @@ void CheckPlant(const PlantParams& p, const Reporter& r, const std::string& robo
   CheckWorkspace(p.workspace, p.model.arm, r);
 }
 
+void CheckPolygon(const FrictionPolygonParams& p, const Reporter& r, const std::string& key);
+
 void CheckControl(const ControlParams& c, const Reporter& r) {
   Check(std::isfinite(c.sample_period) && c.sample_period >= 1e-4 && c.sample_period <= 0.05, r,
         "control.sample_period", "must lie in [1e-4, 0.05] s", c.sample_period);
@@ -192,17 +194,18 @@ void CheckControl(const ControlParams& c, const Reporter& r) {
   CheckFinitePositive(c.lqr.r, r, "control.lqr.R");
   Check(std::isfinite(c.friction_lookahead) && c.friction_lookahead >= 0 && c.friction_lookahead <= 0.1, r,
         "control.friction_lookahead", "must lie in [0, 0.1] s", c.friction_lookahead);
-  if (c.friction_compensation.enabled) {
+  CheckPolygon(c.friction_compensation, r, "control.friction_compensation");
+}
+
+void CheckPolygon(const FrictionPolygonParams& p, const Reporter& r, const std::string& key) {
+  if (p.enabled) {
     for (int j = 0; j < 2; ++j) {
-      const std::string k = "control.friction_compensation.joint" + std::to_string(j + 1);
+      const std::string k = key + ".joint" + std::to_string(j + 1);
       for (int i = 0; i < 6; ++i) {
-        Check(std::isfinite(c.friction_compensation.velocity[j][i]), r, k + ".velocity", "must be finite",
-              c.friction_compensation.velocity[j][i]);
-        Check(std::isfinite(c.friction_compensation.torque[j][i]), r, k + ".torque", "must be finite",
-              c.friction_compensation.torque[j][i]);
-        Check(i == 0 || c.friction_compensation.velocity[j][i] > c.friction_compensation.velocity[j][i - 1],
-              r, k + ".velocity", "breakpoints must increase strictly",
-              c.friction_compensation.velocity[j][i]);
+        Check(std::isfinite(p.velocity[j][i]), r, k + ".velocity", "must be finite", p.velocity[j][i]);
+        Check(std::isfinite(p.torque[j][i]), r, k + ".torque", "must be finite", p.torque[j][i]);
+        Check(i == 0 || p.velocity[j][i] > p.velocity[j][i - 1], r, k + ".velocity",
+              "breakpoints must increase strictly", p.velocity[j][i]);
       }
     }
   }
@@ -344,6 +347,23 @@ void ReadSensors(const YamlValue& v, PlantParams& p) {
   }
 }
 
+FrictionPolygonParams ReadFrictionPolygon(const YamlValue& fc) {
+  FrictionPolygonParams out;
+  if (fc.IsWord("none")) return out;
+  fc.AllowOnly({"joint1", "joint2"});
+  out.enabled = true;
+  for (int j = 0; j < 2; ++j) {
+    const YamlValue jv = fc.At("joint" + std::to_string(j + 1));
+    jv.AllowOnly({"velocity", "torque"});
+    const std::vector<double> vel = jv.At("velocity").Numbers(), tau = jv.At("torque").Numbers();
+    if (vel.size() != 6) jv.At("velocity").Fail("expected 6 breakpoints (5 segments)");
+    if (tau.size() != 6) jv.At("torque").Fail("expected 6 torques, one per breakpoint");
+    std::copy(vel.begin(), vel.end(), out.velocity[j].begin());
+    std::copy(tau.begin(), tau.end(), out.torque[j].begin());
+  }
+  return out;
+}
+
 ControlParams ReadControl(const YamlValue& v) {
   v.AllowOnly({"sample_period", "computation_delay", "estimation", "lqr", "friction_compensation",
                "friction_lookahead"});
@@ -377,20 +397,7 @@ ControlParams ReadControl(const YamlValue& v) {
   c.lqr.q = Eigen::Vector4d(q[0], q[1], q[2], q[3]);
   c.lqr.r = lqr.At("R").Number();
   c.friction_lookahead = v.At("friction_lookahead").Number();
-  const YamlValue fc = v.At("friction_compensation");
-  if (!fc.IsWord("none")) {
-    fc.AllowOnly({"joint1", "joint2"});
-    c.friction_compensation.enabled = true;
-    for (int j = 0; j < 2; ++j) {
-      const YamlValue jv = fc.At("joint" + std::to_string(j + 1));
-      jv.AllowOnly({"velocity", "torque"});
-      const std::vector<double> vel = jv.At("velocity").Numbers(), tau = jv.At("torque").Numbers();
-      if (vel.size() != 6) jv.At("velocity").Fail("expected 6 breakpoints (5 segments)");
-      if (tau.size() != 6) jv.At("torque").Fail("expected 6 torques, one per breakpoint");
-      std::copy(vel.begin(), vel.end(), c.friction_compensation.velocity[j].begin());
-      std::copy(tau.begin(), tau.end(), c.friction_compensation.torque[j].begin());
-    }
-  }
+  c.friction_compensation = ReadFrictionPolygon(v.At("friction_compensation"));
   return c;
 }
 
@@ -498,6 +505,18 @@ RobotFile ParseRobotFile(const std::string& yaml_text, const std::string& name) 
   CheckControl(file.control, file_reporter);
   CheckPlant(p, file_reporter, plant_robot, plant_pend);
   return file;
+}
+
+FrictionPolygonParams LoadFrictionPolygonFile(const std::string& path) {
+  const YamlValue root = internal::LoadYamlFile(path);
+  root.AllowOnly({"friction_compensation"});
+  const FrictionPolygonParams p = ReadFrictionPolygon(root.At("friction_compensation"));
+  const Reporter file_reporter = [&root](const std::string& key, const std::string& rule,
+                                         const std::string& value) {
+    throw Error(LocateKey(root, key) + ": key '" + key + "': " + rule + ", got " + value);
+  };
+  CheckPolygon(p, file_reporter, "friction_compensation");
+  return p;
 }
 
 RobotFile LoadRobotFile(const std::string& path) {

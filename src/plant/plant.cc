@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "scara/common/error.h"
+#include "scara/model/arm_dynamics.h"
 #include "scara/model/arm_kinematics.h"
 
 namespace scara {
@@ -80,10 +81,13 @@ Plant::Plant(const PlantParams& params)
 void Plant::Reset(const State<double>& x0, double t0) {
   tip_force_W_.setZero();
   SCARA_THROW_UNLESS(x0.allFinite() && std::isfinite(t0), "Plant::Reset: the initial state must be finite");
-  SCARA_THROW_UNLESS(std::fabs(x0[2]) < params_.fall_tilt && std::fabs(x0[3]) < params_.fall_tilt,
-                     "Plant::Reset: the initial tilt (alpha=" << x0[2] << ", beta=" << x0[3]
-                                                              << ") rad must be inside plant.fall_tilt = "
-                                                              << params_.fall_tilt << " rad");
+  SCARA_THROW_UNLESS(params_.pendulum_mounted
+                         ? (std::fabs(x0[2]) < params_.fall_tilt && std::fabs(x0[3]) < params_.fall_tilt)
+                         : (x0.segment<2>(2).isZero() && x0.segment<2>(6).isZero()),
+                     "Plant::Reset: the initial tilt (alpha="
+                         << x0[2] << ", beta=" << x0[3]
+                         << ") rad must be inside plant.fall_tilt (and 0, at rest, without the pendulum) = "
+                         << params_.fall_tilt << " rad");
   t_ = t0;
   x_ = x0;
   motor_q_ = x0.segment<2>(0);
@@ -125,9 +129,17 @@ Plant::Vector12 Plant::Derivative(const Vector12& X, const Mode& mode, Eigen::Ve
   CoupledData<double> local;
   CoupledData<double>& data = data_out != nullptr ? *data_out : local;
   model_.Compute<double>(x, &data);
+  if (!params_.pendulum_mounted) {
+    // The arm alone: the pendulum's rows become theta_ddot = 0 and its terms leave the arm's rows.
+    const Mat2<double> Ma = ArmMassMatrix<double>(params_.model.arm, data.trig, model_.rotor_inertia());
+    data.M.setIdentity();
+    data.M.topLeftCorner<2, 2>() = Ma;
+    data.rhs_without_torque.setZero();
+    data.rhs_without_torque.head<2>() = -ArmCoriolis<double>(params_.model.arm, data.trig, x.segment<2>(4));
+  }
   // A force on the tip (p + L u) enters as the generalised force (Jp^T f_h, L U^T f).
   Vec4<double> tip = Vec4<double>::Zero();
-  if (!tip_force_W_.isZero()) {
+  if (!tip_force_W_.isZero() && params_.pendulum_mounted) {
     tip.head<2>() = data.Jp.transpose() * tip_force_W_.head<2>();
     tip.tail<2>() = params_.model.pendulum.length * (data.tilt.U.transpose() * tip_force_W_);
     data.rhs_without_torque += tip;
@@ -311,13 +323,14 @@ void Plant::Record(EventType type, std::vector<std::pair<std::string, double>> v
 
 void Plant::CheckEvents(const CoupledData<double>& data, const Vec4<double>& ddQ) {
   const ArmParams& arm = params_.model.arm;
-  normal_force_ = model_.NormalForce<double>(data, ddQ);
-  if (std::fabs(x_[2]) > params_.fall_tilt || std::fabs(x_[3]) > params_.fall_tilt) {
+  normal_force_ = params_.pendulum_mounted ? model_.NormalForce<double>(data, ddQ) : 0.0;
+  if (params_.pendulum_mounted &&
+      (std::fabs(x_[2]) > params_.fall_tilt || std::fabs(x_[3]) > params_.fall_tilt)) {
     Record(EventType::kPendulumFallen, {{"alpha", x_[2]}, {"beta", x_[3]}, {"limit", params_.fall_tilt}});
     halted_ = true;
     return;
   }
-  if (normal_force_ < 0) {
+  if (params_.pendulum_mounted && normal_force_ < 0) {
     Record(EventType::kPendulumJumped, {{"normal_force", normal_force_}, {"alpha", x_[2]}, {"beta", x_[3]}});
     halted_ = true;
     return;

@@ -109,9 +109,18 @@ struct PlantParams {
   double substep = 1e-4;   // s, RK4 step, at most 1e-4
   double fall_tilt = 0.5;  // rad, the pendulum counts as fallen past this |alpha| or |beta|
   std::uint64_t seed = 1;  // seeds the friction variation and the sensor noise
+  // Whether the pendulum stands in the notch. Identification runs take it off (as on the real robot): then
+  // the arm moves alone and the tilt stays 0. Not a file key: experiments set it.
+  bool pendulum_mounted = true;
 
   // The exact rigid-body plant: friction, elasticity and every sensor effect switched off.
   PlantParams Ideal() const;
+  // The same plant with the pendulum taken off.
+  PlantParams WithoutPendulum() const {
+    PlantParams p = *this;
+    p.pendulum_mounted = false;
+    return p;
+  }
 };
 
 // State estimation from the measurements (docs/control.md "Estimation").
@@ -160,6 +169,9 @@ struct RobotFile {
 
 // Loads and validates a robot file. Throws scara::Error naming file, key and rule on any problem.
 RobotFile LoadRobotFile(const std::string& path);
+// A friction file as `scara-balance identify friction` writes it: the key `friction_compensation` with a
+// polygon per joint (the format of control.friction_compensation). Throws scara::Error naming file and key.
+FrictionPolygonParams LoadFrictionPolygonFile(const std::string& path);
 // The same from YAML text; `name` stands for the file in error messages.
 RobotFile ParseRobotFile(const std::string& yaml_text, const std::string& name);
 
