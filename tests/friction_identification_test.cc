@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 
 #include "scara/ident/friction_measurement.h"
 #include "scara/plant/plant.h"
@@ -45,7 +46,7 @@ double WorstRelativeError(const PlantParams& plant, int joint, const FrictionMea
   return worst / largest;
 }
 
-void CheckIdentification(const RobotFile& robot) {
+void CheckIdentification(const RobotFile& robot, const std::string& name) {
   for (int joint = 0; joint < 2; ++joint) {
     const FrictionMeasurementPlan plan = DefaultFrictionMeasurementPlan(robot, joint);
     const std::vector<FrictionPoint> points = MeasureFriction(robot.plant, joint, plan);
@@ -53,11 +54,19 @@ void CheckIdentification(const RobotFile& robot) {
     ASSERT_GE(samples.size(), 16u) << "joint " << joint + 1;
     const PolygonFit fit =
         FitFrictionPolygon(samples, PolygonFitOptions{}, "joint " + std::to_string(joint + 1));
-    EXPECT_LT(WorstRelativeError(robot.plant, joint, plan, fit, samples), 0.05) << "joint " << joint + 1;
+    const double error = WorstRelativeError(robot.plant, joint, plan, fit, samples);
+    EXPECT_LT(error, 0.05) << "joint " << joint + 1;
+    // For comparison (not asserted): fitting every repeat's points instead of the per-level means.
+    const std::vector<FrictionSample> pooled = SteadySamples(points, joint);
+    const double pooled_error = WorstRelativeError(
+        robot.plant, joint, plan, FitFrictionPolygon(pooled, PolygonFitOptions{}, "pooled"), pooled);
+    std::cout << name << ", joint " << joint + 1 << ": fitted polygon within " << 100 * error
+              << " % of the largest friction torque (per-level means), " << 100 * pooled_error
+              << " % (all points pooled)\n";
   }
 }
 
-TEST(FrictionIdentification, DefaultPlant) { CheckIdentification(testing::DefaultRobot()); }
+TEST(FrictionIdentification, DefaultPlant) { CheckIdentification(testing::DefaultRobot(), "default plant"); }
 
 TEST(FrictionIdentification, AnotherFrictionLaw) {
   RobotFile robot = testing::DefaultRobot();
@@ -67,7 +76,7 @@ TEST(FrictionIdentification, AnotherFrictionLaw) {
   f.stribeck_torque << 0.5, 0.9;
   f.stribeck_velocity << 0.1, 0.03;
   f.ripple_amplitude << 0.2, 0.1;
-  CheckIdentification(robot);
+  CheckIdentification(robot, "other friction law");
 }
 
 TEST(FrictionIdentification, TheMeasurementStaysInsideTheJointRange) {

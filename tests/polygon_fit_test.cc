@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <random>
 
 #include "scara/common/error.h"
@@ -61,6 +62,9 @@ TEST(PolygonFit, RecoversTheDefaultLawWithinFivePercent) {
         FitFrictionPolygon(Measure(law, joint, 20, 0.02, 0, 1), PolygonFitOptions{}, "test");
     const double err = MaxErrorOverMeasuredRange(fit.polygon, law, joint);
     EXPECT_LT(err, 0.05 * LargestFriction(law, joint)) << "joint " << joint + 1;
+    std::cout << "synthetic data, joint " << joint + 1 << ": largest error " << err
+              << " N m = " << 100 * err / LargestFriction(law, joint)
+              << " % of the largest friction torque\n";
     EXPECT_LT(fit.rms_residual, 0.05);
     for (int k = 1; k < 6; ++k) EXPECT_GT(fit.polygon.velocity[k], fit.polygon.velocity[k - 1]);
     for (double s : fit.torque_std) EXPECT_GT(s, 0.0);
