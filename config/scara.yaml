@@ -26,7 +26,7 @@ control:
   computation_delay: 0                 # samples (0 or 1): the torque computed from a sample is applied that many samples later
   estimation:
     joint_rate_cutoff: 80.0            # Hz, first-order low-pass on the differentiated encoder angles
-    tilt_rate: {method: filtered_difference, cutoff: 25.0}   # Hz; or {method: kalman, process_noise: rad/s^2, measurement_noise: rad}
+    tilt_rate: {method: filtered_difference, cutoff: 10.0}   # Hz; or {method: kalman, process_noise: rad/s^2, measurement_noise: rad}
     tilt_offset: [2.0e-3, -1.0e-3]     # rad, (alpha_E, beta_E) Hall offset found at start-up, subtracted in the EE frame
   lqr:                                 # per plane: states (angle, angle rate, pivot position, pivot velocity), input pivot acceleration
     Q: [2000.0, 100.0, 400.0, 40.0]    # 1/rad^2, s^2/rad^2, 1/m^2, s^2/m^2

@@ -57,6 +57,7 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
   Eigen::Vector2d last_pivot_acceleration = Eigen::Vector2d::Zero();
   std::size_t events_seen = 0;
   double tilt_sq_sum = 0;
+  Eigen::Vector2d torque_sq_sum = Eigen::Vector2d::Zero();
   long tilt_samples = 0;
   std::vector<double> compute_times;
   compute_times.reserve(n);
@@ -102,6 +103,7 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
     s.max_tilt = std::max(s.max_tilt, row.x_true.segment<2>(2).cwiseAbs().maxCoeff());
     if (t >= 1.0) {
       tilt_sq_sum += row.x_true.segment<2>(2).squaredNorm();
+      torque_sq_sum += tau.cwiseProduct(tau);
       ++tilt_samples;
     }
     s.max_workspace_violation = std::max(s.max_workspace_violation, row.workspace_violation);
@@ -116,6 +118,7 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
   s.events = plant.events();
   s.fell = plant.halted();
   s.rms_tilt = tilt_samples > 0 ? std::sqrt(tilt_sq_sum / tilt_samples) : 0;
+  if (tilt_samples > 0) s.rms_torque = (torque_sq_sum / tilt_samples).cwiseSqrt();
   s.final_pivot_error = result.log.back().pivot_error;
   s.saturated_samples = supervisor.saturated_samples();
   s.compute_median = Quantile(compute_times, 0.5);
@@ -166,6 +169,7 @@ void WriteSummaryJson(const RunSummary& s, std::ostream& out) {
   out << ",\n";
   out << "  \"max_workspace_violation\": " << s.max_workspace_violation << ",\n";
   out << "  \"max_torque\": " << s.max_torque << ",\n";
+  out << "  \"rms_torque\": [" << s.rms_torque[0] << ", " << s.rms_torque[1] << "],\n";
   out << "  \"saturated_samples\": " << s.saturated_samples << ",\n";
   out << "  \"compute_time_s\": {\"median\": " << s.compute_median << ", \"p99\": " << s.compute_p99
       << ", \"max\": " << s.compute_max << "},\n";

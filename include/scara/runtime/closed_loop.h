@@ -40,6 +40,7 @@ struct RunSummary {
   double pivot_settling_time = -1;     // s, from when on the pivot stays within 0.01 m of x0 (-1: never)
   double max_workspace_violation = 0;  // m
   double max_torque = 0;               // N m, max |tau| written
+  Eigen::Vector2d rms_torque = Eigen::Vector2d::Zero();  // N m, per joint, after the first second
   long saturated_samples = 0;
   std::vector<Event> events;
   double compute_median = 0, compute_p99 = 0, compute_max = 0;  // s per sample
