@@ -219,14 +219,14 @@ Reporter HandReporter(const std::string& where) {
 
 // --- reading -----------------------------------------------------------------------------------------
 
-LinkParams ReadLink(const YamlValue& v) {
+// Reads a link's keys into `l`; with `partial`, only the keys present (plant.true_parameters).
+void ReadLink(const YamlValue& v, LinkParams& l, bool partial) {
   v.AllowOnly({"length", "com", "mass", "inertia"});
-  LinkParams l;
-  l.length = v.At("length").Number();
-  l.com = v.At("com").Number();
-  l.mass = v.At("mass").Number();
-  l.inertia = v.At("inertia").Number();
-  return l;
+  auto want = [&](const char* key) { return !partial || v.Has(key); };
+  if (want("length")) l.length = v.At("length").Number();
+  if (want("com")) l.com = v.At("com").Number();
+  if (want("mass")) l.mass = v.At("mass").Number();
+  if (want("inertia")) l.inertia = v.At("inertia").Number();
 }
 
 // Reads robot keys into `arm`; with `partial`, only the keys present (plant.true_parameters).
@@ -236,17 +236,7 @@ void ReadArm(const YamlValue& v, ArmParams& arm, bool partial) {
   auto want = [&](const char* key) { return !partial || v.Has(key); };
   for (int i = 0; i < 2; ++i) {
     const std::string key = "link" + std::to_string(i + 1);
-    if (!want(key.c_str())) continue;
-    if (partial) {
-      const YamlValue l = v.At(key);
-      l.AllowOnly({"length", "com", "mass", "inertia"});
-      if (l.Has("length")) arm.link[i].length = l.At("length").Number();
-      if (l.Has("com")) arm.link[i].com = l.At("com").Number();
-      if (l.Has("mass")) arm.link[i].mass = l.At("mass").Number();
-      if (l.Has("inertia")) arm.link[i].inertia = l.At("inertia").Number();
-    } else {
-      arm.link[i] = ReadLink(v.At(key));
-    }
+    if (want(key.c_str())) ReadLink(v.At(key), arm.link[i], partial);
   }
   if (want("gear_ratio")) arm.gear_ratio = v.At("gear_ratio").Vector2();
   if (want("rotor_inertia")) arm.rotor_inertia = v.At("rotor_inertia").Vector2();
@@ -423,6 +413,13 @@ std::string LocateKey(const YamlValue& root, const std::string& key) {
   return mark.line >= 0 ? root.file() + ":" + std::to_string(mark.line + 1) : root.file();
 }
 
+// Reports a broken rule with the file and line of its key.
+Reporter FileReporter(const YamlValue& root) {
+  return [root](const std::string& key, const std::string& rule, const std::string& value) {
+    throw Error(LocateKey(root, key) + ": key '" + key + "': " + rule + ", got " + value);
+  };
+}
+
 }  // namespace
 
 PlantParams PlantParams::Ideal() const {
@@ -459,11 +456,7 @@ RobotFile ParseRobotFile(const std::string& yaml_text, const std::string& name) 
   ModelParams& m = file.model;
   m.gravity = root.At("gravity").Positive();
   ReadArm(root.At("robot"), m.arm, /*partial=*/false);
-  {
-    const YamlValue pend = root.At("pendulum");
-    pend.AllowOnly({"mass", "length", "com", "inertia"});
-    ReadPendulum(pend, m.pendulum, /*partial=*/false);
-  }
+  ReadPendulum(root.At("pendulum"), m.pendulum, /*partial=*/false);
   file.workspace = ReadWorkspace(root.At("workspace"));
   file.control = ReadControl(root.At("control"));
 
@@ -496,10 +489,7 @@ RobotFile ParseRobotFile(const std::string& yaml_text, const std::string& name) 
   p.elasticity = ReadElasticity(plant.At("elasticity"));
   ReadSensors(plant.At("sensors"), p);
 
-  const Reporter file_reporter = [&root](const std::string& key, const std::string& rule,
-                                         const std::string& value) {
-    throw Error(LocateKey(root, key) + ": key '" + key + "': " + rule + ", got " + value);
-  };
+  const Reporter file_reporter = FileReporter(root);
   CheckModel(m, file_reporter, "robot", "pendulum");
   CheckWorkspace(file.workspace, m.arm, file_reporter);
   CheckControl(file.control, file_reporter);
@@ -511,10 +501,7 @@ FrictionPolygonParams LoadFrictionPolygonFile(const std::string& path) {
   const YamlValue root = internal::LoadYamlFile(path);
   root.AllowOnly({"friction_compensation"});
   const FrictionPolygonParams p = ReadFrictionPolygon(root.At("friction_compensation"));
-  const Reporter file_reporter = [&root](const std::string& key, const std::string& rule,
-                                         const std::string& value) {
-    throw Error(LocateKey(root, key) + ": key '" + key + "': " + rule + ", got " + value);
-  };
+  const Reporter file_reporter = FileReporter(root);
   CheckPolygon(p, file_reporter, "friction_compensation");
   return p;
 }

@@ -27,10 +27,6 @@ PlantSample Sample(Plant& plant, const Eigen::Vector2d& tau_next) {
   return s;
 }
 
-Eigen::Vector2d Saturate(const Plant& plant, const Eigen::Vector2d& tau) {
-  const Eigen::Vector2d lim = plant.params().model.arm.torque_limit;
-  return tau.cwiseMax(-lim).cwiseMin(lim);
-}
 }  // namespace
 
 OpenLoopResult SimulateOpenLoop(Plant& plant, const State<double>& x0, const TorqueSchedule& schedule,
@@ -46,7 +42,7 @@ OpenLoopResult SimulateOpenLoop(Plant& plant, const State<double>& x0, const Tor
   const bool off_grid = duration - n_grid * dt_out > 1e-9;
   const long n_out = n_grid + (off_grid ? 1 : 0);
   result.samples.reserve(n_out + 1);
-  result.samples.push_back(Sample(plant, Saturate(plant, schedule.At(0.0))));
+  result.samples.push_back(Sample(plant, plant.Saturate(schedule.At(0.0))));
   for (long k = 1; k <= n_out && !plant.halted(); ++k) {
     const double t_target = k <= n_grid ? k * dt_out : duration;
     // Advance to the output time, stopping at every torque change on the way.
@@ -55,7 +51,7 @@ OpenLoopResult SimulateOpenLoop(Plant& plant, const State<double>& x0, const Tor
       const double t_next = std::min(t_target, schedule.NextChangeAfter(t_now + 1e-12));
       plant.Advance(schedule.At(t_now + 1e-12), t_next - t_now);
     }
-    result.samples.push_back(Sample(plant, Saturate(plant, schedule.At(plant.time() + 1e-12))));
+    result.samples.push_back(Sample(plant, plant.Saturate(schedule.At(plant.time() + 1e-12))));
   }
   result.events = plant.events();
   result.halted = plant.halted();

@@ -301,8 +301,7 @@ void Plant::Advance(const Eigen::Vector2d& tau_command, double duration) {
   SCARA_THROW_UNLESS(std::isfinite(duration) && duration >= 0,
                      "Plant::Advance: the duration must be finite and >= 0, got " << duration);
   if (halted_ || duration == 0) return;
-  tau_applied_ =
-      tau_command.cwiseMax(-params_.model.arm.torque_limit).cwiseMin(params_.model.arm.torque_limit);
+  tau_applied_ = Saturate(tau_command);
   const int n = std::max(1, static_cast<int>(std::ceil(duration / params_.substep - 1e-9)));
   const double h = duration / n;
   const double t_end = t_ + duration;

@@ -66,6 +66,10 @@ class Plant {
   // Motor positions and rates in joint-side radians (equal to q, dq for rigid joints).
   Eigen::Vector2d motor_angle() const { return motor_q_; }
   Eigen::Vector2d motor_velocity() const { return motor_dq_; }
+  // `tau_command` clipped to +-robot.torque_limit: what the drives apply (N m).
+  Eigen::Vector2d Saturate(const Eigen::Vector2d& tau_command) const {
+    return tau_command.cwiseMax(-params_.model.arm.torque_limit).cwiseMin(params_.model.arm.torque_limit);
+  }
   // The torque actually applied after saturation, N m.
   Eigen::Vector2d applied_torque() const { return tau_applied_; }
   // Friction torque at the last substep (holding torque while stuck), N m.
