@@ -72,8 +72,11 @@ target_link_libraries(scara PUBLIC Eigen3::Eigen Ceres::ceres PRIVATE yaml-cpp)
 # --- command line ------------------------------------------------------------------------------------
 add_executable(scara-balance src/cli/main.cc src/cli/simulate_command.cc src/cli/run_command.cc
   src/cli/experiment_command.cc
-  src/cli/identify_command.cc)
+  src/cli/identify_command.cc src/cli/plots.cc)
 target_link_libraries(scara-balance PRIVATE scara CLI11::CLI11)
+# Where --plots finds the plotting scripts (the installed copy is under share/scara/scripts).
+target_compile_definitions(scara-balance PRIVATE
+  SCARA_SCRIPTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scripts")
 
 # --- install as a CMake package ----------------------------------------------------------------------
 include(CMakePackageConfigHelpers)
@@ -90,6 +93,8 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/scaraConfigVersion.
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/scaraConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/scaraConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/scara)
 install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/scara/config)
+install(FILES scripts/plot_friction.py scripts/plot_inertia.py scripts/plot_compensation.py
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/scara/scripts)
 
 if(SCARA_BUILD_TESTS)
   enable_testing()

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
-"""Plots `scara-balance identify friction --data-dir DIR`: the constant-torque measurements of every repeat
-(the paper's Fig. 4) and the per-level means with the fitted 5-segment polygon (Fig. 5), per joint.
+"""Plots `scara-balance identify friction --plots DIR`: the constant-torque measurements of every repeat and
+the breakaway torques (the paper's Fig. 4), and the per-level means with the fitted 5-segment polygon
+(Fig. 5), per joint.
 Usage: plot_friction.py DIR OUT.png"""
 import csv
 import sys
@@ -13,7 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 def rows(path):
     with open(path, newline="") as f:
-        return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
+        return [{k: (v if k == "kind" else float(v)) for k, v in r.items()} for r in csv.DictReader(f)]
 
 
 def main():
@@ -25,12 +26,22 @@ def main():
     for j in (1, 2):
         a4, a5 = ax[0, j - 1], ax[1, j - 1]
         for rep in sorted({int(r["repeat"]) for r in meas}):
-            pts = [r for r in meas if r["joint"] == j and r["repeat"] == rep and r["steady"] == 1]
+            pts = [r for r in meas if r["kind"] == "steady" and r["joint"] == j and r["repeat"] == rep
+                   and r["valid"] == 1]
             a4.plot([r["velocity"] for r in pts], [r["torque"] for r in pts], "o", ms=3, label=f"run {rep + 1}")
+        brk = [r for r in meas if r["kind"] == "breakaway" and r["joint"] == j and r["valid"] == 1]
+        if brk:
+            a4.plot([0.0] * len(brk), [r["torque"] for r in brk], "k_", ms=10, label="breakaway (torque ramp)")
         a4.set_title(f"joint {j}: constant-torque measurements (Fig. 4)")
         m = [r for r in means if r["joint"] == j]
         p = [r for r in poly if r["joint"] == j]
         a5.plot([r["velocity"] for r in m], [r["torque"] for r in m], "o", ms=4, label="mean over runs")
+        if brk:
+            for sign in (-1, 1):
+                side = [abs(r["torque"]) for r in brk if r["torque"] * sign > 0]
+                if side:
+                    a5.plot([0.0], [sign * sum(side) / len(side)], "k^" if sign > 0 else "kv", ms=7,
+                            label="mean breakaway" if sign > 0 else None)
         a5.plot([r["velocity"] for r in p], [r["torque"] for r in p], "-s", label="fitted 5-segment polygon")
         a5.set_title(f"joint {j}: polygon (Fig. 5)")
         for a in (a4, a5):

@@ -105,10 +105,25 @@ check "unknown controller: named" grep -q "unknown controller 'pid'" "$work/stde
 
 # Friction identification: the polygon file, usable by run --friction.
 "$bin" identify friction --params "$src/config/scara.yaml" --repeats 1 --output "$work/friction.yaml" \
-  --data-dir "$work/fid" > /dev/null 2> "$work/stderr"
+  --plots "$work/fid" > /dev/null 2> "$work/stderr"
 check "identify friction exits 0" test $? -eq 0
 check "friction file has both joints" test "$(grep -c 'joint[12]: {velocity' "$work/friction.yaml")" -eq 2
 check "identify writes its data" test -s "$work/fid/measurements.csv" -a -s "$work/fid/polygon.csv" -a -s "$work/fid/summary.json"
+if /usr/bin/python3 -c "import matplotlib" 2> /dev/null; then
+  check "identify --plots draws the figure" test -s "$work/fid/friction_identification.png"
+fi
+# The recorded measurement refits to the same polygon; a file that is not a measurement is named.
+"$bin" identify friction --measurements "$work/fid/measurements.csv" --output "$work/refit.yaml" > /dev/null 2>&1
+check "identify --measurements refits the same polygon" \
+  test "$(grep joint "$work/refit.yaml")" = "$(grep joint "$work/friction.yaml")"
+"$bin" identify friction --measurements "$work/tau.csv" --output "$work/f3.yaml" > /dev/null 2> "$work/stderr"
+check "identify on a torque file: non-zero exit" test $? -ne 0
+check "identify on a torque file: named" grep -q "tau.csv:1: not a friction measurement" "$work/stderr"
+check "identify on a torque file: no file" test ! -e "$work/f3.yaml"
+head -4 "$work/fid/measurements.csv" > "$work/few.csv"
+"$bin" identify friction --measurements "$work/few.csv" --output "$work/f4.yaml" > /dev/null 2> "$work/stderr"
+check "identify on too few points: named" grep -q "few.csv, joint 1.*too few" "$work/stderr"
+check "identify on too few points: no file" test ! -e "$work/f4.yaml"
 "$bin" run --params "$src/config/scara.yaml" --friction "$work/friction.yaml" --duration 2 --output-dir "$work/runf" > /dev/null 2>&1
 check "run --friction uses the identified file" test $? -eq 0
 printf 'friction_compensation:\n  joint1: {velocity: [1, 2, 3], torque: [1, 2, 3]}\n' > "$work/badfriction.yaml"

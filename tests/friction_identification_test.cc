@@ -9,7 +9,13 @@
 #include <cmath>
 #include <iostream>
 
+#include <fstream>
+
+#include "scara/common/error.h"
+#include "scara/control/lqr_controller.h"
 #include "scara/ident/friction_measurement.h"
+#include "scara/params/scenario.h"
+#include "scara/runtime/closed_loop.h"
 #include "scara/plant/plant.h"
 #include "test_util.h"
 
@@ -46,6 +52,18 @@ double WorstRelativeError(const PlantParams& plant, int joint, const FrictionMea
   return worst / largest;
 }
 
+// The true breakaway torque Fc + Fs of the laws the repeats drew (the ripple averages over the start angles).
+double TrueBreakaway(const PlantParams& plant, int joint, int repeats) {
+  double sum = 0;
+  for (int r = 0; r < repeats; ++r) {
+    PlantParams pp = plant;
+    pp.seed = plant.seed + r;
+    const FrictionLawParams drawn = Plant(pp).friction_law().params();
+    sum += drawn.coulomb[joint] + drawn.stribeck_torque[joint];
+  }
+  return sum / repeats;
+}
+
 void CheckIdentification(const RobotFile& robot, const std::string& name) {
   for (int joint = 0; joint < 2; ++joint) {
     const FrictionMeasurementPlan plan = DefaultFrictionMeasurementPlan(robot, joint);
@@ -56,6 +74,19 @@ void CheckIdentification(const RobotFile& robot, const std::string& name) {
         FitFrictionPolygon(samples, PolygonFitOptions{}, "joint " + std::to_string(joint + 1));
     const double error = WorstRelativeError(robot.plant, joint, plan, fit, samples);
     EXPECT_LT(error, 0.05) << "joint " << joint + 1;
+    // The breakaway ramps find the static friction, and the anchored polygon fits the steady data as well.
+    const BreakawayTorque b = MeanBreakaway(MeasureBreakaway(robot.plant, joint, plan), joint);
+    EXPECT_EQ(b.negative_count, plan.repeats * plan.breakaway_positions);
+    EXPECT_EQ(b.positive_count, plan.repeats * plan.breakaway_positions);
+    const double truth = TrueBreakaway(robot.plant, joint, plan.repeats);
+    EXPECT_NEAR(b.positive, truth, 0.05 * truth) << "joint " << joint + 1;
+    EXPECT_NEAR(b.negative, truth, 0.05 * truth) << "joint " << joint + 1;
+    const PolygonFit anchored =
+        FitFrictionPolygon(samples, b, PolygonFitOptions{}, "joint " + std::to_string(joint + 1));
+    const double anchored_error = WorstRelativeError(robot.plant, joint, plan, anchored, samples);
+    EXPECT_LT(anchored_error, 0.05) << "joint " << joint + 1;
+    std::cout << name << ", joint " << joint + 1 << ": breakaway " << -b.negative << " / +" << b.positive
+              << " N m (true " << truth << "), anchored polygon within " << 100 * anchored_error << " %\n";
     // For comparison (not asserted): fitting every repeat's points instead of the per-level means.
     const std::vector<FrictionSample> pooled = SteadySamples(points, joint);
     const double pooled_error = WorstRelativeError(
@@ -88,6 +119,88 @@ TEST(FrictionIdentification, TheMeasurementStaysInsideTheJointRange) {
   ASSERT_EQ(points.size(), 2u);
   EXPECT_FALSE(points[0].steady);  // turned round before the limit: no steady value claimed
   EXPECT_FALSE(points[1].steady);
+}
+
+// The whole chain ends in the controller: the LQR with the identified (anchored) polygon balances and settles
+// the pivot like the hand-written one; the paper's polygon, fitted to the steady data alone, keeps the
+// pendulum up but leaves the pivot wandering (docs/identification.md).
+TEST(FrictionIdentification, TheLqrBalancesWithTheIdentifiedPolygon) {
+  const RobotFile& robot = testing::DefaultRobot();
+  FrictionPolygonParams identified, paper;
+  identified.enabled = paper.enabled = true;
+  for (int j = 0; j < 2; ++j) {
+    const FrictionMeasurementPlan plan = DefaultFrictionMeasurementPlan(robot, j);
+    const std::vector<FrictionSample> means = MeanSamples(MeasureFriction(robot.plant, j, plan), j);
+    const BreakawayTorque b = MeanBreakaway(MeasureBreakaway(robot.plant, j, plan), j);
+    const PolygonFit a = FitFrictionPolygon(means, b, PolygonFitOptions{}, "anchored");
+    const PolygonFit p = FitFrictionPolygon(means, PolygonFitOptions{}, "paper");
+    identified.velocity[j] = a.polygon.velocity;
+    identified.torque[j] = a.polygon.torque;
+    paper.velocity[j] = p.polygon.velocity;
+    paper.torque[j] = p.polygon.torque;
+  }
+  Scenario s = DefaultScenario(robot);
+  s.initial[2] = 0.05;
+  s.initial[3] = -0.04;
+  s.duration = 20.0;
+  auto run = [&](const FrictionPolygonParams& f) {
+    LqrController lqr(robot.model, robot.control.lqr, robot.control.sample_period);
+    return RunClosedLoop(robot, robot.plant, s, lqr, FrictionCompensation(MakeFrictionCompensationModel(f)))
+        .summary;
+  };
+  const RunSummary with_identified = run(identified);
+  const RunSummary with_hand_written = run(robot.control.friction_compensation);
+  const RunSummary with_paper = run(paper);
+  EXPECT_TRUE(with_identified.balanced);
+  EXPECT_LT(with_identified.final_pivot_error, 0.01);
+  EXPECT_LT(with_identified.pivot_settling_time, with_hand_written.pivot_settling_time + 0.5);
+  EXPECT_TRUE(with_hand_written.balanced);
+  EXPECT_FALSE(with_paper.balanced);  // the pivot does not settle within 1 cm
+  std::cout << "pivot settling: identified " << with_identified.pivot_settling_time << " s, hand-written "
+            << with_hand_written.pivot_settling_time << " s; final pivot error with the paper's polygon "
+            << with_paper.final_pivot_error << " m\n";
+}
+
+TEST(FrictionMeasurementFile, RoundTripsAndRejectsWhatIsNotAMeasurement) {
+  FrictionMeasurements m;
+  m.steady.push_back({1, 2, 0.25, -3.5, -0.75, true});
+  m.breakaway.push_back({0, 1, -1.0, 3.1, true});
+  const std::string path = ::testing::TempDir() + "/friction_measurement.csv";
+  {
+    std::ofstream out(path);
+    WriteFrictionMeasurements(out, m);
+  }
+  const FrictionMeasurements back = ReadFrictionMeasurements(path);
+  ASSERT_EQ(back.steady.size(), 1u);
+  ASSERT_EQ(back.breakaway.size(), 1u);
+  EXPECT_EQ(back.steady[0].joint, 1);
+  EXPECT_EQ(back.steady[0].repeat, 2);
+  EXPECT_EQ(back.steady[0].torque, -3.5);
+  EXPECT_EQ(back.steady[0].velocity, -0.75);
+  EXPECT_TRUE(back.steady[0].steady);
+  EXPECT_EQ(back.breakaway[0].torque, 3.1);
+  EXPECT_EQ(back.breakaway[0].position, -1.0);
+
+  auto expect = [&](const std::string& text, const std::string& fragment) {
+    const std::string bad = ::testing::TempDir() + "/bad_measurement.csv";
+    std::ofstream(bad) << text;
+    try {
+      ReadFrictionMeasurements(bad);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+    }
+  };
+  const std::string header = "kind,joint,repeat,position,torque,velocity,valid\n";
+  expect("t,tau1,tau2\n0,1,2\n", "not a friction measurement: expected the header");
+  expect(header, "holds no 'steady' run");
+  expect(header + "steady,3,0,0,1,1,1\n", "column 'joint': expected 1 or 2");
+  expect(header + "sliding,1,0,0,1,1,1\n", "column 'kind'");
+  expect(header + "steady,1,0,0,abc,1,1\n", ":2: column 'torque': expected a number");
+  expect(header + "steady,1,0.5,0,1,1,1\n", "column 'repeat'");
+  expect(header + "breakaway,1,0,0,1,0.2,1\nsteady,1,0,0,1,1,1\n", "starts from rest");
+  expect(header + "steady,1,0,0,1,1\n", "expected 7 fields");
 }
 
 }  // namespace

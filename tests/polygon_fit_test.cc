@@ -133,5 +133,59 @@ TEST(PolygonFit, RejectsDataItCannotFit) {
   ExpectError(clustered, "do not cover");
 }
 
+// The breakaway-anchored polygon: the outer segments fit the steady data as well as the paper's polygon, the
+// middle segment reaches the breakaway torques at +-sticking velocity, and the anchors are held exactly.
+TEST(PolygonFit, AnchoredPolygonFitsTheDataAndHoldsTheBreakaway) {
+  const FrictionLawParams& law = testing::DefaultRobot().plant.friction;
+  for (int joint = 0; joint < 2; ++joint) {
+    BreakawayTorque b;
+    b.positive = law.coulomb[joint] + law.stribeck_torque[joint];
+    b.negative = 1.05 * b.positive;  // direction-dependent
+    b.positive_count = b.negative_count = 5;
+    b.positive_std = 0.01;
+    const PolygonFit fit = FitFrictionPolygon(Measure(law, joint, 20, 0.02, 0, 6), b, PolygonFitOptions{}, "t");
+    EXPECT_LT(MaxErrorOverMeasuredRange(fit.polygon, law, joint), 0.05 * LargestFriction(law, joint));
+    EXPECT_EQ(fit.polygon.velocity[2], -0.03);
+    EXPECT_EQ(fit.polygon.velocity[3], 0.03);
+    EXPECT_EQ(fit.polygon.torque[2], -b.negative);
+    EXPECT_EQ(fit.polygon.torque[3], b.positive);
+    EXPECT_EQ(fit.torque_std[3], 0.01);
+    EXPECT_NEAR(fit.polygon.velocity[1], -0.1, 1e-12);  // the slowest measured speeds
+    EXPECT_NEAR(fit.polygon.velocity[4], 0.1, 1e-12);
+    EXPECT_GT(fit.torque_std[0], 0.0);
+    EXPECT_GT(fit.torque_std[5], 0.0);
+    // Every measurement lies on an outer segment (the slowest one of each side on its end point).
+    EXPECT_GE(fit.points_per_segment[0], 19);
+    EXPECT_GE(fit.points_per_segment[4], 19);
+    EXPECT_EQ(fit.points_per_segment[2], 0);
+  }
+}
+
+TEST(PolygonFit, AnchoredPolygonRejectsBadBreakawayData) {
+  const FrictionLawParams& law = testing::DefaultRobot().plant.friction;
+  const std::vector<FrictionSample> data = Measure(law, 0, 20, 0.02, 0, 7);
+  BreakawayTorque b;
+  b.positive = b.negative = 3.0;
+  b.positive_count = b.negative_count = 3;
+  PolygonFitOptions slow;
+  slow.sticking_velocity = 0.15;  // above the slowest measured speed (0.1 rad/s)
+  auto expect = [&](const BreakawayTorque& bt, const PolygonFitOptions& o, const std::string& fragment) {
+    try {
+      FitFrictionPolygon(data, bt, o, "friction.csv joint 1");
+      ADD_FAILURE() << "accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("friction.csv joint 1"), std::string::npos) << e.what();
+    }
+  };
+  expect(b, slow, "sticking velocity");
+  BreakawayTorque none = b;
+  none.negative_count = 0;
+  expect(none, PolygonFitOptions{}, "negative breakaway");
+  BreakawayTorque bad = b;
+  bad.positive = -1.0;
+  expect(bad, PolygonFitOptions{}, "positive breakaway");
+}
+
 }  // namespace
 }  // namespace scara

@@ -3,6 +3,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -24,8 +25,13 @@ std::function<int()> AddLqrCommand(CLI::App& app);
 // Registers `experiment limit-cycle` and `experiment max-tilt`.
 std::function<int()> AddExperimentCommand(CLI::App& app);
 
-// Registers `identify friction`.
+// Registers `identify friction` and `identify inertia`.
 std::function<int()> AddIdentifyCommand(CLI::App& app);
+
+// Draws the figures of a --plots folder: `scripts/<script> args...` run by Debian's /usr/bin/python3
+// (matplotlib); SCARA_SCRIPTS_DIR and SCARA_PYTHON override the places. Call it after the data are written:
+// when it cannot draw it says so on stderr and returns false, and the data stay.
+bool DrawPlots(const std::string& script, const std::vector<std::string>& args);
 
 // The controller called `name` (lqr), or scara::Error naming --controller.
 std::unique_ptr<Controller> MakeController(const std::string& name, const RobotFile& robot);

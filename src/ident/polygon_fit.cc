@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include <ceres/ceres.h>
 
@@ -12,9 +13,12 @@ namespace {
 
 constexpr int kFree = 2;  // free breakpoints: one inside each direction's measured range
 
-// The measured range: [v_min, v_neg] and [v_pos, v_max] (v_neg < 0 < v_pos the slowest steady speeds).
+// The measured range: [v_min, v_neg] and [v_pos, v_max] (v_neg < 0 < v_pos the slowest steady speeds), and
+// for the breakaway-anchored polygon the sticking velocity.
 struct Range {
   double v_min, v_neg, v_pos, v_max;
+  bool anchored = false;
+  double v_stick = 0;
 };
 
 template <typename T>
@@ -23,10 +27,14 @@ T Sigmoid(const T& z) {
   return T(1) / (T(1) + exp(-z));
 }
 
-// Breakpoints: v_min, b1(z0) in (v_min, v_neg), v_neg, v_pos, b4(z1) in (v_pos, v_max), v_max. The middle
-// segment bridges the gap around zero velocity, where constant torques cannot hold a steady speed.
+// The paper's polygon: v_min, b1(z0) in (v_min, v_neg), v_neg, v_pos, b4(z1) in (v_pos, v_max), v_max; the
+// middle segment bridges the gap around zero velocity, where constant torques cannot hold a steady speed.
+// The anchored one: v_min, v_neg, -v_stick, v_stick, v_pos, v_max (z unused).
 template <typename T>
 std::array<T, 6> Breakpoints(const T* z, const Range& r) {
+  if (r.anchored) {
+    return {T(r.v_min), T(r.v_neg), T(-r.v_stick), T(r.v_stick), T(r.v_pos), T(r.v_max)};
+  }
   return {T(r.v_min), T(r.v_min) + T(r.v_neg - r.v_min) * Sigmoid(z[0]), T(r.v_neg),
           T(r.v_pos), T(r.v_pos) + T(r.v_max - r.v_pos) * Sigmoid(z[1]), T(r.v_max)};
 }
@@ -51,17 +59,17 @@ struct Residual {
   Range range;
 };
 
-}  // namespace
-
-PolygonFit FitFrictionPolygon(const std::vector<FrictionSample>& samples, const PolygonFitOptions& options,
-                              const std::string& what) {
-  const int n_params = 6 + kFree;
+PolygonFit Fit(const std::vector<FrictionSample>& samples, const BreakawayTorque* breakaway,
+               const PolygonFitOptions& options, const std::string& what) {
+  const bool anchored = breakaway != nullptr;
+  // Unknowns: the paper's polygon 6 torques and 2 breakpoints; the anchored one the 4 outer torques.
+  const int n_params = anchored ? 4 : 6 + kFree;
   SCARA_THROW_UNLESS(static_cast<int>(samples.size()) >= 4 * options.min_points_per_segment &&
                          static_cast<int>(samples.size()) > n_params,
                      what << ": " << samples.size()
                           << " measurements are too few for a 5-segment polygon (need at "
                           << std::max(4 * options.min_points_per_segment, n_params + 1) << ")");
-  Range r{1e300, -1e300, 1e300, -1e300};
+  Range r{1e300, -1e300, 1e300, -1e300, anchored, options.sticking_velocity};
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const double v = samples[i].velocity;
     SCARA_THROW_UNLESS(std::isfinite(v) && std::isfinite(samples[i].torque),
@@ -74,8 +82,9 @@ PolygonFit FitFrictionPolygon(const std::vector<FrictionSample>& samples, const 
   SCARA_THROW_UNLESS(r.v_min < 0 && r.v_max > 0,
                      what << ": the velocities span [" << r.v_min << ", " << r.v_max
                           << "] rad/s; the polygon needs both directions of motion");
-  // Per direction the polygon has four unknowns (three torques and one breakpoint): it needs at least four
-  // measurements at three or more distinct speeds.
+  // Per direction the paper's polygon has four unknowns (three torques and one breakpoint): it needs at least
+  // four measurements at three or more distinct speeds; the anchored one fits a line: two at two speeds.
+  const long need_distinct = anchored ? 2 : 3, need_points = anchored ? 2 : 4;
   for (int side : {-1, 1}) {
     std::vector<double> speeds;
     for (const FrictionSample& s : samples) {
@@ -84,18 +93,38 @@ PolygonFit FitFrictionPolygon(const std::vector<FrictionSample>& samples, const 
     std::sort(speeds.begin(), speeds.end());
     const long distinct = std::unique(speeds.begin(), speeds.end()) - speeds.begin();
     SCARA_THROW_UNLESS(
-        distinct >= 3 && static_cast<long>(speeds.size()) >= 4,
+        distinct >= need_distinct && static_cast<long>(speeds.size()) >= need_points,
         what << ": the measured velocities do not cover the breakpoints: the "
              << (side < 0 ? "negative" : "positive") << " direction has " << speeds.size()
              << " measurements at " << distinct
-             << " distinct speeds; the polygon needs at least 4 at 3 or more speeds per direction");
+             << " distinct speeds; the polygon needs at least " << need_points << " at " << need_distinct
+             << " or more speeds per direction");
+  }
+  if (anchored) {
+    SCARA_THROW_UNLESS(options.sticking_velocity > 0 &&
+                           options.sticking_velocity < std::min(-r.v_neg, r.v_pos),
+                       what << ": the measured velocities do not cover the breakpoints: the sticking velocity "
+                            << options.sticking_velocity << " rad/s must lie in (0, "
+                            << std::min(-r.v_neg, r.v_pos) << "), below the slowest steady measurement");
+    for (const auto& [name, value, count] :
+         {std::tuple{"negative", breakaway->negative, breakaway->negative_count},
+          std::tuple{"positive", breakaway->positive, breakaway->positive_count}}) {
+      SCARA_THROW_UNLESS(std::isfinite(value) && value > 0 && count >= 1,
+                         what << ": the " << name << " breakaway torque must be a positive measured value, got "
+                              << value << " N m from " << count << " runs that moved");
+    }
   }
   // Start: the free breakpoints in the middle of each side (z = 0), torques from the nearest measurements.
   std::array<double, kFree> z = {0.0, 0.0};
   std::array<double, 6> f{};
+  if (anchored) {
+    f[2] = -breakaway->negative;
+    f[3] = breakaway->positive;
+  }
   {
     const std::array<double, 6> v0 = Breakpoints(z.data(), r);
     for (int k = 0; k < 6; ++k) {
+      if (anchored && (k == 2 || k == 3)) continue;
       double best = 1e300;
       for (const FrictionSample& s : samples) {
         if (std::fabs(s.velocity - v0[k]) < best) {
@@ -111,6 +140,10 @@ PolygonFit FitFrictionPolygon(const std::vector<FrictionSample>& samples, const 
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<Residual, 1, kFree, 6>(new Residual(s.velocity, s.torque, r)),
         new ceres::CauchyLoss(options.robust_scale), z.data(), f.data());
+  }
+  if (anchored) {
+    problem.SetParameterBlockConstant(z.data());
+    problem.SetManifold(f.data(), new ceres::SubsetManifold(6, {2, 3}));  // the breakaway torques are data
   }
   ceres::Solver::Options so;
   so.max_num_iterations = options.max_iterations;
@@ -138,7 +171,9 @@ PolygonFit FitFrictionPolygon(const std::vector<FrictionSample>& samples, const 
     fit.max_abs_residual = std::max(fit.max_abs_residual, std::fabs(e));
   }
   fit.rms_residual = std::sqrt(sq / samples.size());
-  for (int s : {0, 1, 3, 4}) {  // segment 3 bridges the zero-velocity gap and holds no steady measurement
+  // The paper's polygon: segment 3 bridges the zero-velocity gap and holds no steady measurement. The
+  // anchored one: segments 2-4 lie inside the gap.
+  for (int s : anchored ? std::vector<int>{0, 4} : std::vector<int>{0, 1, 3, 4}) {
     SCARA_THROW_UNLESS(fit.points_per_segment[s] >= options.min_points_per_segment,
                        what << ": the measured velocities do not cover the fitted breakpoints: segment "
                             << s + 1 << " [" << v[s] << ", " << v[s + 1] << "] rad/s holds "
@@ -154,10 +189,11 @@ PolygonFit FitFrictionPolygon(const std::vector<FrictionSample>& samples, const 
   std::vector<std::pair<const double*, const double*>> blocks = {{z.data(), z.data()}, {f.data(), f.data()}};
   // Ceres gives (J^T J)^-1 for unit residual variance; scale by the residual variance s^2 = SSR / (n - p).
   const double s2 = sq / std::max(1.0, static_cast<double>(samples.size()) - n_params);
+  if (anchored) blocks = {{f.data(), f.data()}};
   if (covariance.Compute(blocks, &problem)) {
-    Eigen::Matrix<double, kFree, kFree, Eigen::RowMajor> Czz;
+    Eigen::Matrix<double, kFree, kFree, Eigen::RowMajor> Czz = Eigen::Matrix2d::Zero();
     Eigen::Matrix<double, 6, 6, Eigen::RowMajor> Cff;
-    covariance.GetCovarianceBlock(z.data(), z.data(), Czz.data());
+    if (!anchored) covariance.GetCovarianceBlock(z.data(), z.data(), Czz.data());
     covariance.GetCovarianceBlock(f.data(), f.data(), Cff.data());
     using J2 = ceres::Jet<double, kFree>;
     std::array<J2, kFree> zj;
@@ -171,7 +207,23 @@ PolygonFit FitFrictionPolygon(const std::vector<FrictionSample>& samples, const 
       fit.torque_std[k] = std::sqrt(std::max(0.0, s2 * Cff(k, k)));
     }
   }
+  if (anchored) {  // the breakaway torques: the standard error of their measurement
+    fit.torque_std[2] = breakaway->negative_std;
+    fit.torque_std[3] = breakaway->positive_std;
+  }
   return fit;
+}
+
+}  // namespace
+
+PolygonFit FitFrictionPolygon(const std::vector<FrictionSample>& samples, const PolygonFitOptions& options,
+                              const std::string& what) {
+  return Fit(samples, nullptr, options, what);
+}
+
+PolygonFit FitFrictionPolygon(const std::vector<FrictionSample>& samples, const BreakawayTorque& breakaway,
+                              const PolygonFitOptions& options, const std::string& what) {
+  return Fit(samples, &breakaway, options, what);
 }
 
 }  // namespace scara

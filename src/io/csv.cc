@@ -42,47 +42,62 @@ std::vector<std::string> SplitCsv(const std::string& line) {
 }
 }  // namespace
 
-TorqueSchedule ReadTorqueCsv(const std::string& path) {
+CsvTable ReadCsvTable(const std::string& path, const std::vector<std::string>& columns,
+                      const std::string& what) {
+  std::ostringstream expected;
+  for (std::size_t i = 0; i < columns.size(); ++i) expected << (i ? "," : "") << columns[i];
   std::ifstream in(path);
-  SCARA_THROW_UNLESS(in.good(), path << ": cannot read the torque file");
+  SCARA_THROW_UNLESS(in.good(), path << ": cannot read the " << what);
   std::string line;
-  SCARA_THROW_UNLESS(std::getline(in, line),
-                     path << ":1: the torque file is empty; expected the header t,tau1,tau2");
-  const std::vector<std::string> header = SplitCsv(line);
-  SCARA_THROW_UNLESS(header == (std::vector<std::string>{"t", "tau1", "tau2"}),
-                     path << ":1: expected the header 't,tau1,tau2', got '" << Trim(line) << "'");
-  TorqueSchedule schedule;
-  const char* names[3] = {"t", "tau1", "tau2"};
+  SCARA_THROW_UNLESS(std::getline(in, line), path << ":1: the " << what << " is empty; expected the header "
+                                                  << expected.str());
+  SCARA_THROW_UNLESS(SplitCsv(line) == columns, path << ":1: not a " << what << ": expected the header '"
+                                                     << expected.str() << "', got '" << Trim(line) << "'");
+  CsvTable table;
+  table.path = path;
+  table.columns = columns;
   int line_no = 1;
   while (std::getline(in, line)) {
     ++line_no;
     if (Trim(line).empty()) continue;
-    const std::vector<std::string> fields = SplitCsv(line);
-    SCARA_THROW_UNLESS(fields.size() == 3,
-                       path << ":" << line_no << ": expected 3 fields (t,tau1,tau2), got " << fields.size());
-    double v[3];
-    for (int i = 0; i < 3; ++i) {
-      std::size_t used = 0;
-      bool ok = !fields[i].empty();
-      try {
-        v[i] = std::stod(fields[i], &used);
-      } catch (const std::exception&) {
-        ok = false;
-      }
-      SCARA_THROW_UNLESS(ok && used == fields[i].size(), path << ":" << line_no << ": column '" << names[i]
-                                                              << "': expected a number, got '" << fields[i]
-                                                              << "'");
-      SCARA_THROW_UNLESS(std::isfinite(v[i]), path << ":" << line_no << ": column '" << names[i]
-                                                   << "': expected a finite number, got '" << fields[i]
-                                                   << "'");
-    }
-    SCARA_THROW_UNLESS(v[0] >= 0,
-                       path << ":" << line_no << ": column 't': times must be >= 0 s, got " << v[0]);
-    SCARA_THROW_UNLESS(schedule.t.empty() || v[0] > schedule.t.back(),
-                       path << ":" << line_no << ": column 't': times must increase strictly, got " << v[0]
+    std::vector<std::string> fields = SplitCsv(line);
+    SCARA_THROW_UNLESS(fields.size() == columns.size(), path << ":" << line_no << ": expected "
+                                                             << columns.size() << " fields ("
+                                                             << expected.str() << "), got " << fields.size());
+    table.rows.push_back(std::move(fields));
+    table.line.push_back(line_no);
+  }
+  return table;
+}
+
+double CsvTable::Number(std::size_t row, std::size_t column) const {
+  const std::string& field = rows.at(row).at(column);
+  std::size_t used = 0;
+  bool ok = !field.empty();
+  double v = 0;
+  try {
+    v = std::stod(field, &used);
+  } catch (const std::exception&) {
+    ok = false;
+  }
+  SCARA_THROW_UNLESS(ok && used == field.size(), path << ":" << line[row] << ": column '" << columns[column]
+                                                      << "': expected a number, got '" << field << "'");
+  SCARA_THROW_UNLESS(std::isfinite(v), path << ":" << line[row] << ": column '" << columns[column]
+                                            << "': expected a finite number, got '" << field << "'");
+  return v;
+}
+
+TorqueSchedule ReadTorqueCsv(const std::string& path) {
+  const CsvTable table = ReadCsvTable(path, {"t", "tau1", "tau2"}, "torque file");
+  TorqueSchedule schedule;
+  for (std::size_t i = 0; i < table.rows.size(); ++i) {
+    const double t = table.Number(i, 0);
+    SCARA_THROW_UNLESS(t >= 0, path << ":" << table.line[i] << ": column 't': times must be >= 0 s, got " << t);
+    SCARA_THROW_UNLESS(schedule.t.empty() || t > schedule.t.back(),
+                       path << ":" << table.line[i] << ": column 't': times must increase strictly, got " << t
                             << " after " << schedule.t.back());
-    schedule.t.push_back(v[0]);
-    schedule.tau.emplace_back(v[1], v[2]);
+    schedule.t.push_back(t);
+    schedule.tau.emplace_back(table.Number(i, 1), table.Number(i, 2));
   }
   return schedule;
 }

@@ -27,8 +27,20 @@ struct FrictionSample {
   double torque = 0;    // N m, the constant torque that held it (= the friction torque in steady state)
 };
 
+// The static friction of a joint: the torque at which it breaks away from rest, per direction.
+struct BreakawayTorque {
+  double negative = 0;  // N m, magnitude, moving in the negative direction
+  double positive = 0;  // N m
+  double negative_std = 0, positive_std = 0;  // N m, standard error of the means
+  int negative_count = 0, positive_count = 0;
+};
+
 struct PolygonFitOptions {
   double robust_scale = 0.05;  // N m, Cauchy loss scale (about the measurement noise)
+  // Breakaway-anchored polygon only: the speed at which the middle segment reaches the breakaway torque. The
+  // default is about 4 encoder counts per 2 ms sample, the slowest motion the controllers' rate estimate
+  // resolves.
+  double sticking_velocity = 0.03;  // rad/s
   int max_iterations = 200;
   int min_points_per_segment = 1;  // in each segment that holds measurements (all but the middle one)
 };
@@ -48,5 +60,15 @@ struct PolygonFit {
 // points, or a solver failure.
 PolygonFit FitFrictionPolygon(const std::vector<FrictionSample>& samples, const PolygonFitOptions& options,
                               const std::string& what);
+
+// The breakaway-anchored polygon: breakpoints at the fastest and the slowest measured speed of each
+// direction and at +-options.sticking_velocity; the middle segment rises to the measured breakaway torques,
+// the next ones bridge the unmeasurable falling branch to the slowest steady measurement, and the outer
+// ones' torques are fitted (Ceres, same robust loss) to the steady data. This is the polygon the controllers
+// should use: near rest, where a balancing robot lives, it compensates the static friction that the paper's
+// polygon (fitted to the steady data alone) misses. Also throws when the sticking velocity is not below the
+// slowest measured speed, or a breakaway torque is not positive and finite.
+PolygonFit FitFrictionPolygon(const std::vector<FrictionSample>& samples, const BreakawayTorque& breakaway,
+                              const PolygonFitOptions& options, const std::string& what);
 
 }  // namespace scara

@@ -18,6 +18,21 @@ struct TorqueSchedule {
   double NextChangeAfter(double time) const;
 };
 
+// A CSV file under a fixed header; line[i] is the file line of rows[i] (for error messages).
+struct CsvTable {
+  std::string path;
+  std::vector<std::string> columns;
+  std::vector<std::vector<std::string>> rows;
+  std::vector<int> line;
+  // The field as a finite number; throws scara::Error naming the file, the line, the column and the rule.
+  double Number(std::size_t row, std::size_t column) const;
+};
+
+// Reads a CSV whose header is exactly `columns` and whose rows have that many fields. Throws scara::Error
+// naming the file and the line; a wrong header is reported as "not a <what>".
+CsvTable ReadCsvTable(const std::string& path, const std::vector<std::string>& columns,
+                      const std::string& what);
+
 // Reads a CSV with the header `t,tau1,tau2`. Throws scara::Error naming the file, the line and the rule
 // (header, number of fields, numbers, finite values, increasing times) on any problem.
 TorqueSchedule ReadTorqueCsv(const std::string& path);
