@@ -58,6 +58,7 @@ add_library(scara
   src/control/dynamic_compensation.cc
   src/control/lqr_controller.cc
   src/runtime/closed_loop.cc
+  src/runtime/compensation_experiment.cc
   src/runtime/experiments.cc
   src/ident/polygon_fit.cc
   src/ident/friction_measurement.cc

@@ -140,5 +140,17 @@ check "identify without plant friction: non-zero exit" test $? -ne 0
 check "identify without plant friction: named" grep -q "plant.friction" "$work/stderr"
 check "identify without plant friction: no file" test ! -e "$work/f2.yaml"
 
+# Fig. 7: the compensation experiment writes its data; bad options are named and write nothing.
+SCARA_PYTHON=/bin/false "$bin" experiment compensation --params "$src/config/scara.yaml" --friction "$work/friction.yaml" \
+  --duration 3 --plots "$work/comp" > "$work/stdout" 2> /dev/null
+check "experiment compensation exits 0" test $? -eq 0
+check "experiment compensation writes its data" test -s "$work/comp/compensation.csv" -a -s "$work/comp/summary.json"
+check "experiment compensation reports three cases" test "$(grep -c 'mean relative deviation' "$work/stdout")" -eq 3
+"$bin" experiment compensation --params "$src/config/scara.yaml" --amplitude 3.0,0.4 --plots "$work/comp2" > /dev/null 2> "$work/stderr"
+check "compensation beyond the joint range: named" grep -q "joint 1 reference .* leaves the joint range" "$work/stderr"
+check "compensation beyond the joint range: no output" test ! -e "$work/comp2/summary.json"
+"$bin" experiment compensation --params "$src/config/scara.yaml" --frequency 1 --plots "$work/comp3" > /dev/null 2> "$work/stderr"
+check "compensation with one frequency: named" grep -q -- "--frequency: expected two positive values" "$work/stderr"
+
 echo "$pass passed, $fail failed"
 test "$fail" -eq 0

@@ -16,6 +16,7 @@
 #include "scara/ident/friction_measurement.h"
 #include "scara/params/scenario.h"
 #include "scara/runtime/closed_loop.h"
+#include "scara/runtime/compensation_experiment.h"
 #include "scara/plant/plant.h"
 #include "test_util.h"
 
@@ -121,10 +122,10 @@ TEST(FrictionIdentification, TheMeasurementStaysInsideTheJointRange) {
   EXPECT_FALSE(points[1].steady);
 }
 
-// The whole chain ends in the controller: the LQR with the identified (anchored) polygon balances and settles
+// The whole chain ends in the controller: the dynamic compensation follows ddq_s within 10 % (Fig. 7), and the LQR with the identified (anchored) polygon balances and settles
 // the pivot like the hand-written one; the paper's polygon, fitted to the steady data alone, keeps the
 // pendulum up but leaves the pivot wandering (docs/identification.md).
-TEST(FrictionIdentification, TheLqrBalancesWithTheIdentifiedPolygon) {
+TEST(FrictionIdentification, TheIdentifiedPolygonCompensatesAndTheLqrBalancesWithIt) {
   const RobotFile& robot = testing::DefaultRobot();
   FrictionPolygonParams identified, paper;
   identified.enabled = paper.enabled = true;
@@ -148,6 +149,26 @@ TEST(FrictionIdentification, TheLqrBalancesWithTheIdentifiedPolygon) {
     return RunClosedLoop(robot, robot.plant, s, lqr, FrictionCompensation(MakeFrictionCompensationModel(f)))
         .summary;
   };
+  // Fig. 7: the dynamic compensation with the identified polygon makes the joints follow ddq_s within 10 %
+  // (mean relative deviation); without friction compensation they do not, with the true law they do better.
+  const CompensationExperimentOptions fig7;
+  const NoFriction none;
+  const SteadyStateFriction truth = Plant(robot.plant.WithoutPendulum()).friction_law();
+  const auto polygon = MakeFrictionCompensationModel(identified);
+  const CompensationResult c_none = RunCompensationExperiment(robot, robot.plant, none, fig7);
+  const CompensationResult c_polygon = RunCompensationExperiment(robot, robot.plant, *polygon, fig7);
+  const CompensationResult c_truth = RunCompensationExperiment(robot, robot.plant, truth, fig7);
+  for (int j = 0; j < 2; ++j) {
+    EXPECT_LT(c_polygon.mean_relative_deviation[j], 0.10) << "joint " << j + 1;
+    EXPECT_GT(c_none.mean_relative_deviation[j], 0.20) << "joint " << j + 1;
+    EXPECT_LT(c_truth.mean_relative_deviation[j], c_polygon.mean_relative_deviation[j]) << "joint " << j + 1;
+    EXPECT_LT(c_polygon.max_tracking_error[j], 0.05) << "joint " << j + 1;
+    std::cout << "Fig. 7, joint " << j + 1 << ": mean relative deviation none "
+              << 100 * c_none.mean_relative_deviation[j] << " %, identified polygon "
+              << 100 * c_polygon.mean_relative_deviation[j] << " %, true law "
+              << 100 * c_truth.mean_relative_deviation[j] << " %\n";
+  }
+
   const RunSummary with_identified = run(identified);
   const RunSummary with_hand_written = run(robot.control.friction_compensation);
   const RunSummary with_paper = run(paper);

@@ -3,12 +3,16 @@
 #include <iostream>
 #include <memory>
 #include <sstream>
+#include <tuple>
 
 #include "commands.h"
 #include "scara/common/error.h"
 #include "scara/common/parse.h"
 #include "scara/io/csv.h"
 #include "scara/params/params.h"
+#include "scara/model/friction_model.h"
+#include "scara/plant/plant.h"
+#include "scara/runtime/compensation_experiment.h"
 #include "scara/runtime/experiments.h"
 
 namespace scara::cli {
@@ -27,6 +31,96 @@ std::vector<double> ParseList(const std::string& text, const std::string& option
   SCARA_THROW_UNLESS(!out.empty(), option << ": expected at least one value");
   return out;
 }
+// `experiment compensation`: Fig. 7 with three friction compensations side by side.
+std::function<int()> AddCompensationExperiment(CLI::App& cmd) {
+  struct Options {
+    std::string params = "config/scara.yaml";
+    std::string friction;
+    std::string plots;
+    double duration = CompensationExperimentOptions{}.duration;
+    std::string amplitude, frequency;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* c = cmd.add_subcommand(
+      "compensation",
+      "Accuracy of the dynamic compensation (Fig. 7): the arm alone follows a demanded acceleration through "
+      "eq. 13 without friction compensation, with the polygon, and with the plant's true friction law");
+  c->add_option("--params", o->params, "Robot parameter file (YAML)")->capture_default_str();
+  c->add_option("--friction", o->friction,
+                "Friction file (from `identify friction`) for the polygon case instead of "
+                "control.friction_compensation");
+  c->add_option("--plots", o->plots,
+                "Folder for compensation.csv, summary.json and the figure compensation.png (Fig. 7)")
+      ->required();
+  c->add_option("--duration", o->duration, "Run length, s (the first second is left out)")->capture_default_str();
+  c->add_option("--amplitude", o->amplitude, "Reference amplitudes a1,a2, rad (default 0.3,0.4)");
+  c->add_option("--frequency", o->frequency, "Reference frequencies f1,f2, Hz (default 1.0,1.3)");
+  return [o]() {
+    RobotFile robot = LoadRobotFile(o->params);
+    if (!o->friction.empty()) robot.control.friction_compensation = LoadFrictionPolygonFile(o->friction);
+    SCARA_THROW_UNLESS(robot.control.friction_compensation.enabled,
+                       (o->friction.empty() ? o->params + ": key 'control.friction_compensation'" : o->friction)
+                           << " is 'none': the polygon case needs a polygon");
+    SCARA_THROW_UNLESS(std::isfinite(o->duration) && o->duration > 2 && o->duration <= 600,
+                       "--duration: must lie in (2, 600] s, got " << o->duration);
+    CompensationExperimentOptions options;
+    options.duration = o->duration;
+    for (const auto& [text, name, target] :
+         {std::tuple{&o->amplitude, "--amplitude", &options.amplitude},
+          std::tuple{&o->frequency, "--frequency", &options.frequency}}) {
+      if (text->empty()) continue;
+      const std::vector<double> v = ParseList(*text, name);
+      SCARA_THROW_UNLESS(v.size() == 2 && v[0] > 0 && v[1] > 0,
+                         name << ": expected two positive values (joint 1, joint 2), got '" << *text << "'");
+      *target = Eigen::Vector2d(v[0], v[1]);
+    }
+    const PlantParams& plant = robot.plant;
+    const NoFriction none;
+    const std::shared_ptr<const FrictionModel> polygon =
+        MakeFrictionCompensationModel(robot.control.friction_compensation);
+    // The law this run of the plant drew (same seed as the experiment's plant).
+    const SteadyStateFriction truth = Plant(plant.WithoutPendulum()).friction_law();
+    const std::vector<std::pair<std::string, const FrictionModel*>> cases = {
+        {"none", &none}, {"polygon", polygon.get()}, {"true_law", &truth}};
+    std::vector<CompensationResult> results;
+    for (const auto& [name, model] : cases) results.push_back(RunCompensationExperiment(robot, plant, *model, options));
+
+    std::filesystem::create_directories(o->plots);
+    AtomicFileWriter csv(o->plots + "/compensation.csv");
+    csv.stream() << "t,ddq_s1_none,ddq_s2_none,ddq1_none,ddq2_none,ddq_s1_polygon,ddq_s2_polygon,ddq1_polygon,"
+                    "ddq2_polygon,ddq_s1_true_law,ddq_s2_true_law,ddq1_true_law,ddq2_true_law\n";
+    for (std::size_t i = 0; i < results[0].t.size(); ++i) {
+      csv.stream() << results[0].t[i];
+      for (const CompensationResult& r : results) {
+        csv.stream() << "," << r.ddq_desired[i][0] << "," << r.ddq_desired[i][1] << "," << r.ddq[i][0] << ","
+                     << r.ddq[i][1];
+      }
+      csv.stream() << "\n";
+    }
+    AtomicFileWriter json(o->plots + "/summary.json");
+    json.stream() << std::setprecision(6) << "{\n  \"params\": \"" << o->params << "\",\n  \"friction_file\": \""
+                  << o->friction << "\",\n  \"duration\": " << options.duration
+                  << ",\n  \"metric\": \"mean |ddq - ddq_s| / mean |ddq_s| per joint, after "
+                  << options.settle_time << " s\",\n  \"cases\": [\n";
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      const CompensationResult& r = results[i];
+      json.stream() << "    {\"friction\": \"" << cases[i].first << "\", \"mean_relative_deviation\": ["
+                    << r.mean_relative_deviation[0] << ", " << r.mean_relative_deviation[1]
+                    << "], \"rms_deviation\": [" << r.rms_deviation[0] << ", " << r.rms_deviation[1]
+                    << "], \"max_tracking_error\": [" << r.max_tracking_error[0] << ", "
+                    << r.max_tracking_error[1] << "]}" << (i + 1 < results.size() ? "," : "") << "\n";
+      std::cout << std::setprecision(3) << std::left << std::setw(9) << cases[i].first
+                << " friction compensation: mean relative deviation " << 100 * r.mean_relative_deviation[0]
+                << " % (joint 1), " << 100 * r.mean_relative_deviation[1] << " % (joint 2)\n";
+    }
+    json.stream() << "  ]\n}\n";
+    csv.Commit();
+    json.Commit();
+    DrawPlots("plot_compensation.py", {o->plots, o->plots + "/compensation.png"});
+    return 0;
+  };
+}
+
 }  // namespace
 
 std::function<int()> AddExperimentCommand(CLI::App& app) {
@@ -40,8 +134,10 @@ std::function<int()> AddExperimentCommand(CLI::App& app) {
     double resolution = 0.005;
   };
   auto o = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand("experiment", "Closed-loop experiments: limit-cycle, max-tilt");
+  CLI::App* cmd =
+      app.add_subcommand("experiment", "Experiments: limit-cycle, max-tilt (closed loop), compensation (Fig. 7)");
   cmd->require_subcommand(1);
+  auto compensation = AddCompensationExperiment(*cmd);
   CLI::App* lc = cmd->add_subcommand(
       "limit-cycle", "The quantisation limit cycle (Fig. 10): balance from rest with each Hall step");
   CLI::App* mt =
@@ -59,7 +155,8 @@ std::function<int()> AddExperimentCommand(CLI::App& app) {
                  "Tilt directions, rad: (alpha, beta) = tilt (cos, sin)(direction), comma-separated")
       ->capture_default_str();
   mt->add_option("--resolution", o->resolution, "Bisection resolution, rad")->capture_default_str();
-  return [o, lc, mt]() {
+  return [o, lc, mt, cmd, compensation]() {
+    if (cmd->got_subcommand("compensation")) return compensation();
     const RobotFile robot = LoadRobotFile(o->params);
     const std::string name = o->controller;
     MakeController(name, robot);  // checks the name before the long runs

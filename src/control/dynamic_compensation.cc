@@ -3,12 +3,19 @@
 #include <Eigen/Cholesky>
 
 #include "scara/common/error.h"
+#include "scara/model/arm_dynamics.h"
 
 namespace scara {
 
-RigidBodyCompensation::RigidBodyCompensation(const ModelParams& nominal) : model_(nominal) {}
+RigidBodyCompensation::RigidBodyCompensation(const ModelParams& nominal, Payload payload)
+    : model_(nominal), payload_(payload) {}
 
 Eigen::Vector2d RigidBodyCompensation::Torque(const State<double>& x, const Eigen::Vector2d& ddq) const {
+  if (payload_ == Payload::kArmOnly) {
+    const ArmParams& arm = model_.params().arm;
+    const Vec2<double> q = x.head<2>(), dq = x.segment<2>(4);
+    return ArmMassMatrix<double>(arm, q) * ddq + ArmCoriolis<double>(arm, q, dq);
+  }
   CoupledData<double> d;
   model_.Compute<double>(x, &d);
   const Mat4<double>& M = d.M;

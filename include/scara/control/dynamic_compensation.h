@@ -15,13 +15,16 @@ namespace scara {
 
 class RigidBodyCompensation {
  public:
-  explicit RigidBodyCompensation(const ModelParams& nominal);
+  // kArmOnly is eq. 13 for the arm with the pendulum taken off (identification and Fig. 7 runs): M~ ddq_s + V~.
+  enum class Payload { kPendulum, kArmOnly };
+  explicit RigidBodyCompensation(const ModelParams& nominal, Payload payload = Payload::kPendulum);
   // tau = A ddq_s + B ddtheta - r_arm with ddtheta from the pendulum rows given ddq_s (N m, joint side).
   Eigen::Vector2d Torque(const State<double>& x, const Eigen::Vector2d& ddq_desired) const;
   const CoupledModel& model() const { return model_; }
 
  private:
   CoupledModel model_;
+  Payload payload_;
 };
 
 class FrictionCompensation {

@@ -1,0 +1,52 @@
+// The accuracy of the dynamic compensation (paper Fig. 7, issue 4): with the pendulum taken off, the arm
+// follows a demanded joint acceleration ddq_s through eq. 13, tau = M~ ddq_s + V~ + F~, on the plant (its own
+// friction, elasticity and encoders); how closely the joints' real acceleration ddq follows ddq_s shows how
+// good the model and the friction compensation F~ are.
+//
+// ddq_s comes from a smooth multi-sine reference through a slow computed-torque loop,
+// ddq_s = ddq_ref + kd (dq_ref - dq) + kp (q_ref - q), gains well below the reference's own content, so that
+// the arm stays on its path and inside its range however wrong F~ is; the loop is the paper's (the LQR
+// provides ddq_s there). The estimated state comes from the encoders through the controllers' Estimator, and
+// F~ is evaluated at dq + ddq_s * control.friction_lookahead as in every controller.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "scara/model/friction_model.h"
+#include "scara/params/params.h"
+
+namespace scara {
+
+struct CompensationExperimentOptions {
+  Eigen::Vector2d center = Eigen::Vector2d(0.0, 1.5);       // rad, the reference's mean pose
+  // Per joint q_ref = center - a cos(2 pi f t); the defaults ask for peak accelerations of 12 and 27 rad/s^2,
+  // the level of a balancing recovery, inside the torque limits (docs/identification.md sweeps them).
+  Eigen::Vector2d amplitude = Eigen::Vector2d(0.3, 0.4);    // rad
+  Eigen::Vector2d frequency = Eigen::Vector2d(1.0, 1.3);    // Hz (different, so both couplings appear)
+  double duration = 10.0;                                   // s
+  double tracking_bandwidth = 3.0;  // rad/s: kp = w^2, kd = 2 w (critically damped around the reference)
+  double settle_time = 1.0;         // s left out at the start
+};
+
+struct CompensationResult {
+  std::string friction;                       // the compensation's friction model
+  Eigen::Vector2d mean_relative_deviation;    // mean |ddq - ddq_s| / mean |ddq_s| per joint, after settling
+  Eigen::Vector2d rms_deviation;              // rad/s^2, rms of ddq - ddq_s
+  Eigen::Vector2d max_tracking_error;         // rad, |q - q_ref|
+  // Per sample (period control.sample_period): time, demanded and real joint acceleration. The real one is
+  // the link velocity's change over the sample divided by its length (the acceleration the torque produced).
+  std::vector<double> t;
+  std::vector<Eigen::Vector2d> ddq_desired, ddq;
+};
+
+// Runs the experiment on `plant` (the pendulum is taken off) with the nominal model of `robot` and the
+// friction compensation `friction`. Throws scara::Error for a reference that leaves the joint range or needs
+// more than the velocity limit, and for non-positive durations or gains.
+CompensationResult RunCompensationExperiment(const RobotFile& robot, const PlantParams& plant,
+                                             const FrictionModel& friction,
+                                             const CompensationExperimentOptions& options);
+
+}  // namespace scara
