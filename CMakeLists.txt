@@ -61,6 +61,7 @@ add_library(scara
   src/runtime/compensation_experiment.cc
   src/runtime/experiments.cc
   src/ident/polygon_fit.cc
+  src/ident/inertia_identification.cc
   src/ident/friction_measurement.cc
 )
 add_library(scara::scara ALIAS scara)

@@ -152,5 +152,15 @@ check "compensation beyond the joint range: no output" test ! -e "$work/comp2/su
 "$bin" experiment compensation --params "$src/config/scara.yaml" --frequency 1 --plots "$work/comp3" > /dev/null 2> "$work/stderr"
 check "compensation with one frequency: named" grep -q -- "--frequency: expected two positive values" "$work/stderr"
 
+# Inertial parameters: the YAML file with the base parameters; a bad noise list is named and writes nothing.
+SCARA_PYTHON=/bin/false "$bin" identify inertia --params "$src/config/scara.yaml" --duration 10 --noise 1e-3 \
+  --output "$work/inertia.yaml" --plots "$work/inertia" > /dev/null 2>&1
+check "identify inertia exits 0" test $? -eq 0
+check "identify inertia writes the base parameters" grep -q "base_parameters: {theta: \[" "$work/inertia.yaml"
+check "identify inertia writes the sweep" test "$(wc -l < "$work/inertia/noise_sweep.csv")" -eq 3
+"$bin" identify inertia --params "$src/config/scara.yaml" --noise 1e-3,abc --output "$work/i2.yaml" > /dev/null 2> "$work/stderr"
+check "identify inertia bad noise: named" grep -q -- "--noise: expected comma-separated values" "$work/stderr"
+check "identify inertia bad noise: no file" test ! -e "$work/i2.yaml"
+
 echo "$pass passed, $fail failed"
 test "$fail" -eq 0

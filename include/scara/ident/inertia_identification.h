@@ -1,0 +1,92 @@
+// Identification of the arm's base inertial parameters (issue 4, beyond the paper; docs/identification.md).
+//
+// The arm alone moves in the horizontal plane, so gravity does no work and its dynamics (arm_dynamics.h) are
+// linear in four base parameters, kg m^2:
+//   theta_1 = I1 + m1 lc1^2 + m2 l1^2 + n1^2 Jr1   (joint 1: link 1 and its rotor move together and cannot be
+//                                                   told apart)
+//   theta_2 = I2 + m2 lc2^2
+//   theta_3 = m2 l1 lc2
+//   theta_4 = n2^2 Jr2                              (the rotor of joint 2, seen only at joint 2)
+//   M(q) = [[theta_1 + theta_2 + 2 theta_3 c2,  theta_2 + theta_3 c2], [., theta_2 + theta_4]]
+// Every other combination of masses, centres of mass and inertias leaves the torques unchanged. The arm is
+// driven along an exciting trajectory (a Fourier series per joint, tracked by computed torque on the
+// nominal model); the encoder angles and the applied torques are recorded; both are smoothed and
+// differentiated by the same zero-phase Savitzky-Golay filter; and Ceres fits theta together with a Coulomb
+// level and a viscous coefficient per joint to the torque equation, leaving out slow samples (the Stribeck
+// and sticking region, which that friction model does not describe).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "scara/params/params.h"
+
+namespace scara {
+
+// theta of an arm (the plant's true values, or the nominal ones).
+Eigen::Vector4d ArmBaseParameters(const ArmParams& arm);
+// An arm with the geometry (lengths, gears, limits) of `geometry` whose mass matrix has the base parameters
+// `theta`: what the controllers' model becomes once identified. Throws scara::Error when no physical arm has
+// them (theta_2, theta_4 <= 0, or a mass matrix that is not positive definite).
+ArmParams ArmWithBaseParameters(const ArmParams& geometry, const Eigen::Vector4d& theta);
+
+struct ExcitationOptions {
+  double duration = 30.0;        // s
+  double base_frequency = 0.1;   // Hz: the Fourier series' fundamental
+  int harmonics = 5;             // per joint
+  Eigen::Vector2d center = Eigen::Vector2d(0.0, 1.5);      // rad
+  Eigen::Vector2d amplitude = Eigen::Vector2d(1.2, 1.0);   // rad, largest excursion from the centre
+  double speed_fraction = 0.4;   // largest speed as a fraction of the velocity limit
+  std::uint64_t seed = 7;        // the Fourier coefficients
+  double tracking_bandwidth = 10.0;  // rad/s, the computed-torque loop (kp = w^2, kd = 2 w)
+};
+
+// What the identification sees: per sample (period T) the joint angle and the applied joint torque.
+struct ExcitationRecord {
+  double sample_period = 0;  // s
+  std::vector<Eigen::Vector2d> q;    // rad, motor-side angle over the gear ratio
+  std::vector<Eigen::Vector2d> tau;  // N m, joint side, as applied (after the torque limits)
+};
+
+// How the angles are sensed: exactly (noise-free), through the encoders (quantised), and with added white
+// Gaussian noise of `angle_noise_std` rad (seeded).
+struct AngleSensing {
+  bool quantized = true;
+  double angle_noise_std = 0;  // rad
+  std::uint64_t seed = 11;
+};
+
+// Drives the plant (pendulum taken off) along the exciting trajectory. Throws scara::Error when the
+// trajectory leaves the joint range or the plant halts.
+ExcitationRecord RecordExcitation(const RobotFile& robot, const PlantParams& plant,
+                                  const ExcitationOptions& options, const AngleSensing& sensing);
+
+// The defaults keep the harmonic drive's position ripple out of the fit: above 0.5 rad/s it lies at 8 Hz or
+// more (one period per motor turn), where the 0.2 s filter attenuates it. With 0.1 s and 0.2 rad/s the ripple
+// torque and the acceleration it causes pass into the data together and bias the rotor inertia 7 % low
+// (docs/identification.md).
+struct InertiaFitOptions {
+  int half_window = 50;     // samples each side of the Savitzky-Golay filter (cubic); 101 samples = 0.2 s
+  double min_speed = 0.5;   // rad/s: samples where a joint is slower are left out
+  double robust_scale = 0;  // N m, Huber loss scale; 0: plain least squares
+};
+
+struct InertiaFit {
+  Eigen::Vector4d theta = Eigen::Vector4d::Zero();      // kg m^2
+  Eigen::Vector4d theta_std = Eigen::Vector4d::Zero();  // kg m^2, 1 sigma (Ceres covariance, residual-scaled)
+  Eigen::Vector2d coulomb = Eigen::Vector2d::Zero();    // N m
+  Eigen::Vector2d viscous = Eigen::Vector2d::Zero();    // N m s/rad
+  double rms_residual = 0;                              // N m
+  int samples_used = 0;
+  double condition_number = 0;  // of the (column-scaled) regressor
+};
+
+// Fits the record. Throws scara::Error (naming `what`) for too short a record, too few fast samples, a
+// regressor that does not excite all parameters, or a solver failure.
+InertiaFit FitBaseParameters(const ExcitationRecord& record, const ArmParams& geometry,
+                             const InertiaFitOptions& options, const std::string& what);
+
+}  // namespace scara
