@@ -26,6 +26,11 @@ if(SCARA_SANITIZE)
   # GCC 12 reports false -Wmaybe-uninitialized inside libstdc++'s <regex> when sanitizing.
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
                       -Wno-maybe-uninitialized)
+  # Under ASan Eigen switches to its own aligned malloc (it cannot trust the interceptor), while Ceres'
+  # prebuilt library frees with plain free(): Eigen's inline allocation code, merged across the two, then
+  # trips a "bad-free" (seen in Ceres' covariance with a manifold). glibc's and ASan's malloc are 16-byte
+  # aligned on x86-64, which is all Eigen needs without AVX.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -34,6 +39,9 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
+# Ipopt 3.11 (coinor-libipopt-dev, MUMPS inside) ships no CMake package: its header folder and library.
+find_path(IPOPT_INCLUDE_DIR coin/IpIpoptApplication.hpp REQUIRED)
+find_library(IPOPT_LIBRARY ipopt REQUIRED)
 
 include(GNUInstallDirs)
 
@@ -63,13 +71,20 @@ add_library(scara
   src/ident/polygon_fit.cc
   src/ident/inertia_identification.cc
   src/ident/friction_measurement.cc
+  src/ocp/optimal_control_problem.cc
+  src/ocp/ipopt_adapter.cc
+  src/ocp/nmpc_solver.cc
+  src/control/mpc_controller.cc
 )
 add_library(scara::scara ALIAS scara)
 target_include_directories(scara PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # ceres::Jet (header-only) appears in the public model headers as an explicitly instantiated scalar.
-target_link_libraries(scara PUBLIC Eigen3::Eigen Ceres::ceres PRIVATE yaml-cpp)
+target_link_libraries(scara PUBLIC Eigen3::Eigen Ceres::ceres PRIVATE yaml-cpp ${IPOPT_LIBRARY})
+# Ipopt's headers stay private (src/ocp/); HAVE_CSTDDEF is what its pkg-config file asks for.
+target_include_directories(scara PRIVATE ${IPOPT_INCLUDE_DIR}/coin)
+target_compile_definitions(scara PRIVATE HAVE_CSTDDEF)
 
 # --- command line ------------------------------------------------------------------------------------
 add_executable(scara-balance src/cli/main.cc src/cli/simulate_command.cc src/cli/run_command.cc

@@ -35,6 +35,24 @@ control:
     joint1: {velocity: [-2.0, -0.5, -0.03, 0.03, 0.5, 2.0], torque: [-5.0, -2.75, -2.74, 2.74, 2.75, 5.0]}   # rad/s, N m
     joint2: {velocity: [-2.0, -0.5, -0.03, 0.03, 0.5, 2.0], torque: [-2.8, -1.6, -1.64, 1.64, 1.6, 2.8]}
   friction_lookahead: 0.004            # s: F~ is evaluated at the rate asked for this far ahead, dq + ddq_s * 0.004
+  mpc:                                 # receding-horizon NMPC on the full coupled model (--controller mpc)
+    horizon: 25                        # shooting intervals N
+    interval: 0.03                     # s per interval: 25 x 0.03 = 0.75 s of horizon
+    rk4_steps: 1                       # RK4 steps per interval
+    weights:                           # stage cost per second of horizon (docs/control.md "NMPC")
+      tilt: 2000.0                     # 1/(rad^2 s), alpha and beta
+      tilt_rate: 100.0                 # 1/((rad/s)^2 s)
+      pivot: 400.0                     # 1/(m^2 s), pivot position error to the set point x0
+      pivot_velocity: 40.0             # 1/((m/s)^2 s)
+      joint_rate: 0.1                  # 1/((rad/s)^2 s)
+      torque: 0.1                      # 1/((N m)^2 s), rigid-body joint torque
+    tilt_bound: 0.4                    # rad, |alpha|, |beta| at every node; or "none"
+    workspace_penalty: hard            # "hard", or a weight (per m) of an exact L1 penalty on workspace slacks
+    hessian: gauss_newton              # or "lbfgs" (Ipopt's limited-memory quasi-Newton)
+    mode: synchronous                  # or "asynchronous" (solver thread, newest solution applied with local feedback)
+    max_solve_time: 0.0015             # s, wall clock per solve; a late or failed solve is replaced by the LQR's command
+    max_iterations: 30                 # Ipopt iterations per solve
+    tolerance: 1.0e-6                  # Ipopt tol
 
 # The simulated robot.
 plant:

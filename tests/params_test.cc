@@ -218,7 +218,7 @@ TEST(Params, FrictionAndElasticityCanBeSwitchedOff) {
 
 TEST(Params, PendulumEncoderInPlaceOfTheHallSensors) {
   std::string text = DefaultRobotText();
-  const auto b = text.find("    tilt:");
+  const auto b = text.find("\n    tilt:") + 1;
   text.replace(b, std::string::npos, "    tilt: {type: encoder, counts_per_rev: 4096, offset: [0.0, 0.0]}\n");
   const RobotFile f = ParseRobotFile(text, "encoder.yaml");
   EXPECT_EQ(f.plant.tilt_sensor.type, TiltSensorParams::Type::kEncoder);

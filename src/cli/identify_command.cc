@@ -61,7 +61,7 @@ std::function<int()> AddIdentifyFriction(CLI::App& cmd) {
         "`scara-balance run --friction FILE`")
       ->required();
   fr->add_option("--plots", o->plots,
-                 "Folder for measurements.csv, means.csv, breakaway.csv, polygon.csv, summary.json and the "
+                 "Folder for measurements.csv (steady and breakaway runs), means.csv, polygon.csv, summary.json and the "
                  "figure friction_identification.png (Figs. 4 and 5)");
   fr->add_option("--polygon", o->polygon,
                  "anchored: the middle segment rises to the measured breakaway torque at +-sticking velocity "

@@ -7,6 +7,7 @@
 #include "commands.h"
 #include "scara/common/error.h"
 #include "scara/control/lqr_controller.h"
+#include "scara/control/mpc_controller.h"
 #include "scara/io/csv.h"
 #include "scara/params/params.h"
 #include "scara/params/scenario.h"
@@ -18,7 +19,8 @@ std::unique_ptr<Controller> MakeController(const std::string& name, const RobotF
   if (name == "lqr") {
     return std::make_unique<LqrController>(robot.model, robot.control.lqr, robot.control.sample_period);
   }
-  throw Error("--controller: unknown controller '" + name + "' (expected: lqr)");
+  if (name == "mpc") return std::make_unique<MpcController>(robot);
+  throw Error("--controller: unknown controller '" + name + "' (expected: lqr or mpc)");
 }
 
 std::function<int()> AddRunCommand(CLI::App& app) {

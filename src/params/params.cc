@@ -195,6 +195,29 @@ void CheckControl(const ControlParams& c, const Reporter& r) {
   Check(std::isfinite(c.friction_lookahead) && c.friction_lookahead >= 0 && c.friction_lookahead <= 0.1, r,
         "control.friction_lookahead", "must lie in [0, 0.1] s", c.friction_lookahead);
   CheckPolygon(c.friction_compensation, r, "control.friction_compensation");
+  const MpcParams& m = c.mpc;
+  Check(m.horizon >= 2 && m.horizon <= 200, r, "control.mpc.horizon", "must lie in [2, 200] intervals", m.horizon);
+  Check(std::isfinite(m.interval) && m.interval >= c.sample_period && m.interval <= 0.2, r, "control.mpc.interval",
+        "must lie in [control.sample_period, 0.2] s", m.interval);
+  Check(m.rk4_steps >= 1 && m.rk4_steps <= 20, r, "control.mpc.rk4_steps", "must lie in [1, 20]", m.rk4_steps);
+  for (const auto& [value, key] :
+       {std::pair{m.w_tilt, "tilt"}, std::pair{m.w_tilt_rate, "tilt_rate"}, std::pair{m.w_pivot, "pivot"},
+        std::pair{m.w_pivot_velocity, "pivot_velocity"}, std::pair{m.w_joint_rate, "joint_rate"}}) {
+    Check(std::isfinite(value) && value >= 0, r, std::string("control.mpc.weights.") + key, "must be >= 0", value);
+  }
+  CheckFinitePositive(m.w_torque, r, "control.mpc.weights.torque");
+  CheckFinitePositive(m.w_tilt, r, "control.mpc.weights.tilt");
+  CheckFinitePositive(m.w_pivot, r, "control.mpc.weights.pivot");
+  Check(std::isfinite(m.tilt_bound) && m.tilt_bound >= 0 && m.tilt_bound < 1.5, r, "control.mpc.tilt_bound",
+        "must lie in (0, 1.5) rad or be 'none'", m.tilt_bound);
+  Check(std::isfinite(m.workspace_penalty) && m.workspace_penalty >= 0, r, "control.mpc.workspace_penalty",
+        "must be > 0 or 'hard'", m.workspace_penalty);
+  Check(std::isfinite(m.max_solve_time) && m.max_solve_time > 0 && m.max_solve_time <= 1.0, r,
+        "control.mpc.max_solve_time", "must lie in (0, 1] s", m.max_solve_time);
+  Check(m.max_iterations >= 1 && m.max_iterations <= 3000, r, "control.mpc.max_iterations", "must lie in [1, 3000]",
+        m.max_iterations);
+  Check(std::isfinite(m.tolerance) && m.tolerance > 0 && m.tolerance < 1, r, "control.mpc.tolerance",
+        "must lie in (0, 1)", m.tolerance);
 }
 
 void CheckPolygon(const FrictionPolygonParams& p, const Reporter& r, const std::string& key) {
@@ -354,9 +377,48 @@ FrictionPolygonParams ReadFrictionPolygon(const YamlValue& fc) {
   return out;
 }
 
+MpcParams ReadMpc(const YamlValue& v) {
+  v.AllowOnly({"horizon", "interval", "rk4_steps", "weights", "tilt_bound", "workspace_penalty", "hessian",
+               "mode", "max_solve_time", "max_iterations", "tolerance"});
+  MpcParams m;
+  m.horizon = static_cast<int>(v.At("horizon").Integer());
+  m.interval = v.At("interval").Number();
+  m.rk4_steps = static_cast<int>(v.At("rk4_steps").Integer());
+  const YamlValue w = v.At("weights");
+  w.AllowOnly({"tilt", "tilt_rate", "pivot", "pivot_velocity", "joint_rate", "torque"});
+  m.w_tilt = w.At("tilt").Number();
+  m.w_tilt_rate = w.At("tilt_rate").Number();
+  m.w_pivot = w.At("pivot").Number();
+  m.w_pivot_velocity = w.At("pivot_velocity").Number();
+  m.w_joint_rate = w.At("joint_rate").Number();
+  m.w_torque = w.At("torque").Number();
+  m.tilt_bound = v.At("tilt_bound").IsWord("none") ? 0.0 : v.At("tilt_bound").Number();
+  m.workspace_penalty = v.At("workspace_penalty").IsWord("hard") ? 0.0 : v.At("workspace_penalty").Number();
+  const std::string hessian = v.At("hessian").String();
+  if (hessian == "gauss_newton") {
+    m.hessian = MpcParams::Hessian::kGaussNewton;
+  } else if (hessian == "lbfgs") {
+    m.hessian = MpcParams::Hessian::kLimitedMemory;
+  } else {
+    v.At("hessian").Fail("expected 'gauss_newton' or 'lbfgs'");
+  }
+  const std::string mode = v.At("mode").String();
+  if (mode == "synchronous") {
+    m.mode = MpcParams::Mode::kSynchronous;
+  } else if (mode == "asynchronous") {
+    m.mode = MpcParams::Mode::kAsynchronous;
+  } else {
+    v.At("mode").Fail("expected 'synchronous' or 'asynchronous'");
+  }
+  m.max_solve_time = v.At("max_solve_time").Number();
+  m.max_iterations = static_cast<int>(v.At("max_iterations").Integer());
+  m.tolerance = v.At("tolerance").Number();
+  return m;
+}
+
 ControlParams ReadControl(const YamlValue& v) {
   v.AllowOnly({"sample_period", "computation_delay", "estimation", "lqr", "friction_compensation",
-               "friction_lookahead"});
+               "friction_lookahead", "mpc"});
   ControlParams c;
   c.sample_period = v.At("sample_period").Number();
   const std::int64_t delay = v.At("computation_delay").Integer();
@@ -388,6 +450,7 @@ ControlParams ReadControl(const YamlValue& v) {
   c.lqr.r = lqr.At("R").Number();
   c.friction_lookahead = v.At("friction_lookahead").Number();
   c.friction_compensation = ReadFrictionPolygon(v.At("friction_compensation"));
+  c.mpc = ReadMpc(v.At("mpc"));
   return c;
 }
 

@@ -148,6 +148,33 @@ struct FrictionPolygonParams {
   std::array<std::array<double, 6>, 2> torque{};    // N m
 };
 
+// The receding-horizon NMPC on the full coupled model (ocp/README.md, docs/control.md "NMPC"). Stage cost
+// per second of horizon, integrated over each shooting interval (rectangle rule):
+//   l = w_tilt |theta|^2 + w_tilt_rate |dtheta|^2 + w_pivot |p - x0|^2 + w_pivot_velocity |dp|^2
+//     + w_joint_rate |dq|^2 + w_torque |tau|^2
+// plus a terminal cost from the Riccati solution of the linearised coupled model at the set point.
+struct MpcParams {
+  enum class Hessian { kGaussNewton, kLimitedMemory };
+  enum class Mode { kSynchronous, kAsynchronous };
+  int horizon = 25;        // shooting intervals N
+  double interval = 0.03;  // s, length of one interval (N * interval is the horizon in seconds)
+  int rk4_steps = 1;       // RK4 steps per interval
+  // Defaults as in config/scara.yaml (the loader requires every key; these serve code that builds params).
+  double w_tilt = 2000;          // 1/(rad^2 s)
+  double w_tilt_rate = 100;      // 1/((rad/s)^2 s)
+  double w_pivot = 400;          // 1/(m^2 s)
+  double w_pivot_velocity = 40;  // 1/((m/s)^2 s)
+  double w_joint_rate = 0.1;     // 1/((rad/s)^2 s)
+  double w_torque = 0.1;         // 1/((N m)^2 s)
+  double tilt_bound = 0.4;       // rad, |alpha|, |beta| at every node; 0: none
+  double workspace_penalty = 0;  // per m of workspace violation (exact L1 penalty on slacks); 0: hard
+  Hessian hessian = Hessian::kGaussNewton;
+  Mode mode = Mode::kSynchronous;
+  double max_solve_time = 0.0015;  // s, wall clock per solve; a later solve is not applied (the LQR's is)
+  int max_iterations = 30;         // Ipopt iterations per solve
+  double tolerance = 1e-6;         // Ipopt tol (and acceptable_tol x 10)
+};
+
 struct ControlParams {
   double sample_period = 0.002;  // s
   int computation_delay = 0;     // samples (0 or 1) between a measurement and the torque computed from it
@@ -155,6 +182,7 @@ struct ControlParams {
   LqrParams lqr;
   FrictionPolygonParams friction_compensation;  // the controllers' friction model F~
   double friction_lookahead = 0;                // s: F~ is evaluated at dq + ddq_desired * friction_lookahead
+  MpcParams mpc;
 };
 
 // A whole robot file: the nominal model the controllers use, the workspace, the controllers' settings and

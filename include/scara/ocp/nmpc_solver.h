@@ -1,0 +1,73 @@
+// Solves the OptimalControlProblem with Ipopt 3.11 (MUMPS), one IpoptApplication for the whole run, every
+// solve warm-started (primal and dual) from the previous solution shifted in time. Ipopt stays behind this
+// interface: the TNLP adapter is private to src/ocp/.
+//
+// A solve returns a status; only kSuccess and kAcceptable are usable. Late (the wall-clock deadline, checked
+// in Ipopt's intermediate callback), failed, non-finite or constraint-violating solutions are reported as
+// such, and the caller (MpcController) does not apply them.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "scara/ocp/optimal_control_problem.h"
+
+namespace scara {
+
+enum class SolveStatus {
+  kSuccess,             // converged to the tolerance
+  kAcceptable,          // converged to Ipopt's acceptable level
+  kDeadline,            // stopped at max_solve_time (wall clock)
+  kMaxIterations,       // stopped at max_iterations
+  kInfeasible,          // Ipopt found the problem (locally) infeasible
+  kNonFinite,           // NaN or Inf in the solution
+  kConstraintViolation, // the solution violates a constraint beyond the tolerance
+  kFailed,              // any other Ipopt failure (or an injected one)
+};
+std::string ToString(SolveStatus status);
+inline bool Usable(SolveStatus s) { return s == SolveStatus::kSuccess || s == SolveStatus::kAcceptable; }
+
+struct NmpcSolution {
+  SolveStatus status = SolveStatus::kFailed;
+  std::string ipopt_status;  // Ipopt's own return status, for logs
+  Eigen::VectorXd z;         // the trajectory [x_0, u_0, ..., x_N] (variables of the OCP)
+  int iterations = 0;
+  double solve_time = 0;       // s, wall clock of the whole solve
+  double callback_time = 0;    // s, of it inside our callbacks (model, derivatives, Hessian)
+  double objective = 0;
+  double max_violation = 0;    // largest constraint or bound violation of z (state units, m, N m)
+  bool warm_started = false;
+  Eigen::Vector2d u0() const { return z.segment<kControlSize>(kStateSize); }
+};
+
+// Injected faults, for tests of the fallback: the next `count` solves fail or run past their deadline.
+enum class InjectedFault { kNone, kFail, kLate };
+
+class NmpcSolver {
+ public:
+  // `ocp` must outlive the solver.
+  explicit NmpcSolver(const OptimalControlProblem& ocp);
+  ~NmpcSolver();
+  NmpcSolver(const NmpcSolver&) = delete;
+  NmpcSolver& operator=(const NmpcSolver&) = delete;
+
+  // Solves from the state x0 toward the pivot set point p0 (m). When a previous usable solution exists and
+  // `warm_start` is set, starts from it shifted by `shift` s (>= 0: the time since that usable solve),
+  // primal and dual; otherwise cold, from x0 held over the horizon with zero torque.
+  const NmpcSolution& Solve(const State<double>& x0, const Eigen::Vector2d& p0, double shift,
+                            bool warm_start = true);
+  // Forgets the previous solution (the next solve is cold).
+  void Reset();
+  void InjectFault(InjectedFault fault, int count);
+
+  const NmpcSolution& last() const;
+  const OptimalControlProblem& ocp() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace scara

@@ -1,0 +1,93 @@
+// The NMPC's optimal control problem as data (issue 5, docs/control.md "NMPC"): the full coupled
+// arm + pendulum model (the same CoupledModel the plant integrates), its multiple-shooting transcription with
+// RK4, the costs, the constraints and the horizon. The solver (nmpc_solver.h) takes it by const reference;
+// nothing in here knows about Ipopt.
+//
+// Decision variables, stage by stage (OCS2/acados order):
+//   z = [x_0, u_0, x_1, u_1, ..., x_{N-1}, u_{N-1}, x_N]      x_k in R^8 (state), u_k in R^2 (torque)
+// with x_0 fixed to the estimate. u is the rigid-body joint torque tau_net the model sees; the controllers'
+// friction compensation is added afterwards, as for the LQR.
+//
+// Constraints:
+//   dynamics     x_{k+1} - F(x_k, u_k) = 0,  F one interval of RK4 (rk4_steps steps), k = 0..N-1
+//   workspace    reach_min <= |p(q_k)| <= reach_max, x_min <= p_x <= x_max, y_min <= p_y <= y_max, k = 1..N
+//   bounds       joint angles and rates, torques, optionally |alpha|, |beta| <= tilt_bound
+// Cost: sum_k |r(x_k, u_k)|^2 + 1/2 (x_N - x_ref)^T P (x_N - x_ref), with the stage residual
+//   r = sqrt(w dt) * (alpha, beta | dalpha, dbeta | p - x0 | dp | dq | u)   (weights per second of horizon)
+// and P the DARE solution of the coupled model linearised at the upright rest over the set point (with the
+// stage cost's Hessian there as Q), so that the truncated horizon's tail is the LQR's cost-to-go.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "scara/model/coupled_model.h"
+#include "scara/params/params.h"
+
+namespace scara {
+
+inline constexpr int kStageVars = kStateSize + kControlSize;  // 10: x_k, u_k
+inline constexpr int kStageResiduals = 12;
+inline constexpr int kPathConstraints = 3;  // |p|, p_x, p_y
+
+using StageJacobian = Eigen::Matrix<double, kStateSize, kStageVars>;         // d F / d (x, u)
+using ResidualJacobian = Eigen::Matrix<double, kStageResiduals, kStageVars>;  // d r / d (x, u)
+using PathJacobian = Eigen::Matrix<double, kPathConstraints, 2>;              // d g / d q
+using StateMatrix = Eigen::Matrix<double, kStateSize, kStateSize>;
+
+// The terminal cost around the set point's equilibrium.
+struct TerminalCost {
+  State<double> x_ref = State<double>::Zero();  // upright at rest, the pivot at x0
+  StateMatrix P = StateMatrix::Zero();          // 1/2 (x - x_ref)^T P (x - x_ref)
+};
+
+class OptimalControlProblem {
+ public:
+  // Throws scara::Error for inconsistent limits or weights.
+  OptimalControlProblem(const ModelParams& nominal, const WorkspaceParams& workspace, const MpcParams& mpc);
+
+  int horizon() const { return params_.horizon; }
+  double interval() const { return params_.interval; }  // s
+  const MpcParams& params() const { return params_; }
+  const CoupledModel& model() const { return model_; }
+  const WorkspaceParams& workspace() const { return workspace_; }
+
+  int num_variables() const { return kStageVars * horizon() + kStateSize; }
+  int state_index(int k) const { return kStageVars * k; }                // k = 0..N
+  int control_index(int k) const { return kStageVars * k + kStateSize; }  // k = 0..N-1
+
+  // F(x, u) over one interval, and [dF/dx, dF/du] when `jacobian` is not null (exact, by ceres::Jet).
+  State<double> Step(const State<double>& x, const Vec2<double>& u, StageJacobian* jacobian = nullptr) const;
+  // The state after `duration` s (0 <= duration <= interval) under the constant torque u, by RK4 with the
+  // same step length as Step (the last step shortened): used to shift a plan in time.
+  State<double> Integrate(const State<double>& x, const Vec2<double>& u, double duration) const;
+
+  // The stage residual r(x, u) toward the pivot set point p0 (m), and dr/d(x, u) when `jacobian` is not null.
+  Eigen::Matrix<double, kStageResiduals, 1> StageResidual(const State<double>& x, const Vec2<double>& u,
+                                                          const Eigen::Vector2d& p0,
+                                                          ResidualJacobian* jacobian = nullptr) const;
+  // The terminal cost for the set point p0 (m). Throws scara::Error when p0 is outside the reach.
+  TerminalCost Terminal(const Eigen::Vector2d& p0, Elbow elbow) const;
+
+  // g(q) = (|p|, p_x, p_y) and its bounds; dg/dq when `jacobian` is not null.
+  Eigen::Vector3d PathConstraint(const State<double>& x, PathJacobian* jacobian = nullptr) const;
+  Eigen::Vector3d path_lower() const;
+  Eigen::Vector3d path_upper() const;
+
+  // Bounds of a node's state and of the torques (+-inf where none).
+  State<double> state_lower() const;
+  State<double> state_upper() const;
+  Vec2<double> control_lower() const { return -model_.params().arm.torque_limit; }
+  Vec2<double> control_upper() const { return model_.params().arm.torque_limit; }
+
+  // The objective of a whole trajectory z (for tests and diagnostics).
+  double Objective(const Eigen::VectorXd& z, const Eigen::Vector2d& p0, const TerminalCost& terminal) const;
+
+ private:
+  CoupledModel model_;
+  WorkspaceParams workspace_;
+  MpcParams params_;
+};
+
+}  // namespace scara

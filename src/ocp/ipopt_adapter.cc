@@ -1,0 +1,311 @@
+#include "ipopt_adapter.h"
+
+#include <cmath>
+
+namespace scara::internal {
+namespace {
+
+// Times the callbacks: the difference between a solve's wall clock and this is Ipopt and MUMPS.
+class CallbackTimer {
+ public:
+  explicit CallbackTimer(double* total) : total_(total), start_(std::chrono::steady_clock::now()) {}
+  ~CallbackTimer() { *total_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
+
+ private:
+  double* total_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+constexpr double kInfinity = 2e19;  // Ipopt's default nlp_upper_bound_inf is 1e19
+
+double Finite(double v) { return std::isfinite(v) ? v : (v > 0 ? kInfinity : -kInfinity); }
+
+}  // namespace
+
+OcpNlp::OcpNlp(const OptimalControlProblem& ocp)
+    : ocp_(ocp), N_(ocp.horizon()), F_(N_), dF_(N_), r_(N_), dr_(N_), g_(N_ + 1), dg_(N_ + 1) {}
+
+void OcpNlp::SetProblem(const State<double>& x0, const Eigen::Vector2d& p0, const TerminalCost& terminal) {
+  x0_ = x0;
+  p0_ = p0;
+  terminal_ = terminal;
+  values_ = derivatives_ = false;
+  point_.resize(0);
+}
+
+void OcpNlp::SetStart(const Eigen::VectorXd& z, bool warm, const Eigen::VectorXd& z_lower,
+                      const Eigen::VectorXd& z_upper, const Eigen::VectorXd& lambda) {
+  start_ = z;
+  warm_ = warm;
+  start_zl_ = z_lower;
+  start_zu_ = z_upper;
+  start_lambda_ = lambda;
+}
+
+bool OcpNlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
+                          IndexStyleEnum& index_style) {
+  n = ocp_.num_variables();
+  m = num_constraints();
+  nnz_jac_g = N_ * (kStateSize * kStageVars + kStateSize) + N_ * kPathConstraints * 2;
+  nnz_h_lag = N_ * (kStageVars * (kStageVars + 1) / 2) + kStateSize * (kStateSize + 1) / 2;
+  index_style = TNLP::C_STYLE;
+  return true;
+}
+
+bool OcpNlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index m,
+                             Ipopt::Number* g_l, Ipopt::Number* g_u) {
+  const State<double> slo = ocp_.state_lower(), shi = ocp_.state_upper();
+  const Vec2<double> ulo = ocp_.control_lower(), uhi = ocp_.control_upper();
+  for (int k = 0; k <= N_; ++k) {
+    for (int i = 0; i < kStateSize; ++i) {
+      const int j = ocp_.state_index(k) + i;
+      x_l[j] = k == 0 ? x0_[i] : Finite(slo[i]);  // x_0 is the estimate (a fixed variable)
+      x_u[j] = k == 0 ? x0_[i] : Finite(shi[i]);
+    }
+    if (k < N_) {
+      for (int i = 0; i < kControlSize; ++i) {
+        x_l[ocp_.control_index(k) + i] = ulo[i];
+        x_u[ocp_.control_index(k) + i] = uhi[i];
+      }
+    }
+  }
+  for (int i = 0; i < kStateSize * N_; ++i) g_l[i] = g_u[i] = 0.0;
+  const Eigen::Vector3d plo = ocp_.path_lower(), phi = ocp_.path_upper();
+  for (int k = 1; k <= N_; ++k) {
+    for (int i = 0; i < kPathConstraints; ++i) {
+      g_l[kStateSize * N_ + kPathConstraints * (k - 1) + i] = plo[i];
+      g_u[kStateSize * N_ + kPathConstraints * (k - 1) + i] = phi[i];
+    }
+  }
+  (void)n;
+  (void)m;
+  return true;
+}
+
+bool OcpNlp::get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool init_z, Ipopt::Number* z_L,
+                                Ipopt::Number* z_U, Ipopt::Index m, bool init_lambda, Ipopt::Number* lambda) {
+  if (init_x) {
+    for (int i = 0; i < n; ++i) x[i] = start_[i];
+    for (int i = 0; i < kStateSize; ++i) x[i] = x0_[i];
+  }
+  if (init_z) {
+    if (!warm_) return false;
+    for (int i = 0; i < n; ++i) {
+      z_L[i] = start_zl_[i];
+      z_U[i] = start_zu_[i];
+    }
+  }
+  if (init_lambda) {
+    if (!warm_) return false;
+    for (int i = 0; i < m; ++i) lambda[i] = start_lambda_[i];
+  }
+  return true;
+}
+
+void OcpNlp::Load(const Ipopt::Number* x, bool new_x) {
+  const int n = ocp_.num_variables();
+  if (!new_x && point_.size() == n) return;
+  point_ = Eigen::Map<const Eigen::VectorXd>(x, n);
+  values_ = derivatives_ = false;
+}
+
+void OcpNlp::EnsureValues() {
+  if (values_) return;
+  for (int k = 0; k < N_; ++k) {
+    F_[k] = ocp_.Step(point_.segment<kStateSize>(ocp_.state_index(k)),
+                      point_.segment<kControlSize>(ocp_.control_index(k)));
+  }
+  for (int k = 1; k <= N_; ++k) g_[k] = ocp_.PathConstraint(point_.segment<kStateSize>(ocp_.state_index(k)));
+  values_ = true;
+}
+
+void OcpNlp::EnsureDerivatives() {
+  if (derivatives_) return;
+  for (int k = 0; k < N_; ++k) {
+    const State<double> xk = point_.segment<kStateSize>(ocp_.state_index(k));
+    const Vec2<double> uk = point_.segment<kControlSize>(ocp_.control_index(k));
+    F_[k] = ocp_.Step(xk, uk, &dF_[k]);
+    r_[k] = ocp_.StageResidual(xk, uk, p0_, &dr_[k]);
+  }
+  for (int k = 1; k <= N_; ++k) {
+    g_[k] = ocp_.PathConstraint(point_.segment<kStateSize>(ocp_.state_index(k)), &dg_[k]);
+  }
+  values_ = derivatives_ = true;
+}
+
+bool OcpNlp::eval_f(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number& obj_value) {
+  CallbackTimer timer(&callback_seconds_);
+  if (fail_) return false;
+  Load(x, new_x);
+  double f = 0;
+  for (int k = 0; k < N_; ++k) {
+    f += ocp_.StageResidual(point_.segment<kStateSize>(ocp_.state_index(k)),
+                            point_.segment<kControlSize>(ocp_.control_index(k)), p0_)
+             .squaredNorm();
+  }
+  const State<double> e = point_.segment<kStateSize>(ocp_.state_index(N_)) - terminal_.x_ref;
+  obj_value = f + 0.5 * e.dot(terminal_.P * e);
+  (void)n;
+  return std::isfinite(obj_value);
+}
+
+bool OcpNlp::eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number* grad_f) {
+  CallbackTimer timer(&callback_seconds_);
+  if (fail_) return false;
+  Load(x, new_x);
+  EnsureDerivatives();
+  Eigen::Map<Eigen::VectorXd> grad(grad_f, n);
+  grad.setZero();
+  for (int k = 0; k < N_; ++k) {
+    grad.segment<kStageVars>(ocp_.state_index(k)) += 2.0 * dr_[k].transpose() * r_[k];
+  }
+  const State<double> e = point_.segment<kStateSize>(ocp_.state_index(N_)) - terminal_.x_ref;
+  grad.segment<kStateSize>(ocp_.state_index(N_)) += terminal_.P * e;
+  return grad.allFinite();
+}
+
+bool OcpNlp::eval_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Index m, Ipopt::Number* g) {
+  CallbackTimer timer(&callback_seconds_);
+  if (fail_) return false;
+  Load(x, new_x);
+  EnsureValues();
+  Eigen::Map<Eigen::VectorXd> c(g, m);
+  for (int k = 0; k < N_; ++k) {
+    c.segment<kStateSize>(kStateSize * k) = point_.segment<kStateSize>(ocp_.state_index(k + 1)) - F_[k];
+  }
+  for (int k = 1; k <= N_; ++k) c.segment<kPathConstraints>(kStateSize * N_ + kPathConstraints * (k - 1)) = g_[k];
+  (void)n;
+  return c.allFinite();
+}
+
+bool OcpNlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Index m, Ipopt::Index nele_jac,
+                        Ipopt::Index* iRow, Ipopt::Index* jCol, Ipopt::Number* values) {
+  CallbackTimer timer(&callback_seconds_);
+  if (values == nullptr) {
+    // Structure: per interval -dF/d(x_k, u_k) (dense 8 x 10) and the identity on x_{k+1}; per node dg/dq.
+    int e = 0;
+    for (int k = 0; k < N_; ++k) {
+      for (int i = 0; i < kStateSize; ++i) {
+        for (int j = 0; j < kStageVars; ++j) {
+          iRow[e] = kStateSize * k + i;
+          jCol[e++] = ocp_.state_index(k) + j;
+        }
+        iRow[e] = kStateSize * k + i;
+        jCol[e++] = ocp_.state_index(k + 1) + i;
+      }
+    }
+    for (int k = 1; k <= N_; ++k) {
+      for (int i = 0; i < kPathConstraints; ++i) {
+        for (int j = 0; j < 2; ++j) {
+          iRow[e] = kStateSize * N_ + kPathConstraints * (k - 1) + i;
+          jCol[e++] = ocp_.state_index(k) + j;
+        }
+      }
+    }
+    return e == nele_jac;
+  }
+  if (fail_) return false;
+  Load(x, new_x);
+  EnsureDerivatives();
+  int e = 0;
+  for (int k = 0; k < N_; ++k) {
+    for (int i = 0; i < kStateSize; ++i) {
+      for (int j = 0; j < kStageVars; ++j) values[e++] = -dF_[k](i, j);
+      values[e++] = 1.0;
+    }
+  }
+  for (int k = 1; k <= N_; ++k) {
+    for (int i = 0; i < kPathConstraints; ++i) {
+      for (int j = 0; j < 2; ++j) values[e++] = dg_[k](i, j);
+    }
+  }
+  (void)n;
+  (void)m;
+  return Eigen::Map<const Eigen::VectorXd>(values, nele_jac).allFinite();
+}
+
+bool OcpNlp::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number obj_factor, Ipopt::Index m,
+                    const Ipopt::Number* lambda, bool new_lambda, Ipopt::Index nele_hess, Ipopt::Index* iRow,
+                    Ipopt::Index* jCol, Ipopt::Number* values) {
+  CallbackTimer timer(&callback_seconds_);
+  // Gauss-Newton: the cost's 2 Jr^T Jr per stage and the terminal P; the constraints' curvature is left out.
+  if (values == nullptr) {
+    int e = 0;
+    for (int k = 0; k < N_; ++k) {
+      for (int i = 0; i < kStageVars; ++i) {
+        for (int j = 0; j <= i; ++j) {
+          iRow[e] = ocp_.state_index(k) + i;
+          jCol[e++] = ocp_.state_index(k) + j;
+        }
+      }
+    }
+    for (int i = 0; i < kStateSize; ++i) {
+      for (int j = 0; j <= i; ++j) {
+        iRow[e] = ocp_.state_index(N_) + i;
+        jCol[e++] = ocp_.state_index(N_) + j;
+      }
+    }
+    return e == nele_hess;
+  }
+  if (fail_) return false;
+  Load(x, new_x);
+  EnsureDerivatives();
+  int e = 0;
+  for (int k = 0; k < N_; ++k) {
+    const Eigen::Matrix<double, kStageVars, kStageVars> H = 2.0 * obj_factor * dr_[k].transpose() * dr_[k];
+    for (int i = 0; i < kStageVars; ++i) {
+      for (int j = 0; j <= i; ++j) values[e++] = H(i, j);
+    }
+  }
+  for (int i = 0; i < kStateSize; ++i) {
+    for (int j = 0; j <= i; ++j) values[e++] = obj_factor * terminal_.P(i, j);
+  }
+  (void)n;
+  (void)m;
+  (void)lambda;
+  (void)new_lambda;
+  return true;
+}
+
+void OcpNlp::finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x,
+                               const Ipopt::Number* z_L, const Ipopt::Number* z_U, Ipopt::Index m,
+                               const Ipopt::Number* g, const Ipopt::Number* lambda, Ipopt::Number obj_value,
+                               const Ipopt::IpoptData* ip_data, Ipopt::IpoptCalculatedQuantities* ip_cq) {
+  z_ = Eigen::Map<const Eigen::VectorXd>(x, n);
+  zl_ = Eigen::Map<const Eigen::VectorXd>(z_L, n);
+  zu_ = Eigen::Map<const Eigen::VectorXd>(z_U, n);
+  lambda_ = Eigen::Map<const Eigen::VectorXd>(lambda, m);
+  objective_ = obj_value;
+  (void)status;
+  (void)g;
+  (void)ip_data;
+  (void)ip_cq;
+}
+
+bool OcpNlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter, Ipopt::Number obj_value,
+                                   Ipopt::Number inf_pr, Ipopt::Number inf_du, Ipopt::Number mu,
+                                   Ipopt::Number d_norm, Ipopt::Number regularization_size,
+                                   Ipopt::Number alpha_du, Ipopt::Number alpha_pr, Ipopt::Index ls_trials,
+                                   const Ipopt::IpoptData* ip_data, Ipopt::IpoptCalculatedQuantities* ip_cq) {
+  iterations_ = iter;
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - solve_start_).count();
+  if (elapsed > max_seconds_) {
+    deadline_hit_ = true;
+    return false;  // Ipopt stops with User_Requested_Stop
+  }
+  (void)mode;
+  (void)obj_value;
+  (void)inf_pr;
+  (void)inf_du;
+  (void)mu;
+  (void)d_norm;
+  (void)regularization_size;
+  (void)alpha_du;
+  (void)alpha_pr;
+  (void)ls_trials;
+  (void)ip_data;
+  (void)ip_cq;
+  return true;
+}
+
+}  // namespace scara::internal

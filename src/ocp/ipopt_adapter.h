@@ -1,0 +1,104 @@
+// The one Ipopt TNLP of the project (private to src/ocp/): the OptimalControlProblem's multiple-shooting NLP
+// with its sparse constraint Jacobian and the Gauss-Newton Hessian of the least-squares cost. See
+// include/scara/ocp/optimal_control_problem.h for the variables and constraints.
+#pragma once
+
+#include <chrono>
+#include <vector>
+
+#include <coin/IpTNLP.hpp>
+
+#include "scara/ocp/optimal_control_problem.h"
+
+namespace scara::internal {
+
+class OcpNlp final : public Ipopt::TNLP {
+ public:
+  explicit OcpNlp(const OptimalControlProblem& ocp);
+
+  // The problem instance of the next solve.
+  void SetProblem(const State<double>& x0, const Eigen::Vector2d& p0, const TerminalCost& terminal);
+  // Starting point; with multipliers (sizes n, n, m) when `warm` is set.
+  void SetStart(const Eigen::VectorXd& z, bool warm, const Eigen::VectorXd& z_lower,
+                const Eigen::VectorXd& z_upper, const Eigen::VectorXd& lambda);
+  void SetDeadline(std::chrono::steady_clock::time_point start, double max_seconds) {
+    solve_start_ = start;
+    max_seconds_ = max_seconds;
+  }
+  void FailEvaluations(bool fail) { fail_ = fail; }
+
+  int num_constraints() const { return (kStateSize + kPathConstraints) * ocp_.horizon(); }
+
+  // After a solve.
+  const Eigen::VectorXd& z() const { return z_; }
+  const Eigen::VectorXd& z_lower() const { return zl_; }
+  const Eigen::VectorXd& z_upper() const { return zu_; }
+  const Eigen::VectorXd& lambda() const { return lambda_; }
+  double objective() const { return objective_; }
+  int iterations() const { return iterations_; }
+  bool deadline_hit() const { return deadline_hit_; }
+  double callback_seconds() const { return callback_seconds_; }
+  void ResetCounters() {
+    iterations_ = 0;
+    deadline_hit_ = false;
+    callback_seconds_ = 0;
+  }
+
+  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
+                    IndexStyleEnum& index_style) override;
+  bool get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index m,
+                       Ipopt::Number* g_l, Ipopt::Number* g_u) override;
+  bool get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool init_z, Ipopt::Number* z_L,
+                          Ipopt::Number* z_U, Ipopt::Index m, bool init_lambda, Ipopt::Number* lambda) override;
+  bool eval_f(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number& obj_value) override;
+  bool eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number* grad_f) override;
+  bool eval_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Index m, Ipopt::Number* g) override;
+  bool eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Index m, Ipopt::Index nele_jac,
+                  Ipopt::Index* iRow, Ipopt::Index* jCol, Ipopt::Number* values) override;
+  bool eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number obj_factor, Ipopt::Index m,
+              const Ipopt::Number* lambda, bool new_lambda, Ipopt::Index nele_hess, Ipopt::Index* iRow,
+              Ipopt::Index* jCol, Ipopt::Number* values) override;
+  void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x,
+                         const Ipopt::Number* z_L, const Ipopt::Number* z_U, Ipopt::Index m,
+                         const Ipopt::Number* g, const Ipopt::Number* lambda, Ipopt::Number obj_value,
+                         const Ipopt::IpoptData* ip_data, Ipopt::IpoptCalculatedQuantities* ip_cq) override;
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter, Ipopt::Number obj_value,
+                             Ipopt::Number inf_pr, Ipopt::Number inf_du, Ipopt::Number mu, Ipopt::Number d_norm,
+                             Ipopt::Number regularization_size, Ipopt::Number alpha_du, Ipopt::Number alpha_pr,
+                             Ipopt::Index ls_trials, const Ipopt::IpoptData* ip_data,
+                             Ipopt::IpoptCalculatedQuantities* ip_cq) override;
+
+ private:
+  // Evaluations at the current point, computed once per new point.
+  void Load(const Ipopt::Number* x, bool new_x);
+  void EnsureValues();       // F_k, g_k (double)
+  void EnsureDerivatives();  // F_k, dF_k, r_k, dr_k, g_k, dg_k
+
+  const OptimalControlProblem& ocp_;
+  const int N_;
+  State<double> x0_ = State<double>::Zero();
+  Eigen::Vector2d p0_ = Eigen::Vector2d::Zero();
+  TerminalCost terminal_;
+  Eigen::VectorXd start_, start_zl_, start_zu_, start_lambda_;
+  bool warm_ = false;
+  bool fail_ = false;
+  std::chrono::steady_clock::time_point solve_start_;
+  double max_seconds_ = 1e9;
+
+  Eigen::VectorXd point_;
+  bool values_ = false, derivatives_ = false;
+  std::vector<State<double>> F_;
+  std::vector<StageJacobian> dF_;
+  std::vector<Eigen::Matrix<double, kStageResiduals, 1>> r_;
+  std::vector<ResidualJacobian> dr_;
+  std::vector<Eigen::Vector3d> g_;
+  std::vector<PathJacobian> dg_;
+
+  Eigen::VectorXd z_, zl_, zu_, lambda_;
+  double objective_ = 0;
+  int iterations_ = 0;
+  bool deadline_hit_ = false;
+  double callback_seconds_ = 0;
+};
+
+}  // namespace scara::internal

@@ -1,0 +1,264 @@
+#include "scara/ocp/nmpc_solver.h"
+
+#include <chrono>
+#include <cmath>
+
+#include <coin/IpIpoptApplication.hpp>
+
+#include "ipopt_adapter.h"
+#include "scara/common/error.h"
+
+namespace scara {
+
+std::string ToString(SolveStatus s) {
+  switch (s) {
+    case SolveStatus::kSuccess: return "success";
+    case SolveStatus::kAcceptable: return "acceptable";
+    case SolveStatus::kDeadline: return "deadline";
+    case SolveStatus::kMaxIterations: return "max_iterations";
+    case SolveStatus::kInfeasible: return "infeasible";
+    case SolveStatus::kNonFinite: return "non_finite";
+    case SolveStatus::kConstraintViolation: return "constraint_violation";
+    case SolveStatus::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+namespace {
+std::string IpoptStatusName(Ipopt::ApplicationReturnStatus s) {
+  switch (s) {
+    case Ipopt::Solve_Succeeded: return "Solve_Succeeded";
+    case Ipopt::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
+    case Ipopt::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
+    case Ipopt::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
+    case Ipopt::Diverging_Iterates: return "Diverging_Iterates";
+    case Ipopt::User_Requested_Stop: return "User_Requested_Stop";
+    case Ipopt::Feasible_Point_Found: return "Feasible_Point_Found";
+    case Ipopt::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
+    case Ipopt::Restoration_Failed: return "Restoration_Failed";
+    case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
+    case Ipopt::Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
+    case Ipopt::Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
+    case Ipopt::Invalid_Problem_Definition: return "Invalid_Problem_Definition";
+    case Ipopt::Invalid_Option: return "Invalid_Option";
+    case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
+    default: return "Ipopt status " + std::to_string(static_cast<int>(s));
+  }
+}
+}  // namespace
+
+struct NmpcSolver::Impl {
+  explicit Impl(const OptimalControlProblem& problem) : ocp(problem), nlp(new internal::OcpNlp(problem)) {
+    app = IpoptApplicationFactory();
+    Ipopt::OptionsList& o = *app->Options();
+    o.SetStringValue("sb", "yes");  // no banner
+    o.SetIntegerValue("print_level", 0);
+    o.SetStringValue("linear_solver", "mumps");
+    // Measured by the prototype of issue 5 and again here (docs/performance.md): MUMPS' default 1000 %
+    // memory reserve makes a large allocation at every factorisation; scaling buys nothing on this problem.
+    o.SetIntegerValue("mumps_mem_percent", 5);
+    o.SetIntegerValue("mumps_scaling", 0);
+    o.SetIntegerValue("mumps_permuting_scaling", 0);
+    o.SetStringValue("nlp_scaling_method", "none");
+    o.SetStringValue("fast_step_computation", "yes");
+    o.SetStringValue("hessian_approximation",
+                     problem.params().hessian == MpcParams::Hessian::kLimitedMemory ? "limited-memory" : "exact");
+    o.SetNumericValue("tol", problem.params().tolerance);
+    o.SetNumericValue("acceptable_tol", 10 * problem.params().tolerance);
+    o.SetIntegerValue("max_iter", problem.params().max_iterations);
+    o.SetNumericValue("constr_viol_tol", 1e-6);
+    // Initialize("") reads no ipopt.opt from the working directory.
+    SCARA_THROW_UNLESS(app->Initialize("") == Ipopt::Solve_Succeeded, "NmpcSolver: Ipopt failed to initialise");
+  }
+
+  void SetWarm(bool warm) {
+    Ipopt::OptionsList& o = *app->Options();
+    o.SetStringValue("warm_start_init_point", warm ? "yes" : "no");
+    if (warm) {
+      // A warm start pays off only with the barrier and the pushes small (the issue's prototype: 32
+      // iterations at p99 with the defaults or the primal alone).
+      o.SetNumericValue("mu_init", 1e-6);
+      o.SetNumericValue("warm_start_bound_push", 1e-9);
+      o.SetNumericValue("warm_start_bound_frac", 1e-9);
+      o.SetNumericValue("warm_start_slack_bound_push", 1e-9);
+      o.SetNumericValue("warm_start_slack_bound_frac", 1e-9);
+      o.SetNumericValue("warm_start_mult_bound_push", 1e-9);
+    } else {
+      o.SetNumericValue("mu_init", 0.1);
+    }
+  }
+
+  // The previous solution moved `shift` s forward: node k takes the state at t_k + shift, integrated exactly
+  // from the node it falls after under that interval's torque; multipliers move with their stage.
+  void Shift(double shift, Eigen::VectorXd* z, Eigen::VectorXd* zl, Eigen::VectorXd* zu,
+             Eigen::VectorXd* lambda) const {
+    const int N = ocp.horizon();
+    const double dt = ocp.interval();
+    const int whole = static_cast<int>(std::floor(shift / dt + 1e-12));
+    const double frac = std::max(0.0, shift - whole * dt);
+    const Eigen::VectorXd& p = prev_z;
+    z->resize(p.size());
+    zl->resize(p.size());
+    zu->resize(p.size());
+    lambda->resize(prev_lambda.size());
+    auto x_of = [&](int k) { return State<double>(p.segment<kStateSize>(ocp.state_index(k))); };
+    auto u_of = [&](int k) { return Vec2<double>(p.segment<kControlSize>(ocp.control_index(std::min(k, N - 1)))); };
+    for (int k = 0; k <= N; ++k) {
+      const int j = k + whole;
+      State<double> x;
+      if (j < N) {
+        x = ocp.Integrate(x_of(j), u_of(j), frac);
+      } else {  // past the old horizon: the last node, integrated on under the last torque
+        x = x_of(N);
+        for (int i = N; i < j; ++i) x = ocp.Step(x, u_of(N - 1));
+        x = ocp.Integrate(x, u_of(N - 1), frac);
+      }
+      z->segment<kStateSize>(ocp.state_index(k)) = x;
+      const int js = std::min(j, N);
+      zl->segment<kStateSize>(ocp.state_index(k)) = prev_zl.segment<kStateSize>(ocp.state_index(js));
+      zu->segment<kStateSize>(ocp.state_index(k)) = prev_zu.segment<kStateSize>(ocp.state_index(js));
+      if (k < N) {
+        const int ju = std::min(j, N - 1);
+        z->segment<kControlSize>(ocp.control_index(k)) = u_of(ju);
+        zl->segment<kControlSize>(ocp.control_index(k)) = prev_zl.segment<kControlSize>(ocp.control_index(ju));
+        zu->segment<kControlSize>(ocp.control_index(k)) = prev_zu.segment<kControlSize>(ocp.control_index(ju));
+        lambda->segment<kStateSize>(kStateSize * k) = prev_lambda.segment<kStateSize>(kStateSize * ju);
+      }
+      if (k >= 1) {
+        const int jp = std::min(std::max(j, 1), N);
+        lambda->segment<kPathConstraints>(kStateSize * N + kPathConstraints * (k - 1)) =
+            prev_lambda.segment<kPathConstraints>(kStateSize * N + kPathConstraints * (jp - 1));
+      }
+    }
+  }
+
+  // Largest violation of the dynamics, the path constraints and the bounds by z.
+  double Violation(const Eigen::VectorXd& z, const State<double>& x0) const {
+    const int N = ocp.horizon();
+    double v = (z.segment<kStateSize>(0) - x0).cwiseAbs().maxCoeff();
+    const State<double> slo = ocp.state_lower(), shi = ocp.state_upper();
+    const Eigen::Vector3d plo = ocp.path_lower(), phi = ocp.path_upper();
+    for (int k = 0; k <= N; ++k) {
+      const State<double> x = z.segment<kStateSize>(ocp.state_index(k));
+      if (k < N) {
+        const Vec2<double> u = z.segment<kControlSize>(ocp.control_index(k));
+        v = std::max(v, (z.segment<kStateSize>(ocp.state_index(k + 1)) - ocp.Step(x, u)).cwiseAbs().maxCoeff());
+        v = std::max(v, (u - ocp.control_upper()).maxCoeff());
+        v = std::max(v, (ocp.control_lower() - u).maxCoeff());
+      }
+      if (k >= 1) {
+        v = std::max(v, (x - shi).maxCoeff());
+        v = std::max(v, (slo - x).maxCoeff());
+        const Eigen::Vector3d g = ocp.PathConstraint(x);
+        v = std::max(v, (g - phi).maxCoeff());
+        v = std::max(v, (plo - g).maxCoeff());
+      }
+    }
+    return v;
+  }
+
+  const OptimalControlProblem& ocp;
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+  Ipopt::SmartPtr<internal::OcpNlp> nlp;
+  bool first = true;  // OptimizeTNLP once, ReOptimizeTNLP after
+  bool have_previous = false;
+  Eigen::VectorXd prev_z, prev_zl, prev_zu, prev_lambda;
+  bool have_terminal = false;
+  Eigen::Vector2d terminal_p0 = Eigen::Vector2d::Constant(NAN);
+  Elbow terminal_elbow = Elbow::kPositive;
+  TerminalCost terminal;
+  InjectedFault fault = InjectedFault::kNone;
+  int fault_count = 0;
+  NmpcSolution solution;
+};
+
+NmpcSolver::NmpcSolver(const OptimalControlProblem& ocp) : impl_(std::make_unique<Impl>(ocp)) {}
+NmpcSolver::~NmpcSolver() = default;
+
+void NmpcSolver::Reset() { impl_->have_previous = false; }
+
+void NmpcSolver::InjectFault(InjectedFault fault, int count) {
+  impl_->fault = fault;
+  impl_->fault_count = count;
+}
+
+const NmpcSolution& NmpcSolver::last() const { return impl_->solution; }
+const OptimalControlProblem& NmpcSolver::ocp() const { return impl_->ocp; }
+
+const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vector2d& p0, double shift,
+                                      bool warm_start) {
+  Impl& m = *impl_;
+  const auto start = std::chrono::steady_clock::now();
+  const OptimalControlProblem& ocp = m.ocp;
+  const int N = ocp.horizon();
+  SCARA_THROW_UNLESS(x0.allFinite() && p0.allFinite() && std::isfinite(shift) && shift >= 0,
+                     "NmpcSolver::Solve: the state, the set point and the shift (>= 0 s) must be finite");
+  const Elbow elbow = x0[1] >= 0 ? Elbow::kPositive : Elbow::kNegative;
+  if (!m.have_terminal || p0 != m.terminal_p0 || elbow != m.terminal_elbow) {
+    m.terminal = ocp.Terminal(p0, elbow);
+    m.terminal_p0 = p0;
+    m.terminal_elbow = elbow;
+    m.have_terminal = true;
+  }
+  m.nlp->SetProblem(x0, p0, m.terminal);
+  const bool warm = warm_start && m.have_previous;
+  Eigen::VectorXd z, zl, zu, lambda;
+  if (warm) {
+    m.Shift(shift, &z, &zl, &zu, &lambda);
+  } else {
+    z = Eigen::VectorXd::Zero(ocp.num_variables());
+    for (int k = 0; k <= N; ++k) z.segment<kStateSize>(ocp.state_index(k)) = x0;
+  }
+  m.nlp->SetStart(z, warm, zl, zu, lambda);
+  m.SetWarm(warm);
+  const InjectedFault fault = m.fault_count > 0 ? m.fault : InjectedFault::kNone;
+  if (m.fault_count > 0) --m.fault_count;
+  m.nlp->FailEvaluations(fault == InjectedFault::kFail);
+  m.nlp->SetDeadline(start, fault == InjectedFault::kLate ? 0.0 : ocp.params().max_solve_time);
+  m.nlp->ResetCounters();
+
+  const Ipopt::ApplicationReturnStatus status =
+      m.first ? m.app->OptimizeTNLP(m.nlp) : m.app->ReOptimizeTNLP(m.nlp);
+  m.first = false;
+
+  NmpcSolution& s = m.solution;
+  s.ipopt_status = IpoptStatusName(status);
+  s.warm_started = warm;
+  s.iterations = m.nlp->iterations();
+  s.callback_time = m.nlp->callback_seconds();
+  const bool have_point = m.nlp->z().size() == ocp.num_variables();
+  s.z = have_point ? m.nlp->z() : z;
+  s.objective = m.nlp->objective();
+  switch (status) {
+    case Ipopt::Solve_Succeeded: s.status = SolveStatus::kSuccess; break;
+    case Ipopt::Solved_To_Acceptable_Level: s.status = SolveStatus::kAcceptable; break;
+    case Ipopt::User_Requested_Stop:
+      s.status = m.nlp->deadline_hit() ? SolveStatus::kDeadline : SolveStatus::kFailed;
+      break;
+    case Ipopt::Maximum_Iterations_Exceeded: s.status = SolveStatus::kMaxIterations; break;
+    case Ipopt::Infeasible_Problem_Detected: s.status = SolveStatus::kInfeasible; break;
+    case Ipopt::Invalid_Number_Detected: s.status = SolveStatus::kNonFinite; break;
+    default: s.status = SolveStatus::kFailed;
+  }
+  if (Usable(s.status)) {
+    if (!s.z.allFinite()) {
+      s.status = SolveStatus::kNonFinite;
+    } else {
+      s.max_violation = m.Violation(s.z, x0);
+      if (s.max_violation > 1e-4) s.status = SolveStatus::kConstraintViolation;
+    }
+  }
+  // A usable solution becomes the next warm start; after a failure the next solve starts from the last good
+  // one, shifted by the accumulated time (the caller passes it).
+  if (Usable(s.status)) {
+    m.prev_z = s.z;
+    m.prev_zl = m.nlp->z_lower();
+    m.prev_zu = m.nlp->z_upper();
+    m.prev_lambda = m.nlp->lambda();
+    m.have_previous = true;
+  }
+  s.solve_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return s;
+}
+
+}  // namespace scara

@@ -1,0 +1,192 @@
+#include "scara/ocp/optimal_control_problem.h"
+
+#include <cmath>
+#include <limits>
+
+#include "scara/common/error.h"
+#include "scara/control/riccati.h"
+#include "scara/model/arm_kinematics.h"
+
+namespace scara {
+namespace {
+
+template <typename T>
+State<T> Rk4(const CoupledModel& model, const State<T>& x, const Vec2<T>& u, double h, int steps) {
+  State<T> y = x;
+  const T dt(h / steps);
+  for (int i = 0; i < steps; ++i) {
+    const State<T> k1 = model.Derivative<T>(y, u);
+    const State<T> k2 = model.Derivative<T>(State<T>(y + (dt * T(0.5)) * k1), u);
+    const State<T> k3 = model.Derivative<T>(State<T>(y + (dt * T(0.5)) * k2), u);
+    const State<T> k4 = model.Derivative<T>(State<T>(y + dt * k3), u);
+    y += (dt / T(6)) * (k1 + T(2) * k2 + T(2) * k3 + k4);
+  }
+  return y;
+}
+
+template <typename T>
+Eigen::Matrix<T, kStageResiduals, 1> Residual(const ArmParams& arm, const MpcParams& w, const State<T>& x,
+                                              const Vec2<T>& u, const Eigen::Vector2d& p0) {
+  using std::sqrt;
+  const double dt = w.interval;
+  const Vec2<T> q = x.template head<2>(), dq = x.template segment<2>(4);
+  const ArmTrig<T> trig(q);
+  const Vec2<T> p = ForwardKinematics(arm, trig);
+  const Vec2<T> dp = Jacobian(arm, trig) * dq;
+  const T st(sqrt(w.w_tilt * dt)), str(sqrt(w.w_tilt_rate * dt)), sp(sqrt(w.w_pivot * dt)),
+      spv(sqrt(w.w_pivot_velocity * dt)), sjr(sqrt(w.w_joint_rate * dt)), su(sqrt(w.w_torque * dt));
+  Eigen::Matrix<T, kStageResiduals, 1> r;
+  r << st * x[2], st * x[3], str * x[6], str * x[7], sp * (p[0] - T(p0[0])), sp * (p[1] - T(p0[1])),
+      spv * dp[0], spv * dp[1], sjr * dq[0], sjr * dq[1], su * u[0], su * u[1];
+  return r;
+}
+
+void Seed(const State<double>& x, const Vec2<double>& u, State<AutoDiff>* xj, Vec2<AutoDiff>* uj) {
+  for (int i = 0; i < kStateSize; ++i) (*xj)[i] = AutoDiff(x[i], i);
+  for (int i = 0; i < kControlSize; ++i) (*uj)[i] = AutoDiff(u[i], kStateSize + i);
+}
+
+}  // namespace
+
+OptimalControlProblem::OptimalControlProblem(const ModelParams& nominal, const WorkspaceParams& workspace,
+                                             const MpcParams& mpc)
+    : model_(nominal), workspace_(workspace), params_(mpc) {
+  SCARA_THROW_UNLESS(mpc.horizon >= 2 && mpc.interval > 0 && mpc.rk4_steps >= 1,
+                     "OptimalControlProblem: horizon >= 2, interval > 0 s and rk4_steps >= 1 expected, got "
+                         << mpc.horizon << ", " << mpc.interval << ", " << mpc.rk4_steps);
+  SCARA_THROW_UNLESS(mpc.w_torque > 0, "OptimalControlProblem: the torque weight must be > 0, got " << mpc.w_torque);
+  SCARA_THROW_UNLESS(workspace.reach_min < workspace.reach_max && workspace.x_min < workspace.x_max &&
+                         workspace.y_min < workspace.y_max,
+                     "OptimalControlProblem: the workspace limits must be ordered (min < max)");
+}
+
+State<double> OptimalControlProblem::Step(const State<double>& x, const Vec2<double>& u,
+                                          StageJacobian* jacobian) const {
+  if (jacobian == nullptr) return Rk4<double>(model_, x, u, params_.interval, params_.rk4_steps);
+  State<AutoDiff> xj;
+  Vec2<AutoDiff> uj;
+  Seed(x, u, &xj, &uj);
+  const State<AutoDiff> y = Rk4<AutoDiff>(model_, xj, uj, params_.interval, params_.rk4_steps);
+  State<double> out;
+  for (int i = 0; i < kStateSize; ++i) {
+    out[i] = y[i].a;
+    jacobian->row(i) = y[i].v.transpose();
+  }
+  return out;
+}
+
+State<double> OptimalControlProblem::Integrate(const State<double>& x, const Vec2<double>& u,
+                                               double duration) const {
+  SCARA_THROW_UNLESS(duration >= 0 && duration <= params_.interval * (1 + 1e-12),
+                     "OptimalControlProblem::Integrate: duration must lie in [0, interval], got " << duration);
+  const double h = params_.interval / params_.rk4_steps;
+  State<double> y = x;
+  double left = duration;
+  while (left > 1e-15) {
+    const double step = std::min(h, left);
+    y = Rk4<double>(model_, y, u, step, 1);
+    left -= step;
+  }
+  return y;
+}
+
+Eigen::Matrix<double, kStageResiduals, 1> OptimalControlProblem::StageResidual(const State<double>& x,
+                                                                               const Vec2<double>& u,
+                                                                               const Eigen::Vector2d& p0,
+                                                                               ResidualJacobian* jacobian) const {
+  const ArmParams& arm = model_.params().arm;
+  if (jacobian == nullptr) return Residual<double>(arm, params_, x, u, p0);
+  State<AutoDiff> xj;
+  Vec2<AutoDiff> uj;
+  Seed(x, u, &xj, &uj);
+  const Eigen::Matrix<AutoDiff, kStageResiduals, 1> r = Residual<AutoDiff>(arm, params_, xj, uj, p0);
+  Eigen::Matrix<double, kStageResiduals, 1> out;
+  for (int i = 0; i < kStageResiduals; ++i) {
+    out[i] = r[i].a;
+    jacobian->row(i) = r[i].v.transpose();
+  }
+  return out;
+}
+
+TerminalCost OptimalControlProblem::Terminal(const Eigen::Vector2d& p0, Elbow elbow) const {
+  const ArmParams& arm = model_.params().arm;
+  TerminalCost t;
+  t.x_ref.head<2>() = InverseKinematics<double>(arm, p0, elbow);
+  // The linearised coupled model at the upright rest (an equilibrium at zero torque: the arm moves in the
+  // horizontal plane), by the same Jet derivative as the dynamics.
+  State<AutoDiff> xj;
+  Vec2<AutoDiff> uj;
+  Seed(t.x_ref, Vec2<double>::Zero(), &xj, &uj);
+  const State<AutoDiff> f = model_.Derivative<AutoDiff>(xj, uj);
+  Eigen::MatrixXd A(kStateSize, kStateSize), B(kStateSize, kControlSize);
+  for (int i = 0; i < kStateSize; ++i) {
+    A.row(i) = f[i].v.head<kStateSize>().transpose();
+    B.row(i) = f[i].v.tail<kControlSize>().transpose();
+  }
+  ResidualJacobian Jr;
+  StageResidual(t.x_ref, Vec2<double>::Zero(), p0, &Jr);
+  // Near the equilibrium the cost of one interval is |r|^2 = x^T Q x + u^T R u with Q, R the blocks of
+  // Jr^T Jr (riccati.h's convention; the cross term is zero: u enters r alone). The DARE's cost-to-go is
+  // x^T P x, so the terminal weight 1/2 e^T P_N e has P_N = 2 P.
+  const Eigen::MatrixXd H = Jr.transpose() * Jr;
+  const Eigen::MatrixXd Q = H.topLeftCorner<kStateSize, kStateSize>();
+  const Eigen::MatrixXd R = H.bottomRightCorner<kControlSize, kControlSize>();
+  const DiscreteLqr lqr = SolveDiscreteLqr(DiscretizeZeroOrderHold(A, B, params_.interval), Q, R);
+  t.P = 2.0 * lqr.P;
+  return t;
+}
+
+Eigen::Vector3d OptimalControlProblem::PathConstraint(const State<double>& x, PathJacobian* jacobian) const {
+  const ArmParams& arm = model_.params().arm;
+  const Vec2<double> q = x.head<2>();
+  const ArmTrig<double> trig(q);
+  const Vec2<double> p = ForwardKinematics(arm, trig);
+  const double r = p.norm();
+  if (jacobian != nullptr) {
+    const Mat2<double> J = Jacobian(arm, trig);
+    jacobian->row(0) = (p.transpose() * J) / std::max(r, 1e-9);
+    jacobian->row(1) = J.row(0);
+    jacobian->row(2) = J.row(1);
+  }
+  return {r, p[0], p[1]};
+}
+
+Eigen::Vector3d OptimalControlProblem::path_lower() const {
+  return {workspace_.reach_min, workspace_.x_min, workspace_.y_min};
+}
+Eigen::Vector3d OptimalControlProblem::path_upper() const {
+  return {workspace_.reach_max, workspace_.x_max, workspace_.y_max};
+}
+
+State<double> OptimalControlProblem::state_lower() const {
+  const ArmParams& arm = model_.params().arm;
+  const double inf = std::numeric_limits<double>::infinity();
+  const double tilt = params_.tilt_bound > 0 ? params_.tilt_bound : inf;
+  State<double> lo;
+  lo << arm.joint_min, -tilt, -tilt, -arm.velocity_limit, -inf, -inf;
+  return lo;
+}
+
+State<double> OptimalControlProblem::state_upper() const {
+  const ArmParams& arm = model_.params().arm;
+  const double inf = std::numeric_limits<double>::infinity();
+  const double tilt = params_.tilt_bound > 0 ? params_.tilt_bound : inf;
+  State<double> hi;
+  hi << arm.joint_max, tilt, tilt, arm.velocity_limit, inf, inf;
+  return hi;
+}
+
+double OptimalControlProblem::Objective(const Eigen::VectorXd& z, const Eigen::Vector2d& p0,
+                                        const TerminalCost& terminal) const {
+  SCARA_THROW_UNLESS(z.size() == num_variables(), "Objective: expected " << num_variables() << " variables, got "
+                                                                         << z.size());
+  double f = 0;
+  for (int k = 0; k < horizon(); ++k) {
+    f += StageResidual(z.segment<kStateSize>(state_index(k)), z.segment<kControlSize>(control_index(k)), p0)
+             .squaredNorm();
+  }
+  const State<double> e = z.segment<kStateSize>(state_index(horizon())) - terminal.x_ref;
+  return f + 0.5 * e.dot(terminal.P * e);
+}
+
+}  // namespace scara

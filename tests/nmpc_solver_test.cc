@@ -1,0 +1,118 @@
+// The NMPC solve itself: at the upright rest over the set point the optimum is zero torque; from a tilt the
+// plan brings the pendulum up within the limits; warm starts need fewer iterations; a problem built to hit
+// the workspace and torque limits keeps them with the constraints active; injected failures and deadlines
+// are reported as not usable.
+#include <gtest/gtest.h>
+
+#include "scara/model/arm_kinematics.h"
+#include "scara/ocp/nmpc_solver.h"
+#include "test_util.h"
+
+namespace scara {
+namespace {
+
+MpcParams Unhurried() {
+  MpcParams p = testing::DefaultRobot().control.mpc;
+  p.max_solve_time = 10.0;  // no deadline: these tests are about the solution, not its speed
+  p.max_iterations = 200;
+  return p;
+}
+
+State<double> RestOver(const Eigen::Vector2d& p0) {
+  State<double> x = State<double>::Zero();
+  x.head<2>() = InverseKinematics<double>(testing::DefaultRobot().model.arm, p0, Elbow::kPositive);
+  return x;
+}
+
+TEST(NmpcSolver, UprightRestOverTheSetPointNeedsNoTorque) {
+  const RobotFile& robot = testing::DefaultRobot();
+  const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried());
+  NmpcSolver solver(ocp);
+  const Eigen::Vector2d p0(0.45, 0.1);
+  const NmpcSolution& s = solver.Solve(RestOver(p0), p0, 0.0);
+  ASSERT_TRUE(Usable(s.status)) << s.ipopt_status;
+  for (int k = 0; k < ocp.horizon(); ++k) {
+    EXPECT_LT(s.z.segment<2>(ocp.control_index(k)).cwiseAbs().maxCoeff(), 1e-6) << "interval " << k;
+  }
+  EXPECT_LT(s.max_violation, 1e-8);
+}
+
+TEST(NmpcSolver, RecoversATiltAndWarmStartsNeedFewerIterations) {
+  const RobotFile& robot = testing::DefaultRobot();
+  const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried());
+  NmpcSolver solver(ocp);
+  const Eigen::Vector2d p0(0.45, 0.1);
+  State<double> x = RestOver(p0);
+  x[2] = 0.08;
+  x[3] = -0.06;
+  const NmpcSolution cold = solver.Solve(x, p0, 0.0);
+  ASSERT_TRUE(Usable(cold.status)) << cold.ipopt_status;
+  // The plan brings the pendulum up: the last node is near the reference, the first torque is large.
+  const State<double> xN = cold.z.segment<kStateSize>(ocp.state_index(ocp.horizon()));
+  EXPECT_LT(xN.segment<2>(2).cwiseAbs().maxCoeff(), 0.02);
+  EXPECT_GT(cold.u0().norm(), 1.0);
+  EXPECT_LT(cold.max_violation, 1e-6);
+  // Follow the plan for one sample and solve again: warm from the shifted plan, and cold for comparison.
+  const double T = robot.control.sample_period;
+  const State<double> x1 = ocp.Integrate(x, cold.u0(), T);
+  const NmpcSolution warm = solver.Solve(x1, p0, T);
+  ASSERT_TRUE(Usable(warm.status)) << warm.ipopt_status;
+  EXPECT_TRUE(warm.warm_started);
+  NmpcSolver fresh(ocp);
+  const NmpcSolution cold1 = fresh.Solve(x1, p0, 0.0);
+  EXPECT_FALSE(cold1.warm_started);
+  // (The 3x fewer iterations of issue 5 are judged over whole runs in benchmarks/, not on one solve.)
+  EXPECT_LT(warm.iterations, cold1.iterations) << "warm " << warm.iterations << ", cold " << cold1.iterations;
+  EXPECT_LT((warm.u0() - cold1.u0()).norm(), 1e-3 * (1 + cold1.u0().norm()));  // the same optimum
+}
+
+TEST(NmpcSolver, KeepsTheWorkspaceAndTorqueLimitsWithThemActive) {
+  const RobotFile& robot = testing::DefaultRobot();
+  const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried());
+  NmpcSolver solver(ocp);
+  // The set point 4 cm inside the box's x_max and the pendulum tilted toward it (beta > 0: toward +x): to
+  // catch it the unconstrained plan takes the pivot 4.7 cm past the set point (measured with a 15 cm margin).
+  const Eigen::Vector2d p0(robot.workspace.x_max - 0.04, 0.1);
+  State<double> x = RestOver(p0);
+  x[3] = 0.05;
+  const NmpcSolution edge = solver.Solve(x, p0, 0.0);
+  ASSERT_TRUE(Usable(edge.status)) << edge.ipopt_status;
+  double largest_x = -1e9;
+  for (int k = 1; k <= ocp.horizon(); ++k) {
+    largest_x = std::max(largest_x, ocp.PathConstraint(edge.z.segment<kStateSize>(ocp.state_index(k)))[1]);
+  }
+  EXPECT_LE(largest_x, robot.workspace.x_max + 1e-6);
+  EXPECT_GT(largest_x, robot.workspace.x_max - 1e-4);  // active
+  // A large tilt in the middle of the workspace: the plan uses the full torque of a joint.
+  solver.Reset();
+  const Eigen::Vector2d mid(0.45, 0.1);
+  State<double> tilted = RestOver(mid);
+  tilted[2] = 0.25;
+  tilted[6] = 0.5;
+  const NmpcSolution hard = solver.Solve(tilted, mid, 0.0);
+  ASSERT_TRUE(Usable(hard.status)) << hard.ipopt_status;
+  double largest_torque = 0;
+  for (int k = 0; k < ocp.horizon(); ++k) {
+    largest_torque = std::max(largest_torque, hard.z.segment<2>(ocp.control_index(k)).cwiseAbs()
+                                                  .cwiseQuotient(robot.model.arm.torque_limit).maxCoeff());
+  }
+  EXPECT_LE(largest_torque, 1.0 + 1e-9);
+  EXPECT_GT(largest_torque, 1.0 - 1e-4);  // active
+}
+
+TEST(NmpcSolver, InjectedFailuresAndDeadlinesAreNotUsable) {
+  const RobotFile& robot = testing::DefaultRobot();
+  const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried());
+  NmpcSolver solver(ocp);
+  const Eigen::Vector2d p0(0.45, 0.1);
+  State<double> x = RestOver(p0);
+  x[2] = 0.05;
+  solver.InjectFault(InjectedFault::kFail, 1);
+  EXPECT_FALSE(Usable(solver.Solve(x, p0, 0.0).status));
+  solver.InjectFault(InjectedFault::kLate, 1);
+  EXPECT_EQ(solver.Solve(x, p0, 0.0).status, SolveStatus::kDeadline);
+  EXPECT_TRUE(Usable(solver.Solve(x, p0, 0.0).status));  // and back
+}
+
+}  // namespace
+}  // namespace scara

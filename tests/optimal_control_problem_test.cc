@@ -1,0 +1,121 @@
+// The optimal control problem's pieces against finite differences (Pinocchio-style derivative tests): the
+// RK4 interval map and its Jet Jacobian, the stage residual, the workspace constraint; the terminal cost is
+// the Riccati cost-to-go of the linearised coupled model; the partial-interval integration that shifts plans.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include "scara/control/riccati.h"
+#include "scara/ocp/optimal_control_problem.h"
+#include "test_util.h"
+
+namespace scara {
+namespace {
+
+OptimalControlProblem DefaultOcp() {
+  const RobotFile& robot = testing::DefaultRobot();
+  return OptimalControlProblem(robot.model, robot.workspace, robot.control.mpc);
+}
+
+// Central differences of f over the 10 stage variables.
+template <int Rows, typename F>
+Eigen::Matrix<double, Rows, kStageVars> NumericJacobian(const F& f, const State<double>& x, const Vec2<double>& u) {
+  Eigen::Matrix<double, Rows, kStageVars> J;
+  const double h = 1e-6;
+  for (int j = 0; j < kStageVars; ++j) {
+    State<double> xp = x, xm = x;
+    Vec2<double> up = u, um = u;
+    if (j < kStateSize) {
+      xp[j] += h;
+      xm[j] -= h;
+    } else {
+      up[j - kStateSize] += h;
+      um[j - kStateSize] -= h;
+    }
+    J.col(j) = (f(xp, up) - f(xm, um)) / (2 * h);
+  }
+  return J;
+}
+
+TEST(OptimalControlProblem, StepJacobianMatchesFiniteDifferences) {
+  const OptimalControlProblem ocp = DefaultOcp();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> torque(-10.0, 10.0);
+  for (int i = 0; i < 20; ++i) {
+    const State<double> x = testing::RandomState(rng, 0.3, 1.5);
+    const Vec2<double> u(torque(rng), torque(rng));
+    StageJacobian J;
+    const State<double> y = ocp.Step(x, u, &J);
+    EXPECT_LT((y - ocp.Step(x, u)).norm(), 1e-12);
+    const auto num = NumericJacobian<kStateSize>(
+        [&](const State<double>& a, const Vec2<double>& b) { return ocp.Step(a, b); }, x, u);
+    EXPECT_LT((J - num).cwiseAbs().maxCoeff(), 1e-6 * std::max(1.0, num.cwiseAbs().maxCoeff())) << "state " << i;
+  }
+}
+
+TEST(OptimalControlProblem, ResidualAndPathJacobiansMatchFiniteDifferences) {
+  const OptimalControlProblem ocp = DefaultOcp();
+  const Eigen::Vector2d p0(0.45, 0.2);
+  std::mt19937 rng(6);
+  for (int i = 0; i < 20; ++i) {
+    const State<double> x = testing::RandomState(rng);
+    const Vec2<double> u(3.0 * i - 30.0, 1.5);
+    ResidualJacobian Jr;
+    ocp.StageResidual(x, u, p0, &Jr);
+    const auto num = NumericJacobian<kStageResiduals>(
+        [&](const State<double>& a, const Vec2<double>& b) { return ocp.StageResidual(a, b, p0); }, x, u);
+    EXPECT_LT((Jr - num).cwiseAbs().maxCoeff(), 1e-6);
+    PathJacobian Jg;
+    ocp.PathConstraint(x, &Jg);
+    const auto gnum = NumericJacobian<kPathConstraints>(
+        [&](const State<double>& a, const Vec2<double>&) { return ocp.PathConstraint(a); }, x, u);
+    EXPECT_LT((Jg - gnum.leftCols<2>()).cwiseAbs().maxCoeff(), 1e-7);
+    EXPECT_LT(gnum.rightCols<8>().cwiseAbs().maxCoeff(), 1e-9);  // only q enters
+  }
+}
+
+TEST(OptimalControlProblem, TerminalCostIsTheRiccatiCostToGo) {
+  const OptimalControlProblem ocp = DefaultOcp();
+  const Eigen::Vector2d p0(0.45, 0.1);
+  const TerminalCost t = ocp.Terminal(p0, Elbow::kPositive);
+  // The reference is upright at rest over p0, and an equilibrium at zero torque.
+  const Vec2<double> q_ref = t.x_ref.head<2>();
+  EXPECT_LT((ForwardKinematics<double>(ocp.model().params().arm, q_ref) - p0).norm(), 1e-12);
+  EXPECT_LT((ocp.Step(t.x_ref, Vec2<double>::Zero()) - t.x_ref).norm(), 1e-12);
+  EXPECT_LT((t.P - t.P.transpose()).norm(), 1e-9 * t.P.norm());
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<StateMatrix>(t.P).eigenvalues().minCoeff(), 0.0);
+  // The LQR it implies stabilises the linearised interval map.
+  StageJacobian J;
+  ocp.Step(t.x_ref, Vec2<double>::Zero(), &J);
+  ResidualJacobian Jr;
+  ocp.StageResidual(t.x_ref, Vec2<double>::Zero(), p0, &Jr);
+  const Eigen::Matrix<double, kStageVars, kStageVars> H = Jr.transpose() * Jr;
+  const StateMatrix A = J.leftCols<kStateSize>();
+  const Eigen::Matrix<double, kStateSize, kControlSize> B = J.rightCols<kControlSize>();
+  const StateMatrix P = 0.5 * t.P;  // the cost-to-go x^T P x
+  const Eigen::Matrix2d R = H.bottomRightCorner<2, 2>();
+  const Eigen::Matrix<double, kControlSize, kStateSize> K = (R + B.transpose() * P * B).ldlt().solve(B.transpose() * P * A);
+  const StateMatrix Acl = A - B * K;
+  EXPECT_LT(Eigen::EigenSolver<StateMatrix>(Acl).eigenvalues().cwiseAbs().maxCoeff(), 1.0);
+  // And the DARE holds for the interval map's own (RK4) linearisation to the RK4 error.
+  const StateMatrix residual = A.transpose() * P * A - A.transpose() * P * B * K + H.topLeftCorner<8, 8>() - P;
+  EXPECT_LT(residual.cwiseAbs().maxCoeff(), 1e-3 * P.cwiseAbs().maxCoeff());
+}
+
+TEST(OptimalControlProblem, IntegrateOverTheIntervalIsTheStep) {
+  const OptimalControlProblem ocp = DefaultOcp();
+  std::mt19937 rng(7);
+  const State<double> x = testing::RandomState(rng);
+  const Vec2<double> u(4.0, -2.0);
+  EXPECT_LT((ocp.Integrate(x, u, ocp.interval()) - ocp.Step(x, u)).norm(), 1e-12);
+  EXPECT_LT((ocp.Integrate(x, u, 0.0) - x).norm(), 1e-15);
+  // Two halves agree with the whole to the RK4 error.
+  const State<double> half = ocp.Integrate(ocp.Integrate(x, u, 0.5 * ocp.interval()), u, 0.5 * ocp.interval());
+  EXPECT_LT((half - ocp.Step(x, u)).norm(), 1e-4);
+}
+
+}  // namespace
+}  // namespace scara
