@@ -49,6 +49,7 @@ include(GNUInstallDirs)
 add_library(scara
   src/common/error.cc
   src/common/parse.cc
+  src/common/statistics.cc
   src/params/yaml_reader.cc
   src/params/params.cc
   src/model/arm_kinematics.cc

@@ -26,7 +26,9 @@ State<double> RestOver(const Eigen::Vector2d& p0) {
 
 TEST(NmpcSolver, UprightRestOverTheSetPointNeedsNoTorque) {
   const RobotFile& robot = testing::DefaultRobot();
-  const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried());
+  MpcParams tight = Unhurried();
+  tight.tolerance = 1e-9;  // the property is about the optimum itself
+  const OptimalControlProblem ocp(robot.model, robot.workspace, tight);
   NmpcSolver solver(ocp);
   const Eigen::Vector2d p0(0.45, 0.1);
   const NmpcSolution& s = solver.Solve(RestOver(p0), p0, 0.0);

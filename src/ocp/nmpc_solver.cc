@@ -2,6 +2,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <vector>
 
 #include <coin/IpIpoptApplication.hpp>
 
@@ -66,7 +68,11 @@ struct NmpcSolver::Impl {
     o.SetNumericValue("tol", problem.params().tolerance);
     o.SetNumericValue("acceptable_tol", 10 * problem.params().tolerance);
     o.SetIntegerValue("max_iter", problem.params().max_iterations);
-    o.SetNumericValue("constr_viol_tol", 1e-6);
+    o.SetNumericValue("constr_viol_tol", problem.params().tolerance);
+    for (const char* push : {"warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push",
+                             "warm_start_slack_bound_frac", "warm_start_mult_bound_push"}) {
+      o.SetNumericValue(push, 1e-9);
+    }
     // Initialize("") reads no ipopt.opt from the working directory.
     SCARA_THROW_UNLESS(app->Initialize("") == Ipopt::Solve_Succeeded, "NmpcSolver: Ipopt failed to initialise");
   }
@@ -74,18 +80,25 @@ struct NmpcSolver::Impl {
   void SetWarm(bool warm) {
     Ipopt::OptionsList& o = *app->Options();
     o.SetStringValue("warm_start_init_point", warm ? "yes" : "no");
-    if (warm) {
-      // A warm start pays off only with the barrier and the pushes small (the prototype: 32
-      // iterations at p99 with the defaults or the primal alone).
-      o.SetNumericValue("mu_init", 1e-6);
-      o.SetNumericValue("warm_start_bound_push", 1e-9);
-      o.SetNumericValue("warm_start_bound_frac", 1e-9);
-      o.SetNumericValue("warm_start_slack_bound_push", 1e-9);
-      o.SetNumericValue("warm_start_slack_bound_frac", 1e-9);
-      o.SetNumericValue("warm_start_mult_bound_push", 1e-9);
-    } else {
-      o.SetNumericValue("mu_init", 0.1);
+    // A warm start pays off only with the barrier and the pushes small (the prototype: 32
+    // iterations at p99 with the defaults or the primal alone).
+    o.SetNumericValue("mu_init", warm ? warm_mu_init : 0.1);
+    for (const auto& [name, value] : overrides) Set(name, value);
+  }
+
+  void Set(const std::string& name, const std::string& value) {
+    Ipopt::OptionsList& o = *app->Options();
+    char* end = nullptr;
+    const long i = std::strtol(value.c_str(), &end, 10);
+    bool ok = false;
+    if (end != value.c_str() && *end == '\0') ok = o.SetIntegerValue(name, static_cast<Ipopt::Index>(i));
+    if (!ok) {
+      const double d = std::strtod(value.c_str(), &end);
+      if (end != value.c_str() && *end == '\0') ok = o.SetNumericValue(name, d);
     }
+    if (!ok) ok = o.SetStringValue(name, value);
+    SCARA_THROW_UNLESS(ok, "Ipopt option '" << name << "': rejected the value '" << value << "'");
+    if (name == "mu_init") warm_mu_init = std::strtod(value.c_str(), nullptr);
   }
 
   // The previous solution moved `shift` s forward: node k takes the state at t_k + shift, integrated exactly
@@ -167,6 +180,8 @@ struct NmpcSolver::Impl {
   Eigen::Vector2d terminal_p0 = Eigen::Vector2d::Constant(NAN);
   Elbow terminal_elbow = Elbow::kPositive;
   TerminalCost terminal;
+  double warm_mu_init = 1e-6;
+  std::vector<std::pair<std::string, std::string>> overrides;
   InjectedFault fault = InjectedFault::kNone;
   int fault_count = 0;
   NmpcSolution solution;
@@ -180,6 +195,11 @@ void NmpcSolver::Reset() { impl_->have_previous = false; }
 void NmpcSolver::InjectFault(InjectedFault fault, int count) {
   impl_->fault = fault;
   impl_->fault_count = count;
+}
+
+void NmpcSolver::SetIpoptOption(const std::string& name, const std::string& value) {
+  impl_->Set(name, value);
+  impl_->overrides.emplace_back(name, value);
 }
 
 const NmpcSolution& NmpcSolver::last() const { return impl_->solution; }
@@ -245,7 +265,8 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
       s.status = SolveStatus::kNonFinite;
     } else {
       s.max_violation = m.Violation(s.z, x0);
-      if (s.max_violation > 1e-4) s.status = SolveStatus::kConstraintViolation;
+      // Ipopt promises constr_viol_tol (= tolerance) on success; twice that is a violation.
+      if (s.max_violation > 2 * ocp.params().tolerance) s.status = SolveStatus::kConstraintViolation;
     }
   }
   // A usable solution becomes the next warm start; after a failure the next solve starts from the last good

@@ -379,7 +379,7 @@ FrictionPolygonParams ReadFrictionPolygon(const YamlValue& fc) {
 
 MpcParams ReadMpc(const YamlValue& v) {
   v.AllowOnly({"horizon", "interval", "rk4_steps", "weights", "tilt_bound", "workspace_penalty", "hessian",
-               "mode", "max_solve_time", "max_iterations", "tolerance"});
+               "mode", "warm_start", "max_solve_time", "max_iterations", "tolerance"});
   MpcParams m;
   m.horizon = static_cast<int>(v.At("horizon").Integer());
   m.interval = v.At("interval").Number();
@@ -410,6 +410,7 @@ MpcParams ReadMpc(const YamlValue& v) {
   } else {
     v.At("mode").Fail("expected 'synchronous' or 'asynchronous'");
   }
+  m.warm_start = v.At("warm_start").Bool();
   m.max_solve_time = v.At("max_solve_time").Number();
   m.max_iterations = static_cast<int>(v.At("max_iterations").Integer());
   m.tolerance = v.At("tolerance").Number();

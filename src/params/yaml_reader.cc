@@ -108,6 +108,13 @@ std::int64_t YamlValue::Integer() const {
   return static_cast<std::int64_t>(v);
 }
 
+bool YamlValue::Bool() const {
+  if (!node_.IsScalar() || (node_.Scalar() != "true" && node_.Scalar() != "false")) {
+    Fail("expected true or false");
+  }
+  return node_.Scalar() == "true";
+}
+
 std::string YamlValue::String() const {
   if (!node_.IsScalar()) Fail("expected a word");
   return node_.Scalar();

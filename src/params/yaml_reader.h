@@ -39,6 +39,7 @@ class YamlValue {
   double NonNegative() const;    // >= 0
   std::int64_t Integer() const;  // a whole number
   std::string String() const;
+  bool Bool() const;  // the word true or false
   Eigen::Vector2d Vector2() const;  // a sequence of two finite numbers
   Eigen::Vector2d PositiveVector2() const;
   Eigen::Vector2d NonNegativeVector2() const;

@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <ostream>
 
+#include "scara/common/statistics.h"
 #include "scara/control/supervisor.h"
 #include "scara/estimation/estimator.h"
 #include "scara/hw/simulated_robot.h"
@@ -14,14 +15,6 @@
 namespace scara {
 
 namespace {
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t i =
-      std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(q * v.size())) - (q > 0 ? 1 : 0));
-  return v[i];
-}
 
 std::string JsonString(const std::string& s) {
   std::string out = "\"";
@@ -130,6 +123,7 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
     settled = it->x_true.segment<2>(2).cwiseAbs().maxCoeff() < 0.02 && it->pivot_error < 0.01;
   }
   s.balanced = settled;
+  s.controller_statistics_json = controller.StatisticsJson();
   return result;
 }
 
@@ -173,6 +167,9 @@ void WriteSummaryJson(const RunSummary& s, std::ostream& out) {
   out << "  \"saturated_samples\": " << s.saturated_samples << ",\n";
   out << "  \"compute_time_s\": {\"median\": " << s.compute_median << ", \"p99\": " << s.compute_p99
       << ", \"max\": " << s.compute_max << "},\n";
+  if (!s.controller_statistics_json.empty()) {
+    out << "  \"controller_statistics\": " << s.controller_statistics_json << ",\n";
+  }
   out << "  \"events\": [";
   for (std::size_t i = 0; i < s.events.size(); ++i) {
     const Event& e = s.events[i];

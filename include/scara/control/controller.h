@@ -28,6 +28,9 @@ class Controller {
   virtual std::string Name() const = 0;
   virtual void Reset() {}
   virtual ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) = 0;
+  // What the controller has to say about the run so far, as a JSON object (the NMPC: solve statistics);
+  // empty when nothing.
+  virtual std::string StatisticsJson() const { return {}; }
 };
 
 }  // namespace scara

@@ -26,6 +26,17 @@ struct MpcSolveRecord {
   bool applied = false;      // the MPC's torque was used (not the LQR fallback)
 };
 
+// The distribution of a run's solves (benchmarks/ and the run summary).
+struct MpcStatistics {
+  long solves = 0, applied = 0, fallbacks = 0, warm = 0;
+  long deadline_misses = 0, failures = 0;  // kDeadline; every other unusable status
+  double time_median = 0, time_p90 = 0, time_p99 = 0, time_p999 = 0, time_max = 0;  // s, wall clock
+  double iterations_median = 0, iterations_p99 = 0, iterations_max = 0;
+  double callback_share_median = 0;  // of a solve's time spent in our callbacks (the rest: Ipopt + MUMPS)
+};
+MpcStatistics Summarize(const std::vector<MpcSolveRecord>& records);
+std::string ToJson(const MpcStatistics& s, double sample_period);
+
 class MpcController final : public Controller {
  public:
   explicit MpcController(const RobotFile& robot);
@@ -33,6 +44,7 @@ class MpcController final : public Controller {
   std::string Name() const override { return "mpc"; }
   void Reset() override;
   ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) override;
+  std::string StatisticsJson() const override;
 
   const std::vector<MpcSolveRecord>& records() const { return records_; }
   long fallbacks() const { return fallbacks_; }

@@ -61,6 +61,9 @@ class NmpcSolver {
   // Forgets the previous solution (the next solve is cold).
   void Reset();
   void InjectFault(InjectedFault fault, int count);
+  // Sets an Ipopt option for every later solve (over the defaults chosen here), for measuring levers.
+  // Throws scara::Error naming the option when Ipopt rejects it.
+  void SetIpoptOption(const std::string& name, const std::string& value);
 
   const NmpcSolution& last() const;
   const OptimalControlProblem& ocp() const;

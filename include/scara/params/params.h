@@ -170,9 +170,10 @@ struct MpcParams {
   double workspace_penalty = 0;  // per m of workspace violation (exact L1 penalty on slacks); 0: hard
   Hessian hessian = Hessian::kGaussNewton;
   Mode mode = Mode::kSynchronous;
-  double max_solve_time = 0.0015;  // s, wall clock per solve; a later solve is not applied (the LQR's is)
+  bool warm_start = true;        // from the previous solution shifted in time (false: every solve cold)
+  double max_solve_time = 0.02;  // s, wall clock per solve; a later solve is not applied (the LQR's is)
   int max_iterations = 30;         // Ipopt iterations per solve
-  double tolerance = 1e-6;         // Ipopt tol (and acceptable_tol x 10)
+  double tolerance = 1e-4;         // Ipopt tol and constr_viol_tol (acceptable_tol: x 10)
 };
 
 struct ControlParams {

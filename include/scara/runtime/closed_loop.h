@@ -44,6 +44,7 @@ struct RunSummary {
   long saturated_samples = 0;
   std::vector<Event> events;
   double compute_median = 0, compute_p99 = 0, compute_max = 0;  // s per sample
+  std::string controller_statistics_json;  // Controller::StatisticsJson() at the end of the run
 };
 
 struct ClosedLoopResult {

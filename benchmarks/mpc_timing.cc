@@ -1,0 +1,122 @@
+// Closed-loop timing of the NMPC (issue 5): the reference scenarios on the full plant, warm-started (the
+// default) and cold, every solve timed by the wall clock. Prints a table and writes JSON and the raw solve
+// times (for scripts/plot_mpc_timing.py). The deadline is lifted (max_solve_time 1 s) so that the natural
+// distribution is seen; the columns "> T" count the solves that would have missed the 2 ms sample period.
+// Usage: mpc_timing [--duration S] [--out DIR]
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "scara/control/mpc_controller.h"
+#include "scara/params/scenario.h"
+#include "scara/runtime/closed_loop.h"
+
+namespace {
+
+std::string CpuModel() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  }
+  return "unknown";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  double duration = 6.0;
+  std::string out_dir = "out/bench";
+  std::vector<std::pair<std::string, std::string>> ipopt;
+  std::string only;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--duration") {
+      duration = std::stod(argv[i + 1]);
+    } else if (a == "--out") {
+      out_dir = argv[i + 1];
+    } else if (a == "--ipopt") {  // name=value, an Ipopt option over the defaults (repeatable)
+      const std::string kv = argv[i + 1];
+      const std::size_t eq = kv.find('=');
+      if (eq == std::string::npos) {
+        std::cerr << "mpc_timing: --ipopt expects name=value, got '" << kv << "'\n";
+        return 2;
+      }
+      ipopt.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
+    } else if (a == "--scenario") {
+      only = argv[i + 1];
+    } else {
+      std::cerr << "mpc_timing: unknown argument '" << a
+                << "' (expected --duration S, --out DIR, --ipopt name=value, --scenario NAME)\n";
+      return 2;
+    }
+  }
+  scara::RobotFile robot = scara::LoadRobotFile(SCARA_SOURCE_DIR "/config/scara.yaml");
+  robot.control.mpc.max_solve_time = 1.0;
+  const double T = robot.control.sample_period;
+  const scara::FrictionCompensation friction(
+      scara::MakeFrictionCompensationModel(robot.control.friction_compensation));
+  std::ofstream json(out_dir + "/mpc_timing.json");
+  std::ofstream raw(out_dir + "/mpc_solve_times.csv");
+  if (!json || !raw) {
+    std::cerr << "mpc_timing: cannot write to " << out_dir << " (does it exist?)\n";
+    return 1;
+  }
+  raw << "scenario,start,solve_time,iterations,callback_time\n";
+  const scara::MpcParams& m = robot.control.mpc;
+  json << std::setprecision(6) << "{\n  \"machine\": {\"cpu\": \"" << CpuModel()
+       << "\", \"hardware_threads\": " << std::thread::hardware_concurrency()
+       << "},\n  \"solver\": \"Ipopt 3.11.9, MUMPS 5.5 (sequential), Gauss-Newton Hessian\",\n  \"horizon\": "
+       << m.horizon << ", \"interval\": " << m.interval << ", \"sample_period\": " << T
+       << ",\n  \"runs\": [\n";
+  std::cout << "NMPC closed-loop solve times, N = " << m.horizon << " x " << m.interval << " s, sample period "
+            << T * 1e3 << " ms, " << CpuModel() << "\n\n"
+            << std::left << std::setw(14) << "scenario" << std::setw(6) << "start" << std::right << std::setw(7)
+            << "solves" << std::setw(9) << "median" << std::setw(9) << "p90" << std::setw(9) << "p99"
+            << std::setw(9) << "p99.9" << std::setw(9) << "max" << std::setw(10) << "p99/T" << std::setw(8)
+            << "> T" << std::setw(7) << "iter" << std::setw(8) << "it.p99" << std::setw(8) << "cb %"
+            << std::setw(10) << "balanced" << "\n";
+  bool first = true;
+  for (const std::string name : {"tilt_recovery", "push"}) {
+    if (!only.empty() && only != name) continue;
+    scara::Scenario scenario =
+        scara::LoadScenario(SCARA_SOURCE_DIR "/experiments/scenarios/" + name + ".yaml", robot);
+    scenario.duration = std::min(scenario.duration, duration);
+    for (const bool warm : {true, false}) {
+      scara::RobotFile r = robot;
+      r.control.mpc.warm_start = warm;
+      scara::MpcController mpc(r);
+      for (const auto& [k, v] : ipopt) mpc.solver().SetIpoptOption(k, v);
+      const scara::ClosedLoopResult result = scara::RunClosedLoop(r, r.plant, scenario, mpc, friction);
+      const scara::MpcStatistics s = scara::Summarize(mpc.records());
+      long over = 0;
+      for (const scara::MpcSolveRecord& rec : mpc.records()) {
+        over += rec.solve_time > T;
+        raw << name << "," << (warm ? "warm" : "cold") << "," << rec.solve_time << "," << rec.iterations << ","
+            << rec.callback_time << "\n";
+      }
+      std::cout << std::fixed << std::setprecision(2) << std::left << std::setw(14) << name << std::setw(6)
+                << (warm ? "warm" : "cold") << std::right << std::setw(7) << s.solves << std::setw(9)
+                << s.time_median * 1e3 << std::setw(9) << s.time_p90 * 1e3 << std::setw(9) << s.time_p99 * 1e3
+                << std::setw(9) << s.time_p999 * 1e3 << std::setw(9) << s.time_max * 1e3 << std::setw(10)
+                << s.time_p99 / T << std::setw(8) << over << std::setw(7) << std::setprecision(0)
+                << s.iterations_median << std::setw(8) << s.iterations_p99 << std::setw(8)
+                << 100 * s.callback_share_median << std::setw(10) << (result.summary.balanced ? "yes" : "no")
+                << "\n";
+      json << (first ? "" : ",\n") << "    {\"scenario\": \"" << name << "\", \"start\": \""
+           << (warm ? "warm" : "cold") << "\", \"duration\": " << scenario.duration
+           << ", \"balanced\": " << (result.summary.balanced ? "true" : "false")
+           << ", \"solves_over_sample_period\": " << over << ", \"statistics\": " << scara::ToJson(s, T) << "}";
+      first = false;
+    }
+  }
+  json << "\n  ]\n}\n";
+  std::cout << "\n(ms; \"> T\": solves longer than the sample period; cb %: median share of a solve in our "
+               "callbacks, the rest is Ipopt and MUMPS)\nwrote "
+            << out_dir << "/mpc_timing.json and mpc_solve_times.csv\n";
+  return 0;
+}

@@ -1,0 +1,115 @@
+// The NMPC's pieces (Google Benchmark): the model and its derivative in double and Jet, one interval of RK4
+// with its Jacobian, one evaluation of each Ipopt callback of the whole NLP, and one solve cold and warm
+// for N in {10, 25, 40}. Run: build/benchmarks/nmpc_benchmark (scripts/bench writes out/bench/).
+#include <benchmark/benchmark.h>
+
+#include <coin/IpIpoptApplication.hpp>
+
+#include "../src/ocp/ipopt_adapter.h"
+#include "scara/model/arm_kinematics.h"
+#include "scara/ocp/nmpc_solver.h"
+#include "scara/params/params.h"
+
+namespace {
+
+const scara::RobotFile& Robot() {
+  static const scara::RobotFile file = scara::LoadRobotFile(SCARA_SOURCE_DIR "/config/scara.yaml");
+  return file;
+}
+
+scara::MpcParams Params(int horizon) {
+  scara::MpcParams p = Robot().control.mpc;
+  p.interval = 0.75 / horizon;  // the same 0.75 s of horizon at every N
+  p.horizon = horizon;
+  p.max_solve_time = 10.0;
+  p.max_iterations = 500;
+  return p;
+}
+
+scara::State<double> TiltedState() {
+  scara::State<double> x = scara::State<double>::Zero();
+  x.head<2>() = scara::InverseKinematics<double>(Robot().model.arm, Eigen::Vector2d(0.45, 0.1),
+                                                 scara::Elbow::kPositive);
+  x[2] = 0.05;
+  x[3] = -0.04;
+  return x;
+}
+
+void BM_Step(benchmark::State& st) {
+  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25));
+  const scara::State<double> x = TiltedState();
+  for (auto _ : st) benchmark::DoNotOptimize(ocp.Step(x, scara::Vec2<double>(1.0, -0.5)));
+}
+BENCHMARK(BM_Step);
+
+void BM_StepWithJacobian(benchmark::State& st) {
+  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25));
+  const scara::State<double> x = TiltedState();
+  scara::StageJacobian J;
+  for (auto _ : st) benchmark::DoNotOptimize(ocp.Step(x, scara::Vec2<double>(1.0, -0.5), &J));
+}
+BENCHMARK(BM_StepWithJacobian);
+
+// One call of each callback on a fresh point (new_x = true), N = 25.
+void BM_Callback(benchmark::State& st) {
+  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25));
+  Ipopt::SmartPtr<scara::internal::OcpNlp> nlp = new scara::internal::OcpNlp(ocp);
+  const scara::State<double> x0 = TiltedState();
+  nlp->SetProblem(x0, Eigen::Vector2d(0.45, 0.1), ocp.Terminal(Eigen::Vector2d(0.45, 0.1), scara::Elbow::kPositive));
+  Ipopt::Index n, m, nnz_j, nnz_h;
+  Ipopt::TNLP::IndexStyleEnum style;
+  nlp->get_nlp_info(n, m, nnz_j, nnz_h, style);
+  Eigen::VectorXd z(n);
+  for (int k = 0; k <= ocp.horizon(); ++k) z.segment<8>(ocp.state_index(k)) = x0;
+  std::vector<double> g(m), jac(nnz_j), hess(nnz_h), grad(n), lambda(m, 0.1);
+  double f = 0;
+  const int which = static_cast<int>(st.range(0));
+  for (auto _ : st) {
+    switch (which) {
+      case 0: nlp->eval_f(n, z.data(), true, f); break;
+      case 1: nlp->eval_grad_f(n, z.data(), true, grad.data()); break;
+      case 2: nlp->eval_g(n, z.data(), true, m, g.data()); break;
+      case 3: nlp->eval_jac_g(n, z.data(), true, m, nnz_j, nullptr, nullptr, jac.data()); break;
+      case 4:
+        nlp->eval_h(n, z.data(), true, 1.0, m, lambda.data(), true, nnz_h, nullptr, nullptr, hess.data());
+        break;
+    }
+    benchmark::ClobberMemory();
+  }
+  const char* names[] = {"eval_f", "eval_grad_f", "eval_g", "eval_jac_g", "eval_h (Gauss-Newton)"};
+  st.SetLabel(names[which]);
+}
+BENCHMARK(BM_Callback)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
+
+// One solve from the tilted state: cold (from the state held over the horizon), or warm (from the solution
+// one 2 ms sample earlier, shifted, after the plant followed it).
+void BM_Solve(benchmark::State& st) {
+  const int N = static_cast<int>(st.range(0));
+  const bool warm = st.range(1) != 0;
+  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(N));
+  scara::NmpcSolver solver(ocp);
+  const Eigen::Vector2d p0(0.45, 0.1);
+  const scara::State<double> x0 = TiltedState();
+  const scara::NmpcSolution first = solver.Solve(x0, p0, 0.0, false);
+  const scara::State<double> x1 = ocp.Integrate(x0, first.u0(), 0.002);
+  const scara::NmpcSolution reference = first;
+  double iterations = 0;
+  for (auto _ : st) {
+    if (warm) {
+      st.PauseTiming();
+      scara::NmpcSolver fresh(ocp);  // rebuilt so that every timed solve starts from the same point
+      fresh.Solve(x0, p0, 0.0, false);
+      st.ResumeTiming();
+      iterations += fresh.Solve(x1, p0, 0.002, true).iterations;
+    } else {
+      iterations += solver.Solve(x1, p0, 0.0, false).iterations;
+    }
+  }
+  st.counters["iterations"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
+  st.SetLabel(warm ? "warm" : "cold");
+}
+BENCHMARK(BM_Solve)->ArgsProduct({{10, 25, 40}, {0, 1}})->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
