@@ -51,10 +51,11 @@ control:
     hessian: gauss_newton              # or "lbfgs" (Ipopt's limited-memory quasi-Newton)
     mode: synchronous                  # or "asynchronous" (solver thread, newest solution applied with local feedback)
     warm_start: true                   # from the previous solution shifted in time, primal and dual (false: always cold)
-    max_solve_time: 0.02               # s, wall clock per solve; a late or failed solve is replaced by the LQR's command.
-                                       # Simulated runs treat a solve as instantaneous; benchmarks/ measure the real times
-                                       # against the 2 ms sample period (docs/performance.md)
-    max_iterations: 30                 # Ipopt iterations per solve
+    max_solve_time: 0.5                # s, wall clock per solve; a late or failed solve is replaced by the LQR's command.
+                                       # Simulated runs treat a solve as instantaneous, so this only guards against stuck
+                                       # solves; on the robot it must fit the sample period. benchmarks/mpc_timing measures
+                                       # the real times against the 2 ms period (docs/performance.md).
+    max_iterations: 100                # Ipopt iterations per solve
     tolerance: 1.0e-4                  # Ipopt tol and constr_viol_tol (1e-6 costs a warm iteration more, docs/performance.md)
 
 # The simulated robot.

@@ -93,6 +93,15 @@ TEST(ClosedLoop, ScenarioFilesAreCheckedLikeParameterFiles) {
   expect_error("force: [1.0, 0.0]", "force: [1.0]", "disturbances[0].push.force");
   expect_error("quantization: 0.001", "quantisation: 0.001", "unknown key 'sensors.tilt.quantisation'");
   expect_error("duration: 5\n", "", "missing key 'duration'");
+  // The optional model mismatch scales the plant's pendulum, not the controllers' model.
+  const Scenario longer = ParseScenario(good + "mismatch: {pendulum_length: 1.2}\n", "m.yaml", robot);
+  EXPECT_DOUBLE_EQ(longer.pendulum_length_scale, 1.2);
+  const PlantParams pp = ScenarioPlant(longer, robot.plant);
+  EXPECT_DOUBLE_EQ(pp.model.pendulum.length, 1.2 * robot.plant.model.pendulum.length);
+  EXPECT_DOUBLE_EQ(pp.model.pendulum.inertia, 1.44 * robot.plant.model.pendulum.inertia);
+  EXPECT_DOUBLE_EQ(pp.model.pendulum.mass, robot.plant.model.pendulum.mass);
+  EXPECT_DOUBLE_EQ(s.pendulum_length_scale, 1.0);
+  expect_error("sensors:", "mismatch: {pendulum_length: 3.0}\nsensors:", "key 'mismatch.pendulum_length': must lie in");
 }
 
 TEST(ClosedLoop, APushIsRejected) {

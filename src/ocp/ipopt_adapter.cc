@@ -46,7 +46,8 @@ bool OcpNlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_ja
                           IndexStyleEnum& index_style) {
   n = ocp_.num_variables();
   m = num_constraints();
-  nnz_jac_g = N_ * (kStateSize * kStageVars + kStateSize) + N_ * kPathConstraints * 2;
+  nnz_jac_g = N_ * (kStateSize * kStageVars + kStateSize) +
+              N_ * path_rows() * (ocp_.soft_workspace() ? 3 : 2);
   nnz_h_lag = N_ * (kStageVars * (kStageVars + 1) / 2) + kStateSize * (kStateSize + 1) / 2;
   index_style = TNLP::C_STYLE;
   return true;
@@ -69,12 +70,23 @@ bool OcpNlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* 
       }
     }
   }
+  for (int i = 0; i < ocp_.num_slacks(); ++i) {
+    x_l[ocp_.num_trajectory_variables() + i] = 0.0;
+    x_u[ocp_.num_trajectory_variables() + i] = kInfinity;
+  }
   for (int i = 0; i < kStateSize * N_; ++i) g_l[i] = g_u[i] = 0.0;
   const Eigen::Vector3d plo = ocp_.path_lower(), phi = ocp_.path_upper();
   for (int k = 1; k <= N_; ++k) {
     for (int i = 0; i < kPathConstraints; ++i) {
-      g_l[kStateSize * N_ + kPathConstraints * (k - 1) + i] = plo[i];
-      g_u[kStateSize * N_ + kPathConstraints * (k - 1) + i] = phi[i];
+      if (ocp_.soft_workspace()) {
+        g_l[path_row(k) + i] = -kInfinity;  // g - s <= upper
+        g_u[path_row(k) + i] = phi[i];
+        g_l[path_row(k) + kPathConstraints + i] = plo[i];  // g + s >= lower
+        g_u[path_row(k) + kPathConstraints + i] = kInfinity;
+      } else {
+        g_l[path_row(k) + i] = plo[i];
+        g_u[path_row(k) + i] = phi[i];
+      }
     }
   }
   (void)n;
@@ -144,6 +156,7 @@ bool OcpNlp::eval_f(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::N
              .squaredNorm();
   }
   const State<double> e = point_.segment<kStateSize>(ocp_.state_index(N_)) - terminal_.x_ref;
+  if (ocp_.soft_workspace()) f += ocp_.params().workspace_penalty * point_.tail(ocp_.num_slacks()).sum();
   obj_value = f + 0.5 * e.dot(terminal_.P * e);
   (void)n;
   return std::isfinite(obj_value);
@@ -161,6 +174,7 @@ bool OcpNlp::eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipo
   }
   const State<double> e = point_.segment<kStateSize>(ocp_.state_index(N_)) - terminal_.x_ref;
   grad.segment<kStateSize>(ocp_.state_index(N_)) += terminal_.P * e;
+  if (ocp_.soft_workspace()) grad.tail(ocp_.num_slacks()).setConstant(ocp_.params().workspace_penalty);
   return grad.allFinite();
 }
 
@@ -173,7 +187,15 @@ bool OcpNlp::eval_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::I
   for (int k = 0; k < N_; ++k) {
     c.segment<kStateSize>(kStateSize * k) = point_.segment<kStateSize>(ocp_.state_index(k + 1)) - F_[k];
   }
-  for (int k = 1; k <= N_; ++k) c.segment<kPathConstraints>(kStateSize * N_ + kPathConstraints * (k - 1)) = g_[k];
+  for (int k = 1; k <= N_; ++k) {
+    if (ocp_.soft_workspace()) {
+      const Eigen::Vector3d s = point_.segment<kPathConstraints>(ocp_.slack_index(k));
+      c.segment<kPathConstraints>(path_row(k)) = g_[k] - s;
+      c.segment<kPathConstraints>(path_row(k) + kPathConstraints) = g_[k] + s;
+    } else {
+      c.segment<kPathConstraints>(path_row(k)) = g_[k];
+    }
+  }
   (void)n;
   return c.allFinite();
 }
@@ -195,10 +217,15 @@ bool OcpNlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipop
       }
     }
     for (int k = 1; k <= N_; ++k) {
-      for (int i = 0; i < kPathConstraints; ++i) {
+      for (int r = 0; r < path_rows(); ++r) {
+        const int i = r % kPathConstraints;
         for (int j = 0; j < 2; ++j) {
-          iRow[e] = kStateSize * N_ + kPathConstraints * (k - 1) + i;
+          iRow[e] = path_row(k) + r;
           jCol[e++] = ocp_.state_index(k) + j;
+        }
+        if (ocp_.soft_workspace()) {
+          iRow[e] = path_row(k) + r;
+          jCol[e++] = ocp_.slack_index(k) + i;
         }
       }
     }
@@ -215,8 +242,10 @@ bool OcpNlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipop
     }
   }
   for (int k = 1; k <= N_; ++k) {
-    for (int i = 0; i < kPathConstraints; ++i) {
+    for (int r = 0; r < path_rows(); ++r) {
+      const int i = r % kPathConstraints;
       for (int j = 0; j < 2; ++j) values[e++] = dg_[k](i, j);
+      if (ocp_.soft_workspace()) values[e++] = r < kPathConstraints ? -1.0 : 1.0;
     }
   }
   (void)n;

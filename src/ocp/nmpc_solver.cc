@@ -139,8 +139,13 @@ struct NmpcSolver::Impl {
       }
       if (k >= 1) {
         const int jp = std::min(std::max(j, 1), N);
-        lambda->segment<kPathConstraints>(kStateSize * N + kPathConstraints * (k - 1)) =
-            prev_lambda.segment<kPathConstraints>(kStateSize * N + kPathConstraints * (jp - 1));
+        const int rows = ocp.soft_workspace() ? 2 * kPathConstraints : kPathConstraints;
+        lambda->segment(kStateSize * N + rows * (k - 1), rows) = prev_lambda.segment(kStateSize * N + rows * (jp - 1), rows);
+        if (ocp.soft_workspace()) {
+          z->segment<kPathConstraints>(ocp.slack_index(k)) = p.segment<kPathConstraints>(ocp.slack_index(jp));
+          zl->segment<kPathConstraints>(ocp.slack_index(k)) = prev_zl.segment<kPathConstraints>(ocp.slack_index(jp));
+          zu->segment<kPathConstraints>(ocp.slack_index(k)) = prev_zu.segment<kPathConstraints>(ocp.slack_index(jp));
+        }
       }
     }
   }
@@ -163,8 +168,12 @@ struct NmpcSolver::Impl {
         v = std::max(v, (x - shi).maxCoeff());
         v = std::max(v, (slo - x).maxCoeff());
         const Eigen::Vector3d g = ocp.PathConstraint(x);
-        v = std::max(v, (g - phi).maxCoeff());
-        v = std::max(v, (plo - g).maxCoeff());
+        // Soft workspace: the slacks are part of the solution (reported apart); what they cover is allowed.
+        const Eigen::Vector3d s = ocp.soft_workspace() ? Eigen::Vector3d(z.segment<kPathConstraints>(ocp.slack_index(k)))
+                                                       : Eigen::Vector3d::Zero();
+        v = std::max(v, (g - s - phi).maxCoeff());
+        v = std::max(v, (plo - g - s).maxCoeff());
+        if (ocp.soft_workspace()) v = std::max(v, -s.minCoeff());
       }
     }
     return v;
@@ -228,6 +237,11 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   } else {
     z = Eigen::VectorXd::Zero(ocp.num_variables());
     for (int k = 0; k <= N; ++k) z.segment<kStateSize>(ocp.state_index(k)) = x0;
+    if (ocp.soft_workspace()) {  // slacks that make the held state feasible
+      const Eigen::Vector3d g = ocp.PathConstraint(x0);
+      const Eigen::Vector3d s0 = (g - ocp.path_upper()).cwiseMax(ocp.path_lower() - g).cwiseMax(0.0);
+      for (int k = 1; k <= N; ++k) z.segment<kPathConstraints>(ocp.slack_index(k)) = s0;
+    }
   }
   m.nlp->SetStart(z, warm, zl, zu, lambda);
   m.SetWarm(warm);
@@ -265,6 +279,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
       s.status = SolveStatus::kNonFinite;
     } else {
       s.max_violation = m.Violation(s.z, x0);
+      s.workspace_slack = ocp.soft_workspace() ? s.z.tail(ocp.num_slacks()).maxCoeff() : 0.0;
       // Ipopt promises constr_viol_tol (= tolerance) on success; twice that is a violation.
       if (s.max_violation > 2 * ocp.params().tolerance) s.status = SolveStatus::kConstraintViolation;
     }

@@ -186,6 +186,7 @@ double OptimalControlProblem::Objective(const Eigen::VectorXd& z, const Eigen::V
              .squaredNorm();
   }
   const State<double> e = z.segment<kStateSize>(state_index(horizon())) - terminal.x_ref;
+  if (soft_workspace()) f += params_.workspace_penalty * z.tail(num_slacks()).sum();
   return f + 0.5 * e.dot(terminal.P * e);
 }
 

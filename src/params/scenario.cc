@@ -35,7 +35,7 @@ Scenario DefaultScenario(const RobotFile& robot) {
 
 Scenario ParseScenario(const std::string& text, const std::string& name, const RobotFile& robot) {
   const YamlValue root = internal::ParseYaml(text, name);
-  root.AllowOnly({"duration", "initial", "setpoint", "disturbances", "sensors"});
+  root.AllowOnly({"duration", "initial", "setpoint", "disturbances", "sensors", "mismatch"});
   Scenario s;
   s.name = name;
   s.duration = root.At("duration").Positive();
@@ -94,7 +94,24 @@ Scenario ParseScenario(const std::string& text, const std::string& name, const R
     if (t.Has("offset")) tilt_sensor.offset = t.At("offset").Vector2();
     s.tilt_sensor = tilt_sensor;
   }
+  if (root.Has("mismatch")) {  // optional
+    const YamlValue m = root.At("mismatch");
+    m.AllowOnly({"pendulum_length"});
+    const double scale = m.At("pendulum_length").Number();
+    if (!(scale >= 0.5 && scale <= 2.0)) m.At("pendulum_length").Fail("must lie in [0.5, 2] (a factor)");
+    s.pendulum_length_scale = scale;
+  }
   return s;
+}
+
+PlantParams ScenarioPlant(const Scenario& scenario, const PlantParams& plant) {
+  PlantParams pp = plant;
+  if (scenario.tilt_sensor) pp.tilt_sensor = *scenario.tilt_sensor;
+  const double k = scenario.pendulum_length_scale;
+  pp.model.pendulum.length *= k;
+  pp.model.pendulum.com *= k;
+  pp.model.pendulum.inertia *= k * k;
+  return pp;
 }
 
 Scenario LoadScenario(const std::string& path, const RobotFile& robot) {

@@ -30,8 +30,7 @@ std::string JsonString(const std::string& s) {
 ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_params,
                                const Scenario& scenario, Controller& controller,
                                const FrictionCompensation& friction_compensation) {
-  PlantParams pp = plant_params;
-  if (scenario.tilt_sensor) pp.tilt_sensor = *scenario.tilt_sensor;
+  const PlantParams pp = ScenarioPlant(scenario, plant_params);
   Plant plant(pp);
   plant.Reset(scenario.initial);
   const ControlParams& c = robot.control;

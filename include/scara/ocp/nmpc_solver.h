@@ -38,6 +38,7 @@ struct NmpcSolution {
   double callback_time = 0;    // s, of it inside our callbacks (model, derivatives, Hessian)
   double objective = 0;
   double max_violation = 0;    // largest constraint or bound violation of z (state units, m, N m)
+  double workspace_slack = 0;  // m, the largest slack of the soft workspace constraints (0 when hard)
   bool warm_started = false;
   Eigen::Vector2d u0() const { return z.segment<kControlSize>(kStateSize); }
 };

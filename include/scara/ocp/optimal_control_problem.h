@@ -53,9 +53,17 @@ class OptimalControlProblem {
   const CoupledModel& model() const { return model_; }
   const WorkspaceParams& workspace() const { return workspace_; }
 
-  int num_variables() const { return kStageVars * horizon() + kStateSize; }
+  // With workspace_penalty > 0 the workspace constraints are soft: per node k = 1..N three slacks s_k >= 0
+  // (after the trajectory in z) relax them, lower - s <= g <= upper + s, at the cost penalty * sum(s) (an
+  // exact L1 penalty: with the penalty above the constraints' multipliers, no slack is used unless the hard
+  // problem is infeasible).
+  bool soft_workspace() const { return params_.workspace_penalty > 0; }
+  int num_trajectory_variables() const { return kStageVars * horizon() + kStateSize; }
+  int num_slacks() const { return soft_workspace() ? kPathConstraints * horizon() : 0; }
+  int num_variables() const { return num_trajectory_variables() + num_slacks(); }
   int state_index(int k) const { return kStageVars * k; }                // k = 0..N
   int control_index(int k) const { return kStageVars * k + kStateSize; }  // k = 0..N-1
+  int slack_index(int k) const { return num_trajectory_variables() + kPathConstraints * (k - 1); }  // k = 1..N
 
   // F(x, u) over one interval, and [dF/dx, dF/du] when `jacobian` is not null (exact, by ceres::Jet).
   State<double> Step(const State<double>& x, const Vec2<double>& u, StageJacobian* jacobian = nullptr) const;

@@ -171,8 +171,8 @@ struct MpcParams {
   Hessian hessian = Hessian::kGaussNewton;
   Mode mode = Mode::kSynchronous;
   bool warm_start = true;        // from the previous solution shifted in time (false: every solve cold)
-  double max_solve_time = 0.02;  // s, wall clock per solve; a later solve is not applied (the LQR's is)
-  int max_iterations = 30;         // Ipopt iterations per solve
+  double max_solve_time = 0.5;   // s, wall clock per solve; a later solve is not applied (the LQR's is)
+  int max_iterations = 100;        // Ipopt iterations per solve
   double tolerance = 1e-4;         // Ipopt tol and constr_viol_tol (acceptable_tol: x 10)
 };
 

@@ -27,7 +27,13 @@ struct Scenario {
   Eigen::Vector2d setpoint_W = Eigen::Vector2d::Zero();  // m, x0 of the pivot
   std::vector<Push> pushes;
   std::optional<TiltSensorParams> tilt_sensor;  // replaces plant.sensors.tilt when set
+  // Model mismatch: the plant's pendulum is this times as long as the controllers' model says (its centre of
+  // mass moves with it, its inertia about the pivot scales with the square, its mass stays). 1: none.
+  double pendulum_length_scale = 1.0;
 };
+
+// The plant parameters a scenario runs on: `plant` with the scenario's sensor override and mismatch.
+PlantParams ScenarioPlant(const Scenario& scenario, const PlantParams& plant);
 
 // Loads and validates a scenario for `robot` (the initial pivot must be reachable, the set point inside the
 // workspace's reach, the tilt inside plant.fall_tilt). Throws scara::Error naming file, key and rule.
