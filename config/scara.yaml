@@ -49,7 +49,9 @@ control:
     tilt_bound: 0.4                    # rad, |alpha|, |beta| at every node; or "none"
     workspace_penalty: hard            # "hard", or a weight (per m) of an exact L1 penalty on workspace slacks
     hessian: gauss_newton              # or "lbfgs" (Ipopt's limited-memory quasi-Newton)
-    mode: synchronous                  # or "asynchronous" (solver thread, newest solution applied with local feedback)
+    mode: synchronous                  # or "asynchronous": a solve every solver_period, its plan used one solver_period
+                                       # later at the current time with local feedback (docs/control.md)
+    solver_period: 0.01                # s, asynchronous mode only
     warm_start: true                   # from the previous solution shifted in time, primal and dual (false: always cold)
     max_solve_time: 0.5                # s, wall clock per solve; a late or failed solve is replaced by the LQR's command.
                                        # Simulated runs treat a solve as instantaneous, so this only guards against stuck

@@ -66,5 +66,21 @@ TEST(MpcController, FallsBackToTheLqrWhenASolveFailsOrIsLateAndTakesOverAgain) {
   EXPECT_TRUE(mpc.records()[4].applied);
 }
 
+TEST(MpcController, AsynchronousModeAppliesTheNewestPlanWithLocalFeedback) {
+  RobotFile robot = Robot();
+  robot.control.mpc.mode = MpcParams::Mode::kAsynchronous;
+  robot.control.mpc.solver_period = 0.01;  // 5 samples
+  MpcController mpc(robot);
+  const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
+  const ClosedLoopResult r = RunClosedLoop(robot, robot.plant, Tilted(robot, 4.0), mpc, fc);
+  EXPECT_TRUE(r.summary.balanced) << "final pivot error " << r.summary.final_pivot_error;
+  // One solve per solver period; the control loop still ran every sample; until the first plan arrived
+  // (one solver period) the LQR's command was applied.
+  EXPECT_EQ(mpc.records().size(), (r.log.size() + 4) / 5);
+  EXPECT_EQ(mpc.fallbacks(), 5);
+  // Between solves the torque changes every sample (the plan at the current time plus local feedback).
+  EXPECT_GT((r.log[101].tau - r.log[102].tau).norm(), 1e-9);
+}
+
 }  // namespace
 }  // namespace scara

@@ -33,10 +33,15 @@ std::function<int()> AddRunCommand(CLI::App& app) {
     std::string output_dir;
     bool ideal = false;
     std::string friction;
+    std::string mpc_mode;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("run", "Run the closed loop (controller on the plant) and log it");
-  cmd->add_option("--controller", o->controller, "Controller: lqr")->capture_default_str();
+  cmd->add_option("--controller", o->controller, "Controller: lqr or mpc")->capture_default_str();
+  cmd->add_option("--mpc-mode", o->mpc_mode,
+                  "Override control.mpc.mode: synchronous (a solve every sample) or asynchronous (a solve every "
+                  "control.mpc.solver_period, the newest plan applied with local feedback)")
+      ->check(CLI::IsMember({"synchronous", "asynchronous"}));
   cmd->add_option("--params", o->params, "Robot parameter file (YAML)")->capture_default_str();
   cmd->add_option("--scenario", o->scenario,
                   "Scenario file (YAML: initial state, set point, disturbances, sensors, duration); default: "
@@ -55,6 +60,10 @@ std::function<int()> AddRunCommand(CLI::App& app) {
   return [o]() {
     RobotFile robot = LoadRobotFile(o->params);
     if (!o->friction.empty()) robot.control.friction_compensation = LoadFrictionPolygonFile(o->friction);
+    if (!o->mpc_mode.empty()) {
+      robot.control.mpc.mode =
+          o->mpc_mode == "asynchronous" ? MpcParams::Mode::kAsynchronous : MpcParams::Mode::kSynchronous;
+    }
     Scenario scenario = o->scenario.empty() ? DefaultScenario(robot) : LoadScenario(o->scenario, robot);
     if (!o->initial.empty()) {
       const State<double> given = ParseInitialState(o->initial, "--initial", /*defaults=*/scenario.initial);

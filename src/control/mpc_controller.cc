@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "scara/common/statistics.h"
+#include "scara/control/riccati.h"
 #include "scara/model/arm_kinematics.h"
 
 namespace scara {
@@ -20,11 +21,13 @@ void MpcController::Reset() {
   since_usable_ = 0;
   fallbacks_ = 0;
   records_.clear();
+  time_ = 0;
+  next_solve_ = 0;
+  active_ = Plan{};
+  pending_ = Plan{};
 }
 
-ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoint& setpoint) {
-  const State<double> x = estimate.AsState();
-  const NmpcSolution& s = solver_->Solve(x, setpoint.p_pivot_W, since_usable_, robot_.control.mpc.warm_start);
+void MpcController::RecordSolve(const NmpcSolution& s) {
   MpcSolveRecord rec;
   rec.status = s.status;
   rec.iterations = s.iterations;
@@ -33,19 +36,96 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
   rec.warm_started = s.warm_started;
   rec.applied = Usable(s.status);
   records_.push_back(rec);
-  since_usable_ = rec.applied ? robot_.control.sample_period : since_usable_ + robot_.control.sample_period;
-  if (!rec.applied) {
-    ++fallbacks_;
-    return fallback_.Compute(estimate, setpoint);
-  }
+}
+
+ControlOutput MpcController::FromTorque(const State<double>& x, const Eigen::Vector2d& tau) const {
   ControlOutput out;
-  out.tau_rigid_body = s.u0();
-  const Vec4<double> ddQ = ocp_->model().Accelerations<double>(x, Vec2<double>(out.tau_rigid_body));
+  out.tau_rigid_body = tau;
+  const Vec4<double> ddQ = ocp_->model().Accelerations<double>(x, Vec2<double>(tau));
   out.ddq_desired = ddQ.head<2>();
   const ArmParams& arm = robot_.model.arm;
   const Vec2<double> q = x.head<2>(), dq = x.segment<2>(4);
   out.pivot_acceleration_W = Jacobian<double>(arm, q) * out.ddq_desired + JacobianDotTimesQdot<double>(arm, q, dq);
   return out;
+}
+
+ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoint& setpoint) {
+  if (robot_.control.mpc.mode == MpcParams::Mode::kAsynchronous) return ComputeAsynchronous(estimate, setpoint);
+  const State<double> x = estimate.AsState();
+  const NmpcSolution& s = solver_->Solve(x, setpoint.p_pivot_W, since_usable_, robot_.control.mpc.warm_start);
+  RecordSolve(s);
+  const bool applied = Usable(s.status);
+  since_usable_ = applied ? robot_.control.sample_period : since_usable_ + robot_.control.sample_period;
+  if (!applied) {
+    ++fallbacks_;
+    return fallback_.Compute(estimate, setpoint);
+  }
+  return FromTorque(x, s.u0());
+}
+
+const Eigen::Matrix<double, kControlSize, kStateSize>& MpcController::FeedbackGain(const Eigen::Vector2d& p0,
+                                                                                  Elbow elbow) {
+  if (p0 == K_p0_ && elbow == K_elbow_) return K_;
+  // The coupled model linearised at the upright rest over p0, discretised at the sample period, with the
+  // stage cost's Hessian there (scaled from one interval to one sample) as Q and R.
+  const double T = robot_.control.sample_period;
+  const TerminalCost tc = ocp_->Terminal(p0, elbow);
+  State<AutoDiff> xj;
+  Vec2<AutoDiff> uj;
+  for (int i = 0; i < kStateSize; ++i) xj[i] = AutoDiff(tc.x_ref[i], i);
+  for (int i = 0; i < kControlSize; ++i) uj[i] = AutoDiff(0.0, kStateSize + i);
+  const State<AutoDiff> f = ocp_->model().Derivative<AutoDiff>(xj, uj);
+  Eigen::MatrixXd A(kStateSize, kStateSize), B(kStateSize, kControlSize);
+  for (int i = 0; i < kStateSize; ++i) {
+    A.row(i) = f[i].v.head<kStateSize>().transpose();
+    B.row(i) = f[i].v.tail<kControlSize>().transpose();
+  }
+  ResidualJacobian Jr;
+  ocp_->StageResidual(tc.x_ref, Vec2<double>::Zero(), p0, &Jr);
+  const Eigen::MatrixXd H = (T / ocp_->interval()) * Jr.transpose() * Jr;
+  const DiscreteLqr lqr =
+      SolveDiscreteLqr(DiscretizeZeroOrderHold(A, B, T), H.topLeftCorner<kStateSize, kStateSize>(),
+                       H.bottomRightCorner<kControlSize, kControlSize>());
+  K_ = lqr.K;
+  K_p0_ = p0;
+  K_elbow_ = elbow;
+  return K_;
+}
+
+ControlOutput MpcController::ComputeAsynchronous(const StateEstimate& estimate, const Setpoint& setpoint) {
+  const double T = robot_.control.sample_period;
+  const MpcParams& m = robot_.control.mpc;
+  const State<double> x = estimate.AsState();
+  const double now = time_;
+  time_ += T;
+  if (pending_.valid && now >= pending_.t0 + m.solver_period - 1e-9) {
+    active_ = pending_;
+    pending_.valid = false;
+  }
+  if (now >= next_solve_ - 1e-9) {
+    const NmpcSolution& s = solver_->Solve(x, setpoint.p_pivot_W, since_usable_, m.warm_start);
+    RecordSolve(s);
+    if (Usable(s.status)) {
+      pending_ = Plan{true, now, s.z};
+      since_usable_ = m.solver_period;
+    } else {
+      since_usable_ += m.solver_period;
+    }
+    next_solve_ = now + m.solver_period;
+  }
+  // The active plan at the current time: node j and the time into its interval.
+  const double into = now - active_.t0;
+  const int j = active_.valid ? static_cast<int>(std::floor(into / ocp_->interval() + 1e-9)) : -1;
+  if (!active_.valid || j < 0 || j >= ocp_->horizon()) {
+    ++fallbacks_;
+    return fallback_.Compute(estimate, setpoint);
+  }
+  const Vec2<double> u_plan = active_.z.segment<kControlSize>(ocp_->control_index(j));
+  const State<double> x_plan = ocp_->Integrate(active_.z.segment<kStateSize>(ocp_->state_index(j)), u_plan,
+                                               std::max(0.0, into - j * ocp_->interval()));
+  const Elbow elbow = x[1] >= 0 ? Elbow::kPositive : Elbow::kNegative;
+  const Eigen::Vector2d tau = u_plan + FeedbackGain(setpoint.p_pivot_W, elbow) * (x_plan - x);
+  return FromTorque(x, tau.cwiseMax(ocp_->control_lower()).cwiseMin(ocp_->control_upper()));
 }
 
 MpcStatistics Summarize(const std::vector<MpcSolveRecord>& records) {
@@ -89,7 +169,14 @@ std::string ToJson(const MpcStatistics& s, double T) {
 }
 
 std::string MpcController::StatisticsJson() const {
-  return ToJson(Summarize(records_), robot_.control.sample_period);
+  std::string json = ToJson(Summarize(records_), robot_.control.sample_period);
+  // Samples that got the LQR's command: in the asynchronous mode not the same as the unusable solves.
+  json.insert(json.size() - 1, ", \"mode\": \"" +
+                                   std::string(robot_.control.mpc.mode == MpcParams::Mode::kAsynchronous
+                                                   ? "asynchronous"
+                                                   : "synchronous") +
+                                   "\", \"fallback_samples\": " + std::to_string(fallbacks_));
+  return json;
 }
 
 }  // namespace scara

@@ -199,6 +199,8 @@ void CheckControl(const ControlParams& c, const Reporter& r) {
   Check(m.horizon >= 2 && m.horizon <= 200, r, "control.mpc.horizon", "must lie in [2, 200] intervals", m.horizon);
   Check(std::isfinite(m.interval) && m.interval >= c.sample_period && m.interval <= 0.2, r, "control.mpc.interval",
         "must lie in [control.sample_period, 0.2] s", m.interval);
+  Check(std::isfinite(m.solver_period) && m.solver_period >= c.sample_period && m.solver_period <= m.interval, r,
+        "control.mpc.solver_period", "must lie in [control.sample_period, control.mpc.interval] s", m.solver_period);
   Check(m.rk4_steps >= 1 && m.rk4_steps <= 20, r, "control.mpc.rk4_steps", "must lie in [1, 20]", m.rk4_steps);
   for (const auto& [value, key] :
        {std::pair{m.w_tilt, "tilt"}, std::pair{m.w_tilt_rate, "tilt_rate"}, std::pair{m.w_pivot, "pivot"},
@@ -379,7 +381,7 @@ FrictionPolygonParams ReadFrictionPolygon(const YamlValue& fc) {
 
 MpcParams ReadMpc(const YamlValue& v) {
   v.AllowOnly({"horizon", "interval", "rk4_steps", "weights", "tilt_bound", "workspace_penalty", "hessian",
-               "mode", "warm_start", "max_solve_time", "max_iterations", "tolerance"});
+               "mode", "solver_period", "warm_start", "max_solve_time", "max_iterations", "tolerance"});
   MpcParams m;
   m.horizon = static_cast<int>(v.At("horizon").Integer());
   m.interval = v.At("interval").Number();
@@ -410,6 +412,7 @@ MpcParams ReadMpc(const YamlValue& v) {
   } else {
     v.At("mode").Fail("expected 'synchronous' or 'asynchronous'");
   }
+  m.solver_period = v.At("solver_period").Number();
   m.warm_start = v.At("warm_start").Bool();
   m.max_solve_time = v.At("max_solve_time").Number();
   m.max_iterations = static_cast<int>(v.At("max_iterations").Integer());

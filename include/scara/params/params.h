@@ -170,6 +170,8 @@ struct MpcParams {
   double workspace_penalty = 0;  // per m of workspace violation (exact L1 penalty on slacks); 0: hard
   Hessian hessian = Hessian::kGaussNewton;
   Mode mode = Mode::kSynchronous;
+  double solver_period = 0.01;   // s, asynchronous mode: a solve starts this often and its plan is used from
+                                 // one solver period later (the time the solver thread is given)
   bool warm_start = true;        // from the previous solution shifted in time (false: every solve cold)
   double max_solve_time = 0.5;   // s, wall clock per solve; a later solve is not applied (the LQR's is)
   int max_iterations = 100;        // Ipopt iterations per solve
