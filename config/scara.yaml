@@ -47,7 +47,7 @@ control:
       joint_rate: 0.1                  # 1/((rad/s)^2 s)
       torque: 0.1                      # 1/((N m)^2 s), rigid-body joint torque
     tilt_bound: 0.4                    # rad, |alpha|, |beta| at every node; or "none"
-    workspace_penalty: hard            # "hard", or a weight (per m) of an exact L1 penalty on workspace slacks
+    workspace_penalty: hard            # "hard", or a weight (per m, e.g. 1000) of an exact L1 penalty on workspace slacks
     hessian: gauss_newton              # or "lbfgs" (Ipopt's limited-memory quasi-Newton)
     mode: synchronous                  # or "asynchronous": a solve every solver_period, its plan used one solver_period
                                        # later at the current time with local feedback (docs/control.md)

@@ -69,6 +69,8 @@ struct NmpcSolver::Impl {
     o.SetNumericValue("acceptable_tol", 10 * problem.params().tolerance);
     o.SetIntegerValue("max_iter", problem.params().max_iterations);
     o.SetNumericValue("constr_viol_tol", problem.params().tolerance);
+    // An acceptable-level result must also keep the constraints to the tolerance (Ipopt's default is 1e-2).
+    o.SetNumericValue("acceptable_constr_viol_tol", problem.params().tolerance);
     for (const char* push : {"warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push",
                              "warm_start_slack_bound_frac", "warm_start_mult_bound_push"}) {
       o.SetNumericValue(push, 1e-9);
@@ -98,7 +100,6 @@ struct NmpcSolver::Impl {
     }
     if (!ok) ok = o.SetStringValue(name, value);
     SCARA_THROW_UNLESS(ok, "Ipopt option '" << name << "': rejected the value '" << value << "'");
-    if (name == "mu_init") warm_mu_init = std::strtod(value.c_str(), nullptr);
   }
 
   // The previous solution moved `shift` s forward: node k takes the state at t_k + shift, integrated exactly
@@ -184,6 +185,8 @@ struct NmpcSolver::Impl {
   Ipopt::SmartPtr<internal::OcpNlp> nlp;
   bool first = true;  // OptimizeTNLP once, ReOptimizeTNLP after
   bool have_previous = false;
+  static constexpr int kMaxWarmFailures = 3;
+  int warm_failures = 0;  // unusable warm solves in a row
   Eigen::VectorXd prev_z, prev_zl, prev_zu, prev_lambda;
   bool have_terminal = false;
   Eigen::Vector2d terminal_p0 = Eigen::Vector2d::Constant(NAN);
@@ -207,6 +210,16 @@ void NmpcSolver::InjectFault(InjectedFault fault, int count) {
 }
 
 void NmpcSolver::SetIpoptOption(const std::string& name, const std::string& value) {
+  SCARA_THROW_UNLESS(name != "warm_start_init_point",
+                     "Ipopt option 'warm_start_init_point': set by the solver per solve (use warm_start)");
+  if (name == "mu_init") {  // the warm starts' barrier; cold solves keep 0.1
+    char* end = nullptr;
+    const double v = std::strtod(value.c_str(), &end);
+    SCARA_THROW_UNLESS(end != value.c_str() && *end == '\0' && v > 0,
+                       "Ipopt option 'mu_init': expected a number > 0, got '" << value << "'");
+    impl_->warm_mu_init = v;
+    return;
+  }
   impl_->Set(name, value);
   impl_->overrides.emplace_back(name, value);
 }
@@ -230,11 +243,17 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
     m.have_terminal = true;
   }
   m.nlp->SetProblem(x0, p0, m.terminal);
-  const bool warm = warm_start && m.have_previous;
+  // Warm only from a plan that still covers the present (a shift past its horizon extrapolates the unstable
+  // pendulum open loop), that shifts to finite values, and not after kMaxWarmFailures unusable warm solves in
+  // a row: then cold, so that a run of failures cannot lock the MPC out.
+  bool warm = warm_start && m.have_previous && shift < N * ocp.interval() &&
+              m.warm_failures < Impl::kMaxWarmFailures;
   Eigen::VectorXd z, zl, zu, lambda;
   if (warm) {
     m.Shift(shift, &z, &zl, &zu, &lambda);
-  } else {
+    warm = z.allFinite() && zl.allFinite() && zu.allFinite() && lambda.allFinite();
+  }
+  if (!warm) {
     z = Eigen::VectorXd::Zero(ocp.num_variables());
     for (int k = 0; k <= N; ++k) z.segment<kStateSize>(ocp.state_index(k)) = x0;
     if (ocp.soft_workspace()) {  // slacks that make the held state feasible
@@ -274,6 +293,11 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
     case Ipopt::Invalid_Number_Detected: s.status = SolveStatus::kNonFinite; break;
     default: s.status = SolveStatus::kFailed;
   }
+  s.max_violation = 0;
+  s.workspace_slack = 0;
+  // The callback sees the clock only between iterations: a solve that ended past the deadline is late too.
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (Usable(s.status) && elapsed > ocp.params().max_solve_time) s.status = SolveStatus::kDeadline;
   if (Usable(s.status)) {
     if (!s.z.allFinite()) {
       s.status = SolveStatus::kNonFinite;
@@ -286,6 +310,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   }
   // A usable solution becomes the next warm start; after a failure the next solve starts from the last good
   // one, shifted by the accumulated time (the caller passes it).
+  m.warm_failures = Usable(s.status) || !warm ? 0 : m.warm_failures + 1;
   if (Usable(s.status)) {
     m.prev_z = s.z;
     m.prev_zl = m.nlp->z_lower();

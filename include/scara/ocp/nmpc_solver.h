@@ -56,14 +56,19 @@ class NmpcSolver {
 
   // Solves from the state x0 toward the pivot set point p0 (m). When a previous usable solution exists and
   // `warm_start` is set, starts from it shifted by `shift` s (>= 0: the time since that usable solve),
-  // primal and dual; otherwise cold, from x0 held over the horizon with zero torque.
+  // primal and dual; otherwise cold, from x0 held over the horizon with zero torque. Cold as well when the
+  // shift reaches past the previous horizon, when the shifted start is not finite, and after 3 unusable warm
+  // solves in a row. A solve that ends after max_solve_time is kDeadline even if Ipopt converged.
   const NmpcSolution& Solve(const State<double>& x0, const Eigen::Vector2d& p0, double shift,
                             bool warm_start = true);
   // Forgets the previous solution (the next solve is cold).
   void Reset();
   void InjectFault(InjectedFault fault, int count);
-  // Sets an Ipopt option for every later solve (over the defaults chosen here), for measuring levers.
-  // Throws scara::Error naming the option when Ipopt rejects it.
+  // Sets an Ipopt option for every later solve (over the defaults chosen here), for measuring levers;
+  // `mu_init` sets the warm starts' barrier only (cold solves keep 0.1), `warm_start_init_point` is the
+  // solver's own. Options Ipopt fixes when it builds its algorithm (linear_solver, hessian_approximation,
+  // mu_strategy) take effect only if set before the first solve. Throws scara::Error naming the option when
+  // Ipopt rejects it.
   void SetIpoptOption(const std::string& name, const std::string& value);
 
   const NmpcSolution& last() const;
