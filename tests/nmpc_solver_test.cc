@@ -18,11 +18,21 @@ MpcParams Unhurried() {
   return p;
 }
 
-State<double> RestOver(const Eigen::Vector2d& p0) {
+State<double> RestOver(const Eigen::Vector2d& p0, double alpha = 0, double beta = 0) {
   State<double> x = State<double>::Zero();
   x.head<2>() = InverseKinematics<double>(testing::DefaultRobot().model.arm, p0, Elbow::kPositive);
+  x[2] = alpha;
+  x[3] = beta;
   return x;
 }
+
+// A solver on the default problem without a deadline, and the pivot set point the tests use.
+struct Fixture {
+  const RobotFile& robot = testing::DefaultRobot();
+  OptimalControlProblem ocp{robot.model, robot.workspace, Unhurried()};
+  NmpcSolver solver{ocp};
+  Eigen::Vector2d p0{0.45, 0.1};
+};
 
 TEST(NmpcSolver, UprightRestOverTheSetPointNeedsNoTorque) {
   const RobotFile& robot = testing::DefaultRobot();
@@ -47,13 +57,12 @@ TEST(NmpcSolver, UprightRestOverTheSetPointNeedsNoTorque) {
 }
 
 TEST(NmpcSolver, RecoversATiltAndWarmStartsNeedFewerIterations) {
-  const RobotFile& robot = testing::DefaultRobot();
-  const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried());
-  NmpcSolver solver(ocp);
-  const Eigen::Vector2d p0(0.45, 0.1);
-  State<double> x = RestOver(p0);
-  x[2] = 0.08;
-  x[3] = -0.06;
+  Fixture f;
+  const RobotFile& robot = f.robot;
+  const OptimalControlProblem& ocp = f.ocp;
+  NmpcSolver& solver = f.solver;
+  const Eigen::Vector2d p0 = f.p0;
+  const State<double> x = RestOver(p0, 0.08, -0.06);
   const NmpcSolution cold = solver.Solve(x, p0, 0.0);
   ASSERT_TRUE(Usable(cold.status)) << cold.ipopt_status;
   // The plan brings the pendulum up: the last node is near the reference, the first torque is large.
@@ -114,12 +123,10 @@ TEST(NmpcSolver, KeepsTheWorkspaceAndTorqueLimitsWithThemActive) {
 }
 
 TEST(NmpcSolver, InjectedFailuresAndDeadlinesAreNotUsable) {
-  const RobotFile& robot = testing::DefaultRobot();
-  const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried());
-  NmpcSolver solver(ocp);
-  const Eigen::Vector2d p0(0.45, 0.1);
-  State<double> x = RestOver(p0);
-  x[2] = 0.05;
+  Fixture f;
+  NmpcSolver& solver = f.solver;
+  const Eigen::Vector2d p0 = f.p0;
+  const State<double> x = RestOver(p0, 0.05);
   solver.InjectFault(InjectedFault::kFail, 1);
   EXPECT_FALSE(Usable(solver.Solve(x, p0, 0.0).status));
   solver.InjectFault(InjectedFault::kLate, 1);
@@ -128,12 +135,10 @@ TEST(NmpcSolver, InjectedFailuresAndDeadlinesAreNotUsable) {
 }
 
 TEST(NmpcSolver, ALongRunOfFailuresDoesNotLockItOut) {
-  const RobotFile& robot = testing::DefaultRobot();
-  const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried());
-  NmpcSolver solver(ocp);
-  const Eigen::Vector2d p0(0.45, 0.1);
-  State<double> x = RestOver(p0);
-  x[2] = 0.05;
+  Fixture f;
+  NmpcSolver& solver = f.solver;
+  const Eigen::Vector2d p0 = f.p0;
+  const State<double> x = RestOver(p0, 0.05);
   ASSERT_TRUE(Usable(solver.Solve(x, p0, 0.0).status));
   // 0.8 s of late solves (longer than the 0.75 s horizon): the last good plan is too old to shift.
   solver.InjectFault(InjectedFault::kLate, 400);

@@ -228,6 +228,22 @@ TEST(Params, PendulumEncoderInPlaceOfTheHallSensors) {
   ExpectRejected(overflow, {"plant\\.sensors\\.tilt\\.counts_per_rev", "2\\^30"});
 }
 
+TEST(Params, TheMpcBlockIsCheckedLikeTheRest) {
+  const RobotFile f = ParseRobotFile(DefaultRobotText(), "scara.yaml");
+  EXPECT_EQ(f.control.mpc.horizon, 25);
+  EXPECT_DOUBLE_EQ(f.control.mpc.interval, 0.03);
+  EXPECT_EQ(f.control.mpc.hessian, MpcParams::Hessian::kGaussNewton);
+  EXPECT_EQ(f.control.mpc.workspace_penalty, 0.0);  // hard
+  EXPECT_TRUE(f.control.mpc.warm_start);
+  ExpectRejected(Edit("hessian: gauss_newton", "hessian: exact"),
+                 {"control\\.mpc\\.hessian", "expected 'gauss_newton' or 'lbfgs'"});
+  ExpectRejected(Edit("horizon: 25", "horizon: 1"), {"control\\.mpc\\.horizon", "must lie in \\[2, 200\\]"});
+  ExpectRejected(Edit("warm_start: true", "warm_start: yes"), {"control\\.mpc\\.warm_start", "true or false"});
+  ExpectRejected(Edit("interval: 0.03", "interval: 0.001"), {"control\\.mpc\\.interval"});
+  ExpectRejected(Edit("solver_period: 0.01", "solver_period: 0.1"), {"control\\.mpc\\.solver_period"});
+  ExpectRejected(Edit("    tolerance: 1.0e-4", ""), {"missing key 'control\\.mpc\\.tolerance'"});
+}
+
 TEST(Params, FrictionMustBeNoneOrALaw) {
   std::string text = DefaultRobotText();
   const auto b = text.find("  friction:");

@@ -379,6 +379,18 @@ FrictionPolygonParams ReadFrictionPolygon(const YamlValue& fc) {
   return out;
 }
 
+// One of a few words, each standing for a value; anything else fails naming the words.
+template <typename E>
+E ReadChoice(const YamlValue& v, std::initializer_list<std::pair<const char*, E>> choices) {
+  const std::string word = v.String();
+  std::string expected;
+  for (const auto& [name, value] : choices) {
+    if (word == name) return value;
+    expected += (expected.empty() ? "'" : " or '") + std::string(name) + "'";
+  }
+  v.Fail("expected " + expected);
+}
+
 MpcParams ReadMpc(const YamlValue& v) {
   v.AllowOnly({"horizon", "interval", "rk4_steps", "weights", "tilt_bound", "workspace_penalty", "hessian",
                "mode", "solver_period", "warm_start", "max_solve_time", "max_iterations", "tolerance"});
@@ -396,22 +408,11 @@ MpcParams ReadMpc(const YamlValue& v) {
   m.w_torque = w.At("torque").Number();
   m.tilt_bound = v.At("tilt_bound").IsWord("none") ? 0.0 : v.At("tilt_bound").Number();
   m.workspace_penalty = v.At("workspace_penalty").IsWord("hard") ? 0.0 : v.At("workspace_penalty").Number();
-  const std::string hessian = v.At("hessian").String();
-  if (hessian == "gauss_newton") {
-    m.hessian = MpcParams::Hessian::kGaussNewton;
-  } else if (hessian == "lbfgs") {
-    m.hessian = MpcParams::Hessian::kLimitedMemory;
-  } else {
-    v.At("hessian").Fail("expected 'gauss_newton' or 'lbfgs'");
-  }
-  const std::string mode = v.At("mode").String();
-  if (mode == "synchronous") {
-    m.mode = MpcParams::Mode::kSynchronous;
-  } else if (mode == "asynchronous") {
-    m.mode = MpcParams::Mode::kAsynchronous;
-  } else {
-    v.At("mode").Fail("expected 'synchronous' or 'asynchronous'");
-  }
+  m.hessian = ReadChoice<MpcParams::Hessian>(
+      v.At("hessian"), {{"gauss_newton", MpcParams::Hessian::kGaussNewton},
+                        {"lbfgs", MpcParams::Hessian::kLimitedMemory}});
+  m.mode = ReadChoice<MpcParams::Mode>(v.At("mode"), {{"synchronous", MpcParams::Mode::kSynchronous},
+                                                      {"asynchronous", MpcParams::Mode::kAsynchronous}});
   m.solver_period = v.At("solver_period").Number();
   m.warm_start = v.At("warm_start").Bool();
   m.max_solve_time = v.At("max_solve_time").Number();
