@@ -37,6 +37,29 @@ Eigen::Vector2d FrictionCompensation::Apply(const Eigen::Vector2d& q, const Eige
   return tau + model_->Torque(q, dq);
 }
 
+ArmTrackingController::ArmTrackingController(const ModelParams& nominal, const FrictionModel& friction,
+                                             double friction_lookahead, double bandwidth)
+    : rigid_(nominal, RigidBodyCompensation::Payload::kArmOnly),
+      friction_(friction),
+      lookahead_(friction_lookahead),
+      kp_(bandwidth * bandwidth),
+      kd_(2 * bandwidth) {
+  SCARA_THROW_UNLESS(bandwidth > 0, "ArmTrackingController: the bandwidth must be > 0 rad/s, got " << bandwidth);
+}
+
+ArmTrackingController::Output ArmTrackingController::Compute(const Eigen::Vector2d& q, const Eigen::Vector2d& dq,
+                                                             const Eigen::Vector2d& q_ref,
+                                                             const Eigen::Vector2d& dq_ref,
+                                                             const Eigen::Vector2d& ddq_ref) const {
+  Output out;
+  out.ddq_desired = ddq_ref + kd_ * (dq_ref - dq) + kp_ * (q_ref - q);
+  State<double> x = State<double>::Zero();
+  x.head<2>() = q;
+  x.segment<2>(4) = dq;
+  out.tau = rigid_.Torque(x, out.ddq_desired) + friction_.Torque(q, dq + out.ddq_desired * lookahead_);
+  return out;
+}
+
 std::shared_ptr<const FrictionModel> MakeFrictionCompensationModel(const FrictionPolygonParams& p) {
   if (!p.enabled) return std::make_shared<NoFriction>();
   std::array<PolygonFriction::Joint, 2> joints;

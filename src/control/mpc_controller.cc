@@ -69,22 +69,10 @@ const Eigen::Matrix<double, kControlSize, kStateSize>& MpcController::FeedbackGa
   // The coupled model linearised at the upright rest over p0, discretised at the sample period, with the
   // stage cost's Hessian there (scaled from one interval to one sample) as Q and R.
   const double T = robot_.control.sample_period;
-  const TerminalCost tc = ocp_->Terminal(p0, elbow);
-  State<AutoDiff> xj;
-  Vec2<AutoDiff> uj;
-  for (int i = 0; i < kStateSize; ++i) xj[i] = AutoDiff(tc.x_ref[i], i);
-  for (int i = 0; i < kControlSize; ++i) uj[i] = AutoDiff(0.0, kStateSize + i);
-  const State<AutoDiff> f = ocp_->model().Derivative<AutoDiff>(xj, uj);
-  Eigen::MatrixXd A(kStateSize, kStateSize), B(kStateSize, kControlSize);
-  for (int i = 0; i < kStateSize; ++i) {
-    A.row(i) = f[i].v.head<kStateSize>().transpose();
-    B.row(i) = f[i].v.tail<kControlSize>().transpose();
-  }
-  ResidualJacobian Jr;
-  ocp_->StageResidual(tc.x_ref, Vec2<double>::Zero(), p0, &Jr);
-  const Eigen::MatrixXd H = (T / ocp_->interval()) * Jr.transpose() * Jr;
+  const EquilibriumLinearization lin = ocp_->Linearize(p0, elbow);
+  const Eigen::Matrix<double, kStageVars, kStageVars> H = (T / ocp_->interval()) * lin.H;
   const DiscreteLqr lqr =
-      SolveDiscreteLqr(DiscretizeZeroOrderHold(A, B, T), H.topLeftCorner<kStateSize, kStateSize>(),
+      SolveDiscreteLqr(DiscretizeZeroOrderHold(lin.A, lin.B, T), H.topLeftCorner<kStateSize, kStateSize>(),
                        H.bottomRightCorner<kControlSize, kControlSize>());
   K_ = lqr.K;
   K_p0_ = p0;

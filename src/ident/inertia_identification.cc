@@ -163,10 +163,11 @@ ExcitationRecord RecordExcitation(const RobotFile& robot, const PlantParams& pla
   plant.Reset(x0);
   SimulatedRobot hw(plant, T, 0);
   Estimator estimator(robot.control.estimation, robot.model, T);
-  const RigidBodyCompensation rigid(robot.model, RigidBodyCompensation::Payload::kArmOnly);
-  const FrictionCompensation friction(MakeFrictionCompensationModel(robot.control.friction_compensation));
+  const std::shared_ptr<const FrictionModel> friction =
+      MakeFrictionCompensationModel(robot.control.friction_compensation);
+  const ArmTrackingController tracking(robot.model, *friction, robot.control.friction_lookahead,
+                                       o.tracking_bandwidth);
   Supervisor supervisor(arm);
-  const double kp = o.tracking_bandwidth * o.tracking_bandwidth, kd = 2 * o.tracking_bandwidth;
   std::mt19937_64 noise_rng(sensing.seed);
   std::normal_distribution<double> n01;
 
@@ -184,12 +185,7 @@ ExcitationRecord RecordExcitation(const RobotFile& robot, const PlantParams& pla
     const StateEstimate e = estimator.Update(m, Eigen::Vector2d::Zero());
     Eigen::Vector2d q_ref, dq_ref, ddq_ref;
     reference(plant.time(), &q_ref, &dq_ref, &ddq_ref);
-    const Eigen::Vector2d ddq_s = ddq_ref + kd * (dq_ref - e.dq) + kp * (q_ref - e.q);
-    State<double> x = State<double>::Zero();
-    x.head<2>() = e.q;
-    x.segment<2>(4) = e.dq;
-    const Eigen::Vector2d tau = supervisor.Limit(
-        friction.Apply(e.q, e.dq + ddq_s * robot.control.friction_lookahead, rigid.Torque(x, ddq_s)));
+    const Eigen::Vector2d tau = supervisor.Limit(tracking.Compute(e.q, e.dq, q_ref, dq_ref, ddq_ref).tau);
     hw.Write(tau);
     SCARA_THROW_UNLESS(!plant.halted(), "excitation: the plant halted at t = "
                                             << plant.time() << " s"

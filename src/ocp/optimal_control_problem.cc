@@ -108,30 +108,35 @@ Eigen::Matrix<double, kStageResiduals, 1> OptimalControlProblem::StageResidual(c
   return out;
 }
 
-TerminalCost OptimalControlProblem::Terminal(const Eigen::Vector2d& p0, Elbow elbow) const {
-  const ArmParams& arm = model_.params().arm;
-  TerminalCost t;
-  t.x_ref.head<2>() = InverseKinematics<double>(arm, p0, elbow);
-  // The linearised coupled model at the upright rest (an equilibrium at zero torque: the arm moves in the
-  // horizontal plane), by the same Jet derivative as the dynamics.
+EquilibriumLinearization OptimalControlProblem::Linearize(const Eigen::Vector2d& p0, Elbow elbow) const {
+  EquilibriumLinearization lin;
+  lin.x_ref.head<2>() = InverseKinematics<double>(model_.params().arm, p0, elbow);
   State<AutoDiff> xj;
   Vec2<AutoDiff> uj;
-  Seed(t.x_ref, Vec2<double>::Zero(), &xj, &uj);
+  Seed(lin.x_ref, Vec2<double>::Zero(), &xj, &uj);
   const State<AutoDiff> f = model_.Derivative<AutoDiff>(xj, uj);
-  Eigen::MatrixXd A(kStateSize, kStateSize), B(kStateSize, kControlSize);
+  lin.A.resize(kStateSize, kStateSize);
+  lin.B.resize(kStateSize, kControlSize);
   for (int i = 0; i < kStateSize; ++i) {
-    A.row(i) = f[i].v.head<kStateSize>().transpose();
-    B.row(i) = f[i].v.tail<kControlSize>().transpose();
+    lin.A.row(i) = f[i].v.head<kStateSize>().transpose();
+    lin.B.row(i) = f[i].v.tail<kControlSize>().transpose();
   }
   ResidualJacobian Jr;
-  StageResidual(t.x_ref, Vec2<double>::Zero(), p0, &Jr);
+  StageResidual(lin.x_ref, Vec2<double>::Zero(), p0, &Jr);
+  lin.H = Jr.transpose() * Jr;
+  return lin;
+}
+
+TerminalCost OptimalControlProblem::Terminal(const Eigen::Vector2d& p0, Elbow elbow) const {
+  const EquilibriumLinearization lin = Linearize(p0, elbow);
   // Near the equilibrium the cost of one interval is |r|^2 = x^T Q x + u^T R u with Q, R the blocks of
   // Jr^T Jr (riccati.h's convention; the cross term is zero: u enters r alone). The DARE's cost-to-go is
   // x^T P x, so the terminal weight 1/2 e^T P_N e has P_N = 2 P.
-  const Eigen::MatrixXd H = Jr.transpose() * Jr;
-  const Eigen::MatrixXd Q = H.topLeftCorner<kStateSize, kStateSize>();
-  const Eigen::MatrixXd R = H.bottomRightCorner<kControlSize, kControlSize>();
-  const DiscreteLqr lqr = SolveDiscreteLqr(DiscretizeZeroOrderHold(A, B, params_.interval), Q, R);
+  const DiscreteLqr lqr = SolveDiscreteLqr(DiscretizeZeroOrderHold(lin.A, lin.B, params_.interval),
+                                           lin.H.topLeftCorner<kStateSize, kStateSize>(),
+                                           lin.H.bottomRightCorner<kControlSize, kControlSize>());
+  TerminalCost t;
+  t.x_ref = lin.x_ref;
   t.P = 2.0 * lqr.P;
   return t;
 }

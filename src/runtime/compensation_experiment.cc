@@ -55,9 +55,9 @@ CompensationResult RunCompensationExperiment(const RobotFile& robot, const Plant
   plant.Reset(x0);
   SimulatedRobot hw(plant, T, 0);
   Estimator estimator(robot.control.estimation, robot.model, T);
-  const RigidBodyCompensation rigid(robot.model, RigidBodyCompensation::Payload::kArmOnly);
   Supervisor supervisor(arm);
-  const double kp = o.tracking_bandwidth * o.tracking_bandwidth, kd = 2 * o.tracking_bandwidth;
+  const ArmTrackingController tracking(robot.model, friction, robot.control.friction_lookahead,
+                                       o.tracking_bandwidth);
 
   CompensationResult r;
   r.friction = friction.Name();
@@ -71,12 +71,9 @@ CompensationResult RunCompensationExperiment(const RobotFile& robot, const Plant
     const StateEstimate e = estimator.Update(hw.Read(), Eigen::Vector2d::Zero());
     Eigen::Vector2d q_ref, dq_ref, ddq_ref;
     reference(t, &q_ref, &dq_ref, &ddq_ref);
-    const Eigen::Vector2d ddq_s = ddq_ref + kd * (dq_ref - e.dq) + kp * (q_ref - e.q);
-    State<double> x = State<double>::Zero();
-    x.head<2>() = e.q;
-    x.segment<2>(4) = e.dq;
-    const Eigen::Vector2d dq_friction = e.dq + ddq_s * robot.control.friction_lookahead;
-    const Eigen::Vector2d tau = supervisor.Limit(rigid.Torque(x, ddq_s) + friction.Torque(e.q, dq_friction));
+    const ArmTrackingController::Output c = tracking.Compute(e.q, e.dq, q_ref, dq_ref, ddq_ref);
+    const Eigen::Vector2d& ddq_s = c.ddq_desired;
+    const Eigen::Vector2d tau = supervisor.Limit(c.tau);
     const Eigen::Vector2d dq_before = plant.state().segment<2>(4);
     hw.Write(tau);
     const Eigen::Vector2d ddq = (plant.state().segment<2>(4) - dq_before) / T;

@@ -39,6 +39,26 @@ class FrictionCompensation {
   std::shared_ptr<const FrictionModel> model_;
 };
 
+// Computed torque for the arm alone (the pendulum taken off), as the identification and Fig. 7 experiments
+// drive it along a reference: ddq_s = ddq_ref + 2 w (dq_ref - dq) + w^2 (q_ref - q) (critically damped at w
+// rad/s), tau = M~ ddq_s + V~ + F~(q, dq + ddq_s * lookahead). `friction` must outlive the controller.
+class ArmTrackingController {
+ public:
+  ArmTrackingController(const ModelParams& nominal, const FrictionModel& friction, double friction_lookahead,
+                        double bandwidth);
+  struct Output {
+    Eigen::Vector2d ddq_desired;  // rad/s^2
+    Eigen::Vector2d tau;          // N m, before the torque limits
+  };
+  Output Compute(const Eigen::Vector2d& q, const Eigen::Vector2d& dq, const Eigen::Vector2d& q_ref,
+                 const Eigen::Vector2d& dq_ref, const Eigen::Vector2d& ddq_ref) const;
+
+ private:
+  RigidBodyCompensation rigid_;
+  const FrictionModel& friction_;
+  double lookahead_, kp_, kd_;
+};
+
 // The controllers' friction model from the robot file (none or the polygon).
 std::shared_ptr<const FrictionModel> MakeFrictionCompensationModel(const FrictionPolygonParams& params);
 

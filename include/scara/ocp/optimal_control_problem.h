@@ -36,6 +36,14 @@ using ResidualJacobian = Eigen::Matrix<double, kStageResiduals, kStageVars>;  //
 using PathJacobian = Eigen::Matrix<double, kPathConstraints, 2>;              // d g / d q
 using StateMatrix = Eigen::Matrix<double, kStateSize, kStateSize>;
 
+// The problem linearised at the upright rest over a set point (an equilibrium at zero torque: the arm moves
+// in the horizontal plane): dx/dt = A dx + B du, and the Hessian of one interval's stage cost there.
+struct EquilibriumLinearization {
+  State<double> x_ref = State<double>::Zero();
+  Eigen::MatrixXd A, B;  // 8 x 8, 8 x 2 (continuous time)
+  Eigen::Matrix<double, kStageVars, kStageVars> H = Eigen::Matrix<double, kStageVars, kStageVars>::Zero();
+};
+
 // The terminal cost around the set point's equilibrium.
 struct TerminalCost {
   State<double> x_ref = State<double>::Zero();  // upright at rest, the pivot at x0
@@ -75,6 +83,8 @@ class OptimalControlProblem {
   Eigen::Matrix<double, kStageResiduals, 1> StageResidual(const State<double>& x, const Vec2<double>& u,
                                                           const Eigen::Vector2d& p0,
                                                           ResidualJacobian* jacobian = nullptr) const;
+  // The linearisation at the rest over p0 (m); throws scara::Error when p0 is outside the reach.
+  EquilibriumLinearization Linearize(const Eigen::Vector2d& p0, Elbow elbow) const;
   // The terminal cost for the set point p0 (m). Throws scara::Error when p0 is outside the reach.
   TerminalCost Terminal(const Eigen::Vector2d& p0, Elbow elbow) const;
 
