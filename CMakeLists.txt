@@ -55,6 +55,7 @@ add_library(scara
   src/model/arm_kinematics.cc
   src/model/pendulum.cc
   src/model/coupled_model.cc
+  src/model/second_order_instantiations.cc
   src/model/friction_model.cc
   src/plant/sensors.cc
   src/plant/plant.cc

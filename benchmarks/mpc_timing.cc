@@ -1,8 +1,11 @@
 // Closed-loop timing of the NMPC (issue 5): the reference scenarios on the full plant, warm-started (the
-// default) and cold, every solve timed by the wall clock. Prints a table and writes JSON and the raw solve
-// times (for scripts/plot_mpc_timing.py). The deadline is lifted (max_solve_time 1 s) so that the natural
-// distribution is seen; the columns "> T" count the solves that would have missed the 2 ms sample period.
-// Usage: mpc_timing [--duration S] [--out DIR]
+// default) and cold, every solve timed by the wall clock; then the threaded mode (the solver in its own
+// thread, the loop paced to the wall clock) on tilt_recovery, with the age of the plans the loop applied and
+// the loop's own timing. Prints tables and writes JSON and the raw solve times (for
+// scripts/plot_mpc_timing.py). The deadline is lifted (max_solve_time 1 s) so that the natural distribution
+// is seen; the columns "> T" count the solves that would have missed the 2 ms sample period.
+// Usage: mpc_timing [--duration S] [--out DIR] [--scenario NAME] [--config FILE] [--threaded yes|no]
+//                   [--ipopt name=value]...
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -11,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "scara/common/statistics.h"
 #include "scara/control/mpc_controller.h"
 #include "scara/params/scenario.h"
 #include "scara/runtime/closed_loop.h"
@@ -33,6 +37,8 @@ int main(int argc, char** argv) {
   std::string out_dir = "out/bench";
   std::vector<std::pair<std::string, std::string>> ipopt;
   std::string only;
+  std::string config = SCARA_SOURCE_DIR "/config/scara.yaml";
+  bool threaded = true;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--duration") {
@@ -49,13 +55,22 @@ int main(int argc, char** argv) {
       ipopt.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
     } else if (a == "--scenario") {
       only = argv[i + 1];
+    } else if (a == "--config") {
+      config = argv[i + 1];
+    } else if (a == "--threaded") {
+      const std::string v = argv[i + 1];
+      if (v != "yes" && v != "no") {
+        std::cerr << "mpc_timing: --threaded expects yes or no, got '" << v << "'\n";
+        return 2;
+      }
+      threaded = v == "yes";
     } else {
       std::cerr << "mpc_timing: unknown argument '" << a
-                << "' (expected --duration S, --out DIR, --ipopt name=value, --scenario NAME)\n";
+                << "' (expected --duration S, --out DIR, --ipopt name=value, --scenario NAME, --config FILE, --threaded yes|no)\n";
       return 2;
     }
   }
-  scara::RobotFile robot = scara::LoadRobotFile(SCARA_SOURCE_DIR "/config/scara.yaml");
+  scara::RobotFile robot = scara::LoadRobotFile(config);
   robot.control.mpc.max_solve_time = 1.0;
   const double T = robot.control.sample_period;
   const scara::FrictionCompensation friction(
@@ -114,9 +129,53 @@ int main(int argc, char** argv) {
       first = false;
     }
   }
+  json << "\n  ],\n  \"threaded\": [\n";
+  // The threaded mode: wall-clock paced, so it takes the scenario's duration in real time.
+  std::cout << "\nthreaded mode (solver thread, loop paced to the wall clock; plan age: controller time from the state a "
+               "plan was solved from to the sample it served)\n"
+            << std::left << std::setw(14) << "scenario" << std::right << std::setw(7) << "solves" << std::setw(9)
+            << "median" << std::setw(9) << "p99" << std::setw(9) << "max" << std::setw(7) << "iter" << std::setw(10)
+            << "age med" << std::setw(9) << "age p99" << std::setw(9) << "age max" << std::setw(10) << "loop p99"
+            << std::setw(10) << "loop max" << std::setw(7) << "late" << std::setw(10) << "LQR smp" << std::setw(10)
+            << "balanced" << "\n";
+  first = true;
+  for (const std::string name : {"tilt_recovery"}) {
+    if (!threaded || (!only.empty() && only != name)) continue;
+    scara::Scenario scenario =
+        scara::LoadScenario(SCARA_SOURCE_DIR "/experiments/scenarios/" + name + ".yaml", robot);
+    scenario.duration = std::min(scenario.duration, duration);
+    scara::RobotFile r = robot;
+    r.control.mpc.mode = scara::MpcParams::Mode::kThreaded;
+    scara::MpcController mpc(r);
+    for (const auto& [k, v] : ipopt) mpc.solver().SetIpoptOption(k, v);
+    const scara::ClosedLoopResult result = scara::RunClosedLoop(r, r.plant, scenario, mpc, friction);
+    const scara::MpcStatistics s = scara::Summarize(mpc.records());
+    for (const scara::MpcSolveRecord& rec : mpc.records()) {
+      raw << name << ",threaded," << rec.solve_time << "," << rec.iterations << "," << rec.callback_time << "\n";
+    }
+    const std::vector<double>& ages = mpc.plan_ages();
+    const double age50 = scara::Quantile(ages, 0.5), age99 = scara::Quantile(ages, 0.99),
+                 age_max = scara::Quantile(ages, 1.0);
+    const scara::RunSummary& rs = result.summary;
+    std::cout << std::fixed << std::setprecision(2) << std::left << std::setw(14) << name << std::right
+              << std::setw(7) << s.solves << std::setw(9) << s.time_median * 1e3 << std::setw(9)
+              << s.time_p99 * 1e3 << std::setw(9) << s.time_max * 1e3 << std::setw(7) << std::setprecision(0)
+              << s.iterations_median << std::setprecision(1) << std::setw(10) << age50 * 1e3 << std::setw(9)
+              << age99 * 1e3 << std::setw(9) << age_max * 1e3 << std::setprecision(3) << std::setw(10)
+              << rs.compute_p99 * 1e3 << std::setw(10) << rs.compute_max * 1e3 << std::setw(7) << rs.overruns
+              << std::setw(10) << mpc.fallbacks() << std::setw(10) << (rs.balanced ? "yes" : "no") << "\n";
+    json << (first ? "" : ",\n") << "    {\"scenario\": \"" << name << "\", \"duration\": " << scenario.duration
+         << ", \"balanced\": " << (rs.balanced ? "true" : "false") << ", \"lqr_samples\": " << mpc.fallbacks()
+         << ", \"plan_age_s\": {\"median\": " << age50 << ", \"p99\": " << age99 << ", \"max\": " << age_max
+         << "}, \"loop_compute_s\": {\"median\": " << rs.compute_median << ", \"p99\": " << rs.compute_p99
+         << ", \"max\": " << rs.compute_max << "}, \"overruns\": " << rs.overruns
+         << ", \"max_lateness_s\": " << rs.max_lateness << ", \"statistics\": " << scara::ToJson(s, T) << "}";
+    first = false;
+  }
   json << "\n  ]\n}\n";
   std::cout << "\n(ms; \"> T\": solves longer than the sample period; cb %: median share of a solve in our "
-               "callbacks, the rest is Ipopt and MUMPS)\nwrote "
+               "callbacks, the rest is Ipopt and MUMPS; loop: estimation + controller + compensation per sample; "
+               "late: samples that started after their slot; LQR smp: samples served by the LQR)\nwrote "
             << out_dir << "/mpc_timing.json and mpc_solve_times.csv\n";
   return 0;
 }

@@ -1,6 +1,6 @@
 // The NMPC's pieces (Google Benchmark): the model and its derivative in double and Jet, one interval of RK4
-// with its Jacobian, one evaluation of each Ipopt callback of the whole NLP, and one solve cold and warm
-// for N in {10, 25, 40}. Run: build/benchmarks/nmpc_benchmark (scripts/bench writes out/bench/).
+// with its Jacobian, one evaluation of each Ipopt callback of the whole NLP (the Hessian Gauss-Newton and
+// exact), and one solve cold and warm for N in {10, 25, 40} (and with the exact Hessian at N = 25). Run: build/benchmarks/nmpc_benchmark (scripts/bench writes out/bench/).
 #include <benchmark/benchmark.h>
 
 #include <coin/IpIpoptApplication.hpp>
@@ -17,8 +17,9 @@ const scara::RobotFile& Robot() {
   return file;
 }
 
-scara::MpcParams Params(int horizon) {
+scara::MpcParams Params(int horizon, scara::MpcParams::Hessian hessian = scara::MpcParams::Hessian::kGaussNewton) {
   scara::MpcParams p = Robot().control.mpc;
+  p.hessian = hessian;
   p.interval = 0.75 / horizon;  // the same 0.75 s of horizon at every N
   p.horizon = horizon;
   p.max_solve_time = 10.0;
@@ -50,9 +51,12 @@ void BM_StepWithJacobian(benchmark::State& st) {
 }
 BENCHMARK(BM_StepWithJacobian);
 
-// One call of each callback on a fresh point (new_x = true), N = 25.
+// One call of each callback on a fresh point (new_x = true), N = 25; the last: eval_h with the exact Hessian.
 void BM_Callback(benchmark::State& st) {
-  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25));
+  const int which = static_cast<int>(st.range(0));
+  const scara::OptimalControlProblem ocp(
+      Robot().model, Robot().workspace,
+      Params(25, which == 5 ? scara::MpcParams::Hessian::kExact : scara::MpcParams::Hessian::kGaussNewton));
   Ipopt::SmartPtr<scara::internal::OcpNlp> nlp = new scara::internal::OcpNlp(ocp);
   const scara::State<double> x0 = TiltedState();
   nlp->SetProblem(x0, Eigen::Vector2d(0.45, 0.1), ocp.Terminal(Eigen::Vector2d(0.45, 0.1), scara::Elbow::kPositive));
@@ -63,7 +67,6 @@ void BM_Callback(benchmark::State& st) {
   for (int k = 0; k <= ocp.horizon(); ++k) z.segment<8>(ocp.state_index(k)) = x0;
   std::vector<double> g(m), jac(nnz_j), hess(nnz_h), grad(n), lambda(m, 0.1);
   double f = 0;
-  const int which = static_cast<int>(st.range(0));
   for (auto _ : st) {
     switch (which) {
       case 0: nlp->eval_f(n, z.data(), true, f); break;
@@ -71,28 +74,43 @@ void BM_Callback(benchmark::State& st) {
       case 2: nlp->eval_g(n, z.data(), true, m, g.data()); break;
       case 3: nlp->eval_jac_g(n, z.data(), true, m, nnz_j, nullptr, nullptr, jac.data()); break;
       case 4:
+      case 5:
         nlp->eval_h(n, z.data(), true, 1.0, m, lambda.data(), true, nnz_h, nullptr, nullptr, hess.data());
         break;
     }
     benchmark::ClobberMemory();
   }
-  const char* names[] = {"eval_f", "eval_grad_f", "eval_g", "eval_jac_g", "eval_h (Gauss-Newton)"};
+  const char* names[] = {"eval_f", "eval_grad_f", "eval_g", "eval_jac_g", "eval_h (Gauss-Newton)", "eval_h (exact)"};
   st.SetLabel(names[which]);
 }
-BENCHMARK(BM_Callback)->DenseRange(0, 4)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Callback)->DenseRange(0, 5)->Unit(benchmark::kMicrosecond);
+
+// The exact stage Hessian alone (SecondOrderAutoDiff through RK4, residual and path constraints).
+void BM_StageLagrangianHessian(benchmark::State& st) {
+  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25));
+  const scara::State<double> x = TiltedState();
+  const scara::State<double> nu = scara::State<double>::Constant(0.3);
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(ocp.StageLagrangianHessian(x, scara::Vec2<double>(1.0, -0.5), Eigen::Vector2d(0.45, 0.1),
+                                                        1.0, nu, Eigen::Vector3d(0.1, 0.2, 0.3)));
+  }
+}
+BENCHMARK(BM_StageLagrangianHessian)->Unit(benchmark::kMicrosecond);
 
 // One solve from the tilted state: cold (from the state held over the horizon), or warm (from the solution
-// one 2 ms sample earlier, shifted, after the plant followed it).
+// one 2 ms sample earlier, shifted, after the plant followed it); Gauss-Newton (range 2 = 0) or exact (1).
 void BM_Solve(benchmark::State& st) {
   const int N = static_cast<int>(st.range(0));
   const bool warm = st.range(1) != 0;
-  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(N));
+  const bool exact = st.range(2) != 0;
+  const scara::OptimalControlProblem ocp(
+      Robot().model, Robot().workspace,
+      Params(N, exact ? scara::MpcParams::Hessian::kExact : scara::MpcParams::Hessian::kGaussNewton));
   scara::NmpcSolver solver(ocp);
   const Eigen::Vector2d p0(0.45, 0.1);
   const scara::State<double> x0 = TiltedState();
   const scara::NmpcSolution first = solver.Solve(x0, p0, 0.0, false);
   const scara::State<double> x1 = ocp.Integrate(x0, first.u0(), 0.002);
-  const scara::NmpcSolution reference = first;
   double iterations = 0;
   for (auto _ : st) {
     if (warm) {
@@ -106,9 +124,10 @@ void BM_Solve(benchmark::State& st) {
     }
   }
   st.counters["iterations"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
-  st.SetLabel(warm ? "warm" : "cold");
+  st.SetLabel(std::string(warm ? "warm" : "cold") + (exact ? ", exact Hessian" : ", Gauss-Newton"));
 }
-BENCHMARK(BM_Solve)->ArgsProduct({{10, 25, 40}, {0, 1}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Solve)->ArgsProduct({{10, 25, 40}, {0, 1}, {0}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Solve)->ArgsProduct({{25}, {0, 1}, {1}})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -48,10 +48,14 @@ control:
       torque: 0.1                      # 1/((N m)^2 s), rigid-body joint torque
     tilt_bound: 0.4                    # rad, |alpha|, |beta| at every node; or "none"
     workspace_penalty: hard            # "hard", or a weight (per m, e.g. 1000) of an exact L1 penalty on workspace slacks
-    hessian: gauss_newton              # or "lbfgs" (Ipopt's limited-memory quasi-Newton)
+    hessian: gauss_newton              # or "exact" (with the constraints' curvature), "lbfgs" (Ipopt's limited-memory quasi-Newton)
     mode: synchronous                  # or "asynchronous": a solve every solver_period, its plan used one solver_period
-                                       # later at the current time with local feedback (docs/control.md)
-    solver_period: 0.01                # s, asynchronous mode only
+                                       # later at the current time with local feedback (docs/control.md); or "threaded":
+                                       # the solver in its own thread, the newest plan used with the same feedback, the
+                                       # loop paced to the wall clock
+    solver_period: 0.01                # s, asynchronous: between solves; threaded: at least between solve starts
+    max_plan_age: 0.05                 # s, asynchronous and threaded: an older plan is not followed (the LQR's command is);
+                                       # threaded: also the solve deadline when shorter than max_solve_time
     warm_start: true                   # from the previous solution shifted in time, primal and dual (false: always cold)
     max_solve_time: 0.5                # s, wall clock per solve; a late or failed solve is replaced by the LQR's command.
                                        # Simulated runs treat a solve as instantaneous, so this only guards against stuck

@@ -102,6 +102,17 @@ check "bad scenario: names the key" grep -q "initial.pivot" "$work/stderr"
 check "bad scenario: no log written" test ! -e "$work/badrun/log.csv"
 "$bin" run --controller pid --params "$src/config/scara.yaml" --output-dir "$work/badrun" > /dev/null 2> "$work/stderr"
 check "unknown controller: named" grep -q "unknown controller 'pid'" "$work/stderr"
+# The NMPC with its solver in a thread: the same command, the loop paced to the wall clock (0.5 s).
+"$bin" run --controller mpc --mpc-mode threaded --params "$src/config/scara.yaml" --initial alpha=0.02 \
+  --duration 0.5 --output-dir "$work/threaded" > /dev/null 2> "$work/stderr"
+check "run --mpc-mode threaded exits 0" test $? -eq 0
+check "threaded run is paced" grep -q '"real_time": true' "$work/threaded/summary.json"
+check "threaded run reports plan ages" grep -q '"mode": "threaded".*"plan_age_s"' "$work/threaded/summary.json"
+check "threaded run did not fall" grep -q '"fell": false' "$work/threaded/summary.json"
+"$bin" run --controller mpc --mpc-mode parallel --params "$src/config/scara.yaml" --output-dir "$work/badrun" \
+  > /dev/null 2> "$work/stderr"
+check "unknown --mpc-mode: non-zero exit" test $? -ne 0
+check "unknown --mpc-mode: named" grep -q -- "--mpc-mode" "$work/stderr"
 
 # Friction identification: the polygon file, usable by run --friction.
 "$bin" identify friction --params "$src/config/scara.yaml" --repeats 1 --output "$work/friction.yaml" \

@@ -82,5 +82,69 @@ TEST(MpcController, AsynchronousModeAppliesTheNewestPlanWithLocalFeedback) {
   EXPECT_GT((r.log[101].tau - r.log[102].tau).norm(), 1e-9);
 }
 
+// The threaded mode runs on the wall clock: these two tests take their duration in real time.
+TEST(MpcController, ThreadedModeSolvesBesideThePacedLoopAndBalances) {
+  RobotFile robot = Robot();
+  robot.control.mpc.mode = MpcParams::Mode::kThreaded;
+  robot.control.mpc.solver_period = robot.control.sample_period;  // back to back
+  MpcController mpc(robot);
+  ASSERT_TRUE(mpc.RequiresRealTime());
+  const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
+  const ClosedLoopResult r = RunClosedLoop(robot, robot.plant, Tilted(robot, 4.0), mpc, fc);
+  EXPECT_TRUE(r.summary.real_time);
+  EXPECT_EQ(r.log.size(), 2001u);  // every sample
+  EXPECT_TRUE(r.summary.balanced) << "final pivot error " << r.summary.final_pivot_error;
+  // Many solves, each on the newest estimate, and never one per sample (a solve takes longer than 2 ms).
+  const std::size_t solves = mpc.records().size();
+  EXPECT_GT(solves, 50u);
+  EXPECT_LT(solves, r.log.size());
+  for (const MpcSolveRecord& rec : mpc.records()) EXPECT_TRUE(rec.applied) << ToString(rec.status);
+  // The LQR served only until the first plan came (well under a second of solving), the plans the rest.
+  EXPECT_LT(mpc.fallbacks(), 250);
+  EXPECT_EQ(mpc.plan_ages().size() + mpc.fallbacks(), r.log.size());
+  for (double age : mpc.plan_ages()) ASSERT_LT(age, mpc.ocp().horizon() * mpc.ocp().interval());
+}
+
+TEST(MpcController, ThreadedModeKeepsSamplingWhileItsSolverStalls) {
+  RobotFile robot = Robot();
+  robot.control.mpc.mode = MpcParams::Mode::kThreaded;
+  const double max_age = robot.control.mpc.max_plan_age;  // 0.05 s
+  const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
+  {
+    // The first three solves each take 0.03 s more: the loop does not wait; it serves the LQR's command
+    // until a plan exists, then the newest plan at the current time, 0.03 s old and more.
+    MpcController mpc(robot);
+    mpc.solver().InjectFault(InjectedFault::kStall, 3, 0.03);
+    const ClosedLoopResult r = RunClosedLoop(robot, robot.plant, Tilted(robot, 2.0), mpc, fc);
+    EXPECT_EQ(r.log.size(), 1001u);
+    EXPECT_FALSE(r.summary.fell);
+    EXPECT_GE(mpc.fallbacks(), 14);  // the first solve's 0.03 s at 2 ms: the loop kept sampling
+    ASSERT_GE(mpc.records().size(), 4u);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_GE(mpc.records()[i].solve_time, 0.03);
+      EXPECT_TRUE(mpc.records()[i].applied) << ToString(mpc.records()[i].status);
+    }
+    double oldest = 0;
+    for (double age : mpc.plan_ages()) oldest = std::max(oldest, age);
+    EXPECT_GE(oldest, 0.03);
+    EXPECT_LE(oldest, max_age + 1e-9);
+  }
+  {
+    // Stalls past max_plan_age: those solves are late (their plans would be too old), the LQR holds the
+    // pendulum meanwhile, and the MPC takes over after them.
+    MpcController mpc(robot);
+    mpc.solver().InjectFault(InjectedFault::kStall, 3, 0.2);
+    const ClosedLoopResult r = RunClosedLoop(robot, robot.plant, Tilted(robot, 2.0), mpc, fc);
+    EXPECT_EQ(r.log.size(), 1001u);
+    EXPECT_FALSE(r.summary.fell);
+    ASSERT_GE(mpc.records().size(), 4u);
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(mpc.records()[i].status, SolveStatus::kDeadline);
+    EXPECT_TRUE(mpc.records()[3].applied);
+    EXPECT_GE(mpc.fallbacks(), 290);  // three stalls of 0.2 s
+    EXPECT_LT(mpc.fallbacks(), 1001);
+    for (double age : mpc.plan_ages()) ASSERT_LE(age, max_age + 1e-9);
+  }
+}
+
 }  // namespace
 }  // namespace scara

@@ -88,6 +88,33 @@ TEST(NmpcSolver, RecoversATiltAndWarmStartsNeedFewerIterations) {
   EXPECT_LT((warm.u0() - cold1.u0()).norm(), 1e-3 * (1 + cold1.u0().norm()));  // the same optimum
 }
 
+// The exact Hessian (with the dynamics' and the workspace's curvature) and Gauss-Newton find the same optimum,
+// here with the workspace constraint active; from the same warm start the exact one needs fewer iterations
+// (Newton's quadratic convergence against Gauss-Newton's linear one).
+TEST(NmpcSolver, ExactHessianFindsTheGaussNewtonOptimumInFewerIterations) {
+  const RobotFile& robot = testing::DefaultRobot();
+  MpcParams gn = Unhurried(), exact = Unhurried();
+  gn.tolerance = exact.tolerance = 1e-8;  // compare the optima, not the stopping points
+  exact.hessian = MpcParams::Hessian::kExact;
+  const OptimalControlProblem ocp_gn(robot.model, robot.workspace, gn), ocp_exact(robot.model, robot.workspace, exact);
+  NmpcSolver solver_gn(ocp_gn), solver_exact(ocp_exact);
+  const Eigen::Vector2d p0(robot.workspace.x_max - 0.04, 0.1);
+  State<double> x = RestOver(p0);
+  x[3] = 0.05;
+  const NmpcSolution a = solver_gn.Solve(x, p0, 0.0), b = solver_exact.Solve(x, p0, 0.0);
+  ASSERT_TRUE(Usable(a.status)) << a.ipopt_status;
+  ASSERT_TRUE(Usable(b.status)) << b.ipopt_status;
+  EXPECT_NEAR(a.objective, b.objective, 1e-7 * (1 + std::abs(a.objective)));
+  EXPECT_LT((a.z - b.z).cwiseAbs().maxCoeff(), 1e-4);
+  // One sample later, each warm-started from its own (equal) plan.
+  const State<double> x1 = ocp_gn.Integrate(x, a.u0(), robot.control.sample_period);
+  const NmpcSolution wa = solver_gn.Solve(x1, p0, robot.control.sample_period);
+  const NmpcSolution wb = solver_exact.Solve(x1, p0, robot.control.sample_period);
+  ASSERT_TRUE(Usable(wa.status) && Usable(wb.status)) << wa.ipopt_status << ", " << wb.ipopt_status;
+  EXPECT_LT(wb.iterations, wa.iterations);
+  EXPECT_LT((wa.z - wb.z).cwiseAbs().maxCoeff(), 1e-4);
+}
+
 TEST(NmpcSolver, KeepsTheWorkspaceAndTorqueLimitsWithThemActive) {
   const RobotFile& robot = testing::DefaultRobot();
   const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried());

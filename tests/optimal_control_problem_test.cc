@@ -1,5 +1,6 @@
 // The optimal control problem's pieces against finite differences (Pinocchio-style derivative tests): the
-// RK4 interval map and its Jet Jacobian, the stage residual, the workspace constraint; the terminal cost is
+// RK4 interval map and its Jet Jacobian, the stage residual, the workspace constraint, the exact stage
+// Hessian of the Lagrangian (second-order forward differentiation); the terminal cost is
 // the Riccati cost-to-go of the linearised coupled model; the partial-interval integration that shifts plans.
 #include <gtest/gtest.h>
 
@@ -74,6 +75,50 @@ TEST(OptimalControlProblem, ResidualAndPathJacobiansMatchFiniteDifferences) {
         [&](const State<double>& a, const Vec2<double>&) { return ocp.PathConstraint(a); }, x, u);
     EXPECT_LT((Jg - gnum.leftCols<2>()).cwiseAbs().maxCoeff(), 1e-7);
     EXPECT_LT(gnum.rightCols<8>().cwiseAbs().maxCoeff(), 1e-9);  // only q enters
+  }
+}
+
+// The exact stage Hessian of sigma |r|^2 + nu^T F + mu^T g against central differences of its gradient,
+// 2 sigma Jr^T r + dF^T nu + dg^T mu, built from the (separately tested) first-order Jet Jacobians.
+TEST(OptimalControlProblem, StageLagrangianHessianMatchesDifferencesOfTheGradient) {
+  const OptimalControlProblem ocp = DefaultOcp();
+  const Eigen::Vector2d p0(0.45, 0.2);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  auto gradient = [&](const State<double>& x, const Vec2<double>& u, double sigma, const State<double>& nu,
+                      const Eigen::Vector3d& mu) {
+    ResidualJacobian Jr;
+    const Eigen::Matrix<double, kStageResiduals, 1> r = ocp.StageResidual(x, u, p0, &Jr);
+    StageJacobian JF;
+    ocp.Step(x, u, &JF);
+    PathJacobian Jg;
+    ocp.PathConstraint(x, &Jg);
+    Eigen::Matrix<double, kStageVars, 1> g = 2 * sigma * Jr.transpose() * r + JF.transpose() * nu;
+    g.head<2>() += Jg.transpose() * mu;
+    return g;
+  };
+  for (int i = 0; i < 10; ++i) {
+    const State<double> x = testing::RandomState(rng, 0.3, 1.5);
+    const Vec2<double> u(8 * unit(rng), 4 * unit(rng));
+    const double sigma = 0.5 + i;
+    State<double> nu;
+    for (int j = 0; j < kStateSize; ++j) nu[j] = 50 * unit(rng);
+    const Eigen::Vector3d mu(unit(rng), unit(rng), unit(rng));
+    const StageHessian H = ocp.StageLagrangianHessian(x, u, p0, sigma, nu, mu);
+    EXPECT_LT((H - H.transpose()).cwiseAbs().maxCoeff(), 1e-12);
+    const auto num = NumericJacobian<kStageVars>(
+        [&](const State<double>& a, const Vec2<double>& b) { return gradient(a, b, sigma, nu, mu); }, x, u);
+    EXPECT_LT((H - num).cwiseAbs().maxCoeff(), 1e-5 * std::max(1.0, num.cwiseAbs().maxCoeff())) << "point " << i;
+    // Only the cost part: its Gauss-Newton term 2 Jr^T Jr plus the residuals' own curvature.
+    ResidualJacobian Jr;
+    ocp.StageResidual(x, u, p0, &Jr);
+    const StageHessian Hc = ocp.StageLagrangianHessian(x, u, p0, 1.0, State<double>::Zero(), Eigen::Vector3d::Zero());
+    EXPECT_GT((Hc - 2 * Jr.transpose() * Jr).norm(), 1e-9);  // the pivot residual is nonlinear in q
+    // PathHessian is the q block of mu^T g and nothing else.
+    const StateMatrix Hp = ocp.PathHessian(x, mu);
+    const StageHessian Hg = ocp.StageLagrangianHessian(x, u, p0, 0.0, State<double>::Zero(), mu);
+    EXPECT_LT((Hp - Hg.topLeftCorner<kStateSize, kStateSize>()).norm(), 1e-12);
+    EXPECT_LT((Hp.bottomRightCorner<6, 6>().norm() + Hp.topRightCorner<2, 6>().norm()), 1e-12);
   }
 }
 

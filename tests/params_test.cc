@@ -235,13 +235,21 @@ TEST(Params, TheMpcBlockIsCheckedLikeTheRest) {
   EXPECT_EQ(f.control.mpc.hessian, MpcParams::Hessian::kGaussNewton);
   EXPECT_EQ(f.control.mpc.workspace_penalty, 0.0);  // hard
   EXPECT_TRUE(f.control.mpc.warm_start);
-  ExpectRejected(Edit("hessian: gauss_newton", "hessian: exact"),
-                 {"control\\.mpc\\.hessian", "expected 'gauss_newton' or 'lbfgs'"});
+  ExpectRejected(Edit("hessian: gauss_newton", "hessian: newton"),
+                 {"control\\.mpc\\.hessian", "expected 'gauss_newton', 'exact' or 'lbfgs'"});
+  EXPECT_EQ(ParseRobotFile(Edit("hessian: gauss_newton", "hessian: exact"), "scara.yaml").control.mpc.hessian,
+            MpcParams::Hessian::kExact);
   ExpectRejected(Edit("horizon: 25", "horizon: 1"), {"control\\.mpc\\.horizon", "must lie in \\[2, 200\\]"});
   ExpectRejected(Edit("warm_start: true", "warm_start: yes"), {"control\\.mpc\\.warm_start", "true or false"});
   ExpectRejected(Edit("interval: 0.03", "interval: 0.001"), {"control\\.mpc\\.interval"});
   ExpectRejected(Edit("solver_period: 0.01", "solver_period: 0.1"), {"control\\.mpc\\.solver_period"});
   ExpectRejected(Edit("    tolerance: 1.0e-4", ""), {"missing key 'control\\.mpc\\.tolerance'"});
+  ExpectRejected(Edit("max_plan_age: 0.05", "max_plan_age: 0.015"),
+                 {"control\\.mpc\\.max_plan_age", "2 control\\.mpc\\.solver_period"});
+  EXPECT_EQ(ParseRobotFile(Edit("mode: synchronous", "mode: threaded"), "scara.yaml").control.mpc.mode,
+            MpcParams::Mode::kThreaded);
+  ExpectRejected(Edit("mode: synchronous", "mode: parallel"),
+                 {"control\\.mpc\\.mode", "'synchronous', 'asynchronous' or 'threaded'"});
 }
 
 TEST(Params, FrictionMustBeNoneOrALaw) {

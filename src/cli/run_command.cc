@@ -39,9 +39,10 @@ std::function<int()> AddRunCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("run", "Run the closed loop (controller on the plant) and log it");
   cmd->add_option("--controller", o->controller, "Controller: lqr or mpc")->capture_default_str();
   cmd->add_option("--mpc-mode", o->mpc_mode,
-                  "Override control.mpc.mode: synchronous (a solve every sample) or asynchronous (a solve every "
-                  "control.mpc.solver_period, the newest plan applied with local feedback)")
-      ->check(CLI::IsMember({"synchronous", "asynchronous"}));
+                  "Override control.mpc.mode: synchronous (a solve every sample), asynchronous (a solve every "
+                  "control.mpc.solver_period in simulated time, the newest plan applied with local feedback) or "
+                  "threaded (the solver in its own thread, the loop paced to the wall clock)")
+      ->check(CLI::IsMember({"synchronous", "asynchronous", "threaded"}));
   cmd->add_option("--params", o->params, "Robot parameter file (YAML)")->capture_default_str();
   cmd->add_option("--scenario", o->scenario,
                   "Scenario file (YAML: initial state, set point, disturbances, sensors, duration); default: "
@@ -61,8 +62,9 @@ std::function<int()> AddRunCommand(CLI::App& app) {
     RobotFile robot = LoadRobotFile(o->params);
     if (!o->friction.empty()) robot.control.friction_compensation = LoadFrictionPolygonFile(o->friction);
     if (!o->mpc_mode.empty()) {
-      robot.control.mpc.mode =
-          o->mpc_mode == "asynchronous" ? MpcParams::Mode::kAsynchronous : MpcParams::Mode::kSynchronous;
+      robot.control.mpc.mode = o->mpc_mode == "asynchronous" ? MpcParams::Mode::kAsynchronous
+                               : o->mpc_mode == "threaded"   ? MpcParams::Mode::kThreaded
+                                                             : MpcParams::Mode::kSynchronous;
     }
     Scenario scenario = o->scenario.empty() ? DefaultScenario(robot) : LoadScenario(o->scenario, robot);
     if (!o->initial.empty()) {

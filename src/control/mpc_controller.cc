@@ -1,8 +1,15 @@
 #include "scara/control/mpc_controller.h"
 
 #include <algorithm>
+#include <condition_variable>
+#include <exception>
 #include <iomanip>
+#include <limits>
+#include <mutex>
+#include <pthread.h>
+#include <sched.h>
 #include <sstream>
+#include <thread>
 
 #include "scara/common/statistics.h"
 #include "scara/control/riccati.h"
@@ -10,24 +17,151 @@
 
 namespace scara {
 
+// The threaded mode's solver thread: it waits for a request (the newest estimate the loop posted, at most one
+// solve start per solver_period of controller time), solves it warm-started from its last usable solution
+// shifted by the time between the two requests, and publishes the plan. The loop only ever swaps small
+// things under the mutex; it never waits for a solve.
+class MpcController::SolverThread {
+ public:
+  SolverThread(NmpcSolver& solver, const MpcParams& params)
+      : solver_(solver), params_(params), worker_([this] { Run(); }) {}
+  ~SolverThread() { Stop(); }
+
+  void Post(const State<double>& x, double t, const Eigen::Vector2d& p0) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      request_ = Request{x, t, p0};
+      has_request_ = true;
+    }
+    wake_.notify_one();
+  }
+
+  // The newest plan finished since the last call, if any. Rethrows what the solver thread threw.
+  bool Take(Plan* plan) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (error_) std::rethrow_exception(error_);
+    if (!fresh_) return false;
+    *plan = std::move(newest_);
+    fresh_ = false;
+    return true;
+  }
+
+  // Joins the thread (the solve under way is finished first) and hands over its records.
+  std::vector<MpcSolveRecord> Stop() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_one();
+    if (worker_.joinable()) worker_.join();
+    return std::move(records_);
+  }
+
+ private:
+  struct Request {
+    State<double> x;
+    double t = 0;
+    Eigen::Vector2d p0;
+  };
+
+  void Run() {
+    // The loop's samples come first: a solver thread woken by Post must not preempt the loop on its core
+    // (measured: with the default policy every sample that started a solve took 1.5 ms instead of 10 us).
+    // SCHED_BATCH threads do not preempt on wake-up and need no privileges; failure leaves the default.
+    sched_param batch{};
+    batch.sched_priority = 0;
+    pthread_setschedparam(pthread_self(), SCHED_BATCH, &batch);
+    double last_start = -std::numeric_limits<double>::infinity();
+    double last_usable_t = 0;
+    bool have_usable = false;
+    for (;;) {
+      Request r;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait(lock, [&] {
+          return stop_ || (has_request_ && request_.t >= last_start + params_.solver_period - 1e-9);
+        });
+        if (stop_) return;
+        r = request_;
+        has_request_ = false;
+      }
+      last_start = r.t;
+      try {
+        const NmpcSolution& s =
+            solver_.Solve(r.x, r.p0, have_usable ? r.t - last_usable_t : 0.0, params_.warm_start);
+        std::lock_guard<std::mutex> lock(mutex_);
+        records_.push_back(MpcSolveRecord::Of(s));
+        if (Usable(s.status)) {
+          newest_ = Plan{true, r.t, s.z};
+          fresh_ = true;
+        }
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        error_ = std::current_exception();
+        return;
+      }
+      if (Usable(solver_.last().status)) {
+        last_usable_t = r.t;
+        have_usable = true;
+      }
+    }
+  }
+
+  NmpcSolver& solver_;
+  const MpcParams params_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stop_ = false;
+  bool has_request_ = false;
+  Request request_;
+  bool fresh_ = false;
+  Plan newest_;
+  std::vector<MpcSolveRecord> records_;
+  std::exception_ptr error_;
+  std::thread worker_;  // last: starts once everything above exists
+};
+
+namespace {
+// The problem's parameters: in the threaded mode a solve that runs past max_plan_age would deliver a plan too
+// old to follow, so that is its deadline too.
+MpcParams ProblemParams(const MpcParams& m) {
+  MpcParams p = m;
+  if (m.mode == MpcParams::Mode::kThreaded) p.max_solve_time = std::min(m.max_solve_time, m.max_plan_age);
+  return p;
+}
+}  // namespace
+
 MpcController::MpcController(const RobotFile& robot)
     : robot_(robot),
-      ocp_(std::make_unique<OptimalControlProblem>(robot.model, robot.workspace, robot.control.mpc)),
+      ocp_(std::make_unique<OptimalControlProblem>(robot.model, robot.workspace, ProblemParams(robot.control.mpc))),
       solver_(std::make_unique<NmpcSolver>(*ocp_)),
       fallback_(robot.model, robot.control.lqr, robot.control.sample_period) {}
 
+MpcController::~MpcController() { StopThread(); }
+
+void MpcController::StopThread() {
+  if (!thread_) return;
+  std::vector<MpcSolveRecord> done = thread_->Stop();
+  records_.insert(records_.end(), done.begin(), done.end());
+  thread_.reset();
+}
+
 void MpcController::Reset() {
+  StopThread();
   solver_->Reset();
   since_usable_ = 0;
   fallbacks_ = 0;
   records_.clear();
+  plan_ages_.clear();
   time_ = 0;
   next_solve_ = 0;
   active_ = Plan{};
   pending_ = Plan{};
 }
 
-void MpcController::RecordSolve(const NmpcSolution& s) {
+void MpcController::Finish() { StopThread(); }
+
+MpcSolveRecord MpcSolveRecord::Of(const NmpcSolution& s) {
   MpcSolveRecord rec;
   rec.status = s.status;
   rec.iterations = s.iterations;
@@ -35,7 +169,7 @@ void MpcController::RecordSolve(const NmpcSolution& s) {
   rec.callback_time = s.callback_time;
   rec.warm_started = s.warm_started;
   rec.applied = Usable(s.status);
-  records_.push_back(rec);
+  return rec;
 }
 
 ControlOutput MpcController::FromTorque(const State<double>& x, const Eigen::Vector2d& tau) const {
@@ -51,9 +185,10 @@ ControlOutput MpcController::FromTorque(const State<double>& x, const Eigen::Vec
 
 ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoint& setpoint) {
   if (robot_.control.mpc.mode == MpcParams::Mode::kAsynchronous) return ComputeAsynchronous(estimate, setpoint);
+  if (robot_.control.mpc.mode == MpcParams::Mode::kThreaded) return ComputeThreaded(estimate, setpoint);
   const State<double> x = estimate.AsState();
   const NmpcSolution& s = solver_->Solve(x, setpoint.p_pivot_W, since_usable_, robot_.control.mpc.warm_start);
-  RecordSolve(s);
+  records_.push_back(MpcSolveRecord::Of(s));
   const bool applied = Usable(s.status);
   since_usable_ = applied ? robot_.control.sample_period : since_usable_ + robot_.control.sample_period;
   if (!applied) {
@@ -81,18 +216,16 @@ const Eigen::Matrix<double, kControlSize, kStateSize>& MpcController::FeedbackGa
 }
 
 ControlOutput MpcController::ComputeAsynchronous(const StateEstimate& estimate, const Setpoint& setpoint) {
-  const double T = robot_.control.sample_period;
   const MpcParams& m = robot_.control.mpc;
-  const State<double> x = estimate.AsState();
   const double now = time_;
-  time_ += T;
+  time_ += robot_.control.sample_period;
   if (pending_.valid && now >= pending_.t0 + m.solver_period - 1e-9) {
     active_ = pending_;
     pending_.valid = false;
   }
   if (now >= next_solve_ - 1e-9) {
-    const NmpcSolution& s = solver_->Solve(x, setpoint.p_pivot_W, since_usable_, m.warm_start);
-    RecordSolve(s);
+    const NmpcSolution& s = solver_->Solve(estimate.AsState(), setpoint.p_pivot_W, since_usable_, m.warm_start);
+    records_.push_back(MpcSolveRecord::Of(s));
     if (Usable(s.status)) {
       pending_ = Plan{true, now, s.z};
       since_usable_ = m.solver_period;
@@ -101,13 +234,29 @@ ControlOutput MpcController::ComputeAsynchronous(const StateEstimate& estimate, 
     }
     next_solve_ = now + m.solver_period;
   }
+  return FollowPlan(now, estimate, setpoint);
+}
+
+ControlOutput MpcController::ComputeThreaded(const StateEstimate& estimate, const Setpoint& setpoint) {
+  const double now = time_;
+  time_ += robot_.control.sample_period;
+  if (!thread_) thread_ = std::make_unique<SolverThread>(*solver_, robot_.control.mpc);
+  Plan newest;
+  if (thread_->Take(&newest)) active_ = std::move(newest);
+  thread_->Post(estimate.AsState(), now, setpoint.p_pivot_W);
+  return FollowPlan(now, estimate, setpoint);
+}
+
+ControlOutput MpcController::FollowPlan(double now, const StateEstimate& estimate, const Setpoint& setpoint) {
+  const State<double> x = estimate.AsState();
   // The active plan at the current time: node j and the time into its interval.
   const double into = now - active_.t0;
   const int j = active_.valid ? static_cast<int>(std::floor(into / ocp_->interval() + 1e-9)) : -1;
-  if (!active_.valid || j < 0 || j >= ocp_->horizon()) {
+  if (!active_.valid || j < 0 || j >= ocp_->horizon() || into > robot_.control.mpc.max_plan_age + 1e-9) {
     ++fallbacks_;
     return fallback_.Compute(estimate, setpoint);
   }
+  plan_ages_.push_back(into);
   const Vec2<double> u_plan = active_.z.segment<kControlSize>(ocp_->control_index(j));
   const State<double> x_plan = ocp_->Integrate(active_.z.segment<kStateSize>(ocp_->state_index(j)), u_plan,
                                                std::max(0.0, into - j * ocp_->interval()));
@@ -158,12 +307,18 @@ std::string ToJson(const MpcStatistics& s, double T) {
 
 std::string MpcController::StatisticsJson() const {
   std::string json = ToJson(Summarize(records_), robot_.control.sample_period);
-  // Samples that got the LQR's command: in the asynchronous mode not the same as the unusable solves.
-  json.insert(json.size() - 1, ", \"mode\": \"" +
-                                   std::string(robot_.control.mpc.mode == MpcParams::Mode::kAsynchronous
-                                                   ? "asynchronous"
-                                                   : "synchronous") +
-                                   "\", \"fallback_samples\": " + std::to_string(fallbacks_));
+  const MpcParams::Mode mode = robot_.control.mpc.mode;
+  std::ostringstream extra;
+  extra << std::setprecision(6) << ", \"mode\": \""
+        << (mode == MpcParams::Mode::kAsynchronous ? "asynchronous"
+                                                   : mode == MpcParams::Mode::kThreaded ? "threaded" : "synchronous")
+        << "\", \"fallback_samples\": " << fallbacks_;
+  // Samples that got the LQR's command: in the plan-following modes not the same as the unusable solves.
+  if (mode != MpcParams::Mode::kSynchronous) {
+    extra << ", \"plan_age_s\": {\"median\": " << Quantile(plan_ages_, 0.5) << ", \"p99\": "
+          << Quantile(plan_ages_, 0.99) << ", \"max\": " << Quantile(plan_ages_, 1.0) << "}";
+  }
+  json.insert(json.size() - 1, extra.str());
   return json;
 }
 

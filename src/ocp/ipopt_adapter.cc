@@ -258,6 +258,7 @@ bool OcpNlp::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::N
                     Ipopt::Index* jCol, Ipopt::Number* values) {
   CallbackTimer timer(&callback_seconds_);
   // Gauss-Newton: the cost's 2 Jr^T Jr per stage and the terminal P; the constraints' curvature is left out.
+  // Exact (hessian: exact): ExactHessian.
   if (values == nullptr) {
     int e = 0;
     for (int k = 0; k < N_; ++k) {
@@ -278,10 +279,11 @@ bool OcpNlp::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::N
   }
   if (fail_) return false;
   Load(x, new_x);
+  if (ocp_.params().hessian == MpcParams::Hessian::kExact) return ExactHessian(obj_factor, lambda, values);
   EnsureDerivatives();
   int e = 0;
   for (int k = 0; k < N_; ++k) {
-    const Eigen::Matrix<double, kStageVars, kStageVars> H = 2.0 * obj_factor * dr_[k].transpose() * dr_[k];
+    const StageHessian H = 2.0 * obj_factor * dr_[k].transpose() * dr_[k];
     for (int i = 0; i < kStageVars; ++i) {
       for (int j = 0; j <= i; ++j) values[e++] = H(i, j);
     }
@@ -291,9 +293,38 @@ bool OcpNlp::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::N
   }
   (void)n;
   (void)m;
-  (void)lambda;
   (void)new_lambda;
   return true;
+}
+
+Eigen::Vector3d OcpNlp::PathMultipliers(const Ipopt::Number* lambda, int k) const {
+  Eigen::Vector3d mu = Eigen::Map<const Eigen::Vector3d>(lambda + path_row(k));
+  // Soft: the rows g - s and g + s both carry g's curvature.
+  if (ocp_.soft_workspace()) mu += Eigen::Map<const Eigen::Vector3d>(lambda + path_row(k) + kPathConstraints);
+  return mu;
+}
+
+bool OcpNlp::ExactHessian(double obj_factor, const Ipopt::Number* lambda, Ipopt::Number* values) const {
+  // The same pattern as Gauss-Newton: one block per stage (x_k, u_k) and the last node's. Ipopt's Lagrangian
+  // is sigma f + lambda^T c with c_k = x_{k+1} - F(x_k, u_k): F enters with -lambda_k; the cost as
+  // |r|^2 (its curvature included), the path constraints of node k with their multipliers.
+  int e = 0;
+  for (int k = 0; k < N_; ++k) {
+    const State<double> nu = -Eigen::Map<const State<double>>(lambda + kStateSize * k);
+    const Eigen::Vector3d mu = k >= 1 ? PathMultipliers(lambda, k) : Eigen::Vector3d::Zero();
+    const StageHessian H = ocp_.StageLagrangianHessian(point_.segment<kStateSize>(ocp_.state_index(k)),
+                                                       point_.segment<kControlSize>(ocp_.control_index(k)), p0_,
+                                                       obj_factor, nu, mu);
+    for (int i = 0; i < kStageVars; ++i) {
+      for (int j = 0; j <= i; ++j) values[e++] = H(i, j);
+    }
+  }
+  const StateMatrix HN = obj_factor * terminal_.P +
+                         ocp_.PathHessian(point_.segment<kStateSize>(ocp_.state_index(N_)), PathMultipliers(lambda, N_));
+  for (int i = 0; i < kStateSize; ++i) {
+    for (int j = 0; j <= i; ++j) values[e++] = HN(i, j);
+  }
+  return Eigen::Map<const Eigen::VectorXd>(values, e).allFinite();
 }
 
 void OcpNlp::finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x,

@@ -1,5 +1,6 @@
 // The one Ipopt TNLP of the project (private to src/ocp/): the OptimalControlProblem's multiple-shooting NLP
-// with its sparse constraint Jacobian and the Gauss-Newton Hessian of the least-squares cost. See
+// with its sparse constraint Jacobian and the Lagrangian's Hessian, Gauss-Newton (the least-squares cost's)
+// or exact (with the constraints' curvature), per stage block. See
 // include/scara/ocp/optimal_control_problem.h for the variables and constraints.
 #pragma once
 
@@ -76,6 +77,10 @@ class OcpNlp final : public Ipopt::TNLP {
   void Load(const Ipopt::Number* x, bool new_x);
   void EnsureValues();       // F_k, g_k (double)
   void EnsureDerivatives();  // F_k, dF_k, r_k, dr_k, g_k, dg_k
+  // The Lagrangian's exact Hessian into `values` (the pattern of eval_h); false if not finite.
+  bool ExactHessian(double obj_factor, const Ipopt::Number* lambda, Ipopt::Number* values) const;
+  // Node k's path-constraint multipliers, per constraint g_i (soft: the two rows' sum).
+  Eigen::Vector3d PathMultipliers(const Ipopt::Number* lambda, int k) const;
 
   const OptimalControlProblem& ocp_;
   const int N_;

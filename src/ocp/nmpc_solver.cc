@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <thread>
 #include <vector>
 
 #include <coin/IpIpoptApplication.hpp>
@@ -196,6 +197,7 @@ struct NmpcSolver::Impl {
   std::vector<std::pair<std::string, std::string>> overrides;
   InjectedFault fault = InjectedFault::kNone;
   int fault_count = 0;
+  double stall_seconds = 0;
   NmpcSolution solution;
 };
 
@@ -204,9 +206,13 @@ NmpcSolver::~NmpcSolver() = default;
 
 void NmpcSolver::Reset() { impl_->have_previous = false; }
 
-void NmpcSolver::InjectFault(InjectedFault fault, int count) {
+void NmpcSolver::InjectFault(InjectedFault fault, int count, double stall_seconds) {
+  SCARA_THROW_UNLESS(count >= 0 && std::isfinite(stall_seconds) && stall_seconds >= 0,
+                     "NmpcSolver::InjectFault: count >= 0 and stall_seconds >= 0 expected, got "
+                         << count << ", " << stall_seconds);
   impl_->fault = fault;
   impl_->fault_count = count;
+  impl_->stall_seconds = stall_seconds;
 }
 
 void NmpcSolver::SetIpoptOption(const std::string& name, const std::string& value) {
@@ -266,6 +272,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   m.SetWarm(warm);
   const InjectedFault fault = m.fault_count > 0 ? m.fault : InjectedFault::kNone;
   if (m.fault_count > 0) --m.fault_count;
+  if (fault == InjectedFault::kStall) std::this_thread::sleep_for(std::chrono::duration<double>(m.stall_seconds));
   m.nlp->FailEvaluations(fault == InjectedFault::kFail);
   m.nlp->SetDeadline(start, fault == InjectedFault::kLate ? 0.0 : ocp.params().max_solve_time);
   m.nlp->ResetCounters();

@@ -41,9 +41,20 @@ Eigen::Matrix<T, kStageResiduals, 1> Residual(const ArmParams& arm, const MpcPar
   return r;
 }
 
-void Seed(const State<double>& x, const Vec2<double>& u, State<AutoDiff>* xj, Vec2<AutoDiff>* uj) {
-  for (int i = 0; i < kStateSize; ++i) (*xj)[i] = AutoDiff(x[i], i);
-  for (int i = 0; i < kControlSize; ++i) (*uj)[i] = AutoDiff(u[i], kStateSize + i);
+// g(q) = (|p|, p_x, p_y).
+template <typename T>
+Vec3<T> Path(const ArmParams& arm, const State<T>& x) {
+  using std::sqrt;
+  const ArmTrig<T> trig(Vec2<T>(x.template head<2>()));
+  const Vec2<T> p = ForwardKinematics(arm, trig);
+  return Vec3<T>(sqrt(p[0] * p[0] + p[1] * p[1]), p[0], p[1]);
+}
+
+// (x, u) as the independent variables 0..9 of the scalar S (AutoDiff or SecondOrderAutoDiff).
+template <typename S>
+void Seed(const State<double>& x, const Vec2<double>& u, State<S>* xj, Vec2<S>* uj) {
+  for (int i = 0; i < kStateSize; ++i) (*xj)[i] = S(x[i], i);
+  for (int i = 0; i < kControlSize; ++i) (*uj)[i] = S(u[i], kStateSize + i);
 }
 
 }  // namespace
@@ -108,6 +119,33 @@ Eigen::Matrix<double, kStageResiduals, 1> OptimalControlProblem::StageResidual(c
   return out;
 }
 
+StageHessian OptimalControlProblem::StageLagrangianHessian(const State<double>& x, const Vec2<double>& u,
+                                                           const Eigen::Vector2d& p0, double sigma,
+                                                           const State<double>& nu,
+                                                           const Eigen::Vector3d& mu) const {
+  using S = SecondOrderAutoDiff;
+  State<S> xs;
+  Vec2<S> us;
+  Seed(x, u, &xs, &us);
+  const ArmParams& arm = model_.params().arm;
+  S phi(0.0);
+  if (sigma != 0) phi += sigma * Residual<S>(arm, params_, xs, us, p0).squaredNorm();
+  if (!nu.isZero(0)) {
+    const State<S> F = Rk4<S>(model_, xs, us, params_.interval, params_.rk4_steps);
+    for (int i = 0; i < kStateSize; ++i) phi += nu[i] * F[i];
+  }
+  if (!mu.isZero(0)) {
+    const Vec3<S> g = Path<S>(arm, xs);
+    for (int i = 0; i < kPathConstraints; ++i) phi += mu[i] * g[i];
+  }
+  return phi.Hessian();
+}
+
+StateMatrix OptimalControlProblem::PathHessian(const State<double>& x, const Eigen::Vector3d& mu) const {
+  return StageLagrangianHessian(x, Vec2<double>::Zero(), Eigen::Vector2d::Zero(), 0.0, State<double>::Zero(), mu)
+      .topLeftCorner<kStateSize, kStateSize>();
+}
+
 EquilibriumLinearization OptimalControlProblem::Linearize(const Eigen::Vector2d& p0, Elbow elbow) const {
   EquilibriumLinearization lin;
   lin.x_ref.head<2>() = InverseKinematics<double>(model_.params().arm, p0, elbow);
@@ -143,17 +181,14 @@ TerminalCost OptimalControlProblem::Terminal(const Eigen::Vector2d& p0, Elbow el
 
 Eigen::Vector3d OptimalControlProblem::PathConstraint(const State<double>& x, PathJacobian* jacobian) const {
   const ArmParams& arm = model_.params().arm;
-  const Vec2<double> q = x.head<2>();
-  const ArmTrig<double> trig(q);
-  const Vec2<double> p = ForwardKinematics(arm, trig);
-  const double r = p.norm();
+  const Eigen::Vector3d g = Path<double>(arm, x);
   if (jacobian != nullptr) {
-    const Mat2<double> J = Jacobian(arm, trig);
-    jacobian->row(0) = (p.transpose() * J) / std::max(r, 1e-9);
+    const Mat2<double> J = Jacobian<double>(arm, Vec2<double>(x.head<2>()));
+    jacobian->row(0) = (g.tail<2>().transpose() * J) / std::max(g[0], 1e-9);
     jacobian->row(1) = J.row(0);
     jacobian->row(2) = J.row(1);
   }
-  return {r, p[0], p[1]};
+  return g;
 }
 
 Eigen::Vector3d OptimalControlProblem::path_lower() const {

@@ -202,6 +202,10 @@ void CheckControl(const ControlParams& c, const Reporter& r) {
   Check(std::isfinite(m.solver_period) && m.solver_period >= c.sample_period && m.solver_period <= m.interval, r,
         "control.mpc.solver_period", "must lie in [control.sample_period, control.mpc.interval] s", m.solver_period);
   Check(m.rk4_steps >= 1 && m.rk4_steps <= 20, r, "control.mpc.rk4_steps", "must lie in [1, 20]", m.rk4_steps);
+  Check(std::isfinite(m.max_plan_age) && m.max_plan_age >= 2 * m.solver_period &&
+            m.max_plan_age <= m.horizon * m.interval,
+        r, "control.mpc.max_plan_age",
+        "must lie in [2 control.mpc.solver_period, control.mpc.horizon * control.mpc.interval] s", m.max_plan_age);
   for (const auto& [value, key] :
        {std::pair{m.w_tilt, "tilt"}, std::pair{m.w_tilt_rate, "tilt_rate"}, std::pair{m.w_pivot, "pivot"},
         std::pair{m.w_pivot_velocity, "pivot_velocity"}, std::pair{m.w_joint_rate, "joint_rate"}}) {
@@ -384,16 +388,19 @@ template <typename E>
 E ReadChoice(const YamlValue& v, std::initializer_list<std::pair<const char*, E>> choices) {
   const std::string word = v.String();
   std::string expected;
+  std::size_t i = 0;
   for (const auto& [name, value] : choices) {
     if (word == name) return value;
-    expected += (expected.empty() ? "'" : " or '") + std::string(name) + "'";
+    expected += std::string(i == 0 ? "'" : i + 1 == choices.size() ? " or '" : ", '") + name + "'";
+    ++i;
   }
   v.Fail("expected " + expected);
 }
 
 MpcParams ReadMpc(const YamlValue& v) {
   v.AllowOnly({"horizon", "interval", "rk4_steps", "weights", "tilt_bound", "workspace_penalty", "hessian",
-               "mode", "solver_period", "warm_start", "max_solve_time", "max_iterations", "tolerance"});
+               "mode", "solver_period", "max_plan_age", "warm_start", "max_solve_time", "max_iterations",
+               "tolerance"});
   MpcParams m;
   m.horizon = static_cast<int>(v.At("horizon").Integer());
   m.interval = v.At("interval").Number();
@@ -410,10 +417,13 @@ MpcParams ReadMpc(const YamlValue& v) {
   m.workspace_penalty = v.At("workspace_penalty").IsWord("hard") ? 0.0 : v.At("workspace_penalty").Number();
   m.hessian = ReadChoice<MpcParams::Hessian>(
       v.At("hessian"), {{"gauss_newton", MpcParams::Hessian::kGaussNewton},
+                        {"exact", MpcParams::Hessian::kExact},
                         {"lbfgs", MpcParams::Hessian::kLimitedMemory}});
   m.mode = ReadChoice<MpcParams::Mode>(v.At("mode"), {{"synchronous", MpcParams::Mode::kSynchronous},
-                                                      {"asynchronous", MpcParams::Mode::kAsynchronous}});
+                                                      {"asynchronous", MpcParams::Mode::kAsynchronous},
+                                                      {"threaded", MpcParams::Mode::kThreaded}});
   m.solver_period = v.At("solver_period").Number();
+  m.max_plan_age = v.At("max_plan_age").Number();
   m.warm_start = v.At("warm_start").Bool();
   m.max_solve_time = v.At("max_solve_time").Number();
   m.max_iterations = static_cast<int>(v.At("max_iterations").Integer());

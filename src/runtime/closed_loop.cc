@@ -5,6 +5,7 @@
 #include <cmath>
 #include <iomanip>
 #include <ostream>
+#include <thread>
 
 #include "scara/common/statistics.h"
 #include "scara/control/supervisor.h"
@@ -53,8 +54,18 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
   long tilt_samples = 0;
   std::vector<double> compute_times;
   compute_times.reserve(n);
+  s.real_time = controller.RequiresRealTime();
+  const auto wall_start = std::chrono::steady_clock::now();
   for (long k = 0; k <= n && !plant.halted(); ++k) {
     const double t = plant.time();
+    if (s.real_time) {
+      const auto slot = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                         std::chrono::duration<double>(k * c.sample_period));
+      std::this_thread::sleep_until(slot);
+      const double late = std::chrono::duration<double>(std::chrono::steady_clock::now() - slot).count();
+      s.max_lateness = std::max(s.max_lateness, late);
+      s.overruns += late > c.sample_period;
+    }
     // Disturbances act on the plant, outside the controller's view.
     Eigen::Vector3d push = Eigen::Vector3d::Zero();
     for (const Push& p : scenario.pushes) {
@@ -122,6 +133,7 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
     settled = it->x_true.segment<2>(2).cwiseAbs().maxCoeff() < 0.02 && it->pivot_error < 0.01;
   }
   s.balanced = settled;
+  controller.Finish();
   s.controller_statistics_json = controller.StatisticsJson();
   return result;
 }
@@ -166,6 +178,11 @@ void WriteSummaryJson(const RunSummary& s, std::ostream& out) {
   out << "  \"saturated_samples\": " << s.saturated_samples << ",\n";
   out << "  \"compute_time_s\": {\"median\": " << s.compute_median << ", \"p99\": " << s.compute_p99
       << ", \"max\": " << s.compute_max << "},\n";
+  out << "  \"real_time\": " << (s.real_time ? "true" : "false") << ",\n";
+  if (s.real_time) {
+    out << "  \"overruns\": " << s.overruns << ",\n";
+    out << "  \"max_lateness\": " << s.max_lateness << ",\n";
+  }
   if (!s.controller_statistics_json.empty()) {
     out << "  \"controller_statistics\": " << s.controller_statistics_json << ",\n";
   }

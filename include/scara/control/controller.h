@@ -28,6 +28,11 @@ class Controller {
   virtual std::string Name() const = 0;
   virtual void Reset() {}
   virtual ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) = 0;
+  // Called once after the last sample of a run (the threaded NMPC stops its solver thread here).
+  virtual void Finish() {}
+  // True when the controller has work running on the wall clock beside Compute (a solver thread): the loop
+  // must then be paced so that a sample period of controller time is one of wall clock.
+  virtual bool RequiresRealTime() const { return false; }
   // What the controller has to say about the run so far, as a JSON object (the NMPC: solve statistics);
   // empty when nothing.
   virtual std::string StatisticsJson() const { return {}; }

@@ -1,13 +1,19 @@
-// The NMPC in place of the LQR (issue 5). Synchronous (control.mpc.mode): every sample it solves the
-// OptimalControlProblem on the full coupled model from the current estimate, warm-started from its previous
-// solution, and applies the first planned torque. Asynchronous: a solve starts every solver_period and its
-// plan becomes the active one a solver_period later (the time a solver thread is given; in simulated runs
-// the solve itself takes no simulated time, so the model is deterministic); every sample applies the active
-// plan at the current time with local feedback, u = u_plan(t) + K (x_plan(t) - x), K the Riccati gain of
-// the coupled model linearised at the set point for the sample period (OCS2's scheme). Its torques go through the same friction compensation and supervisor as the LQR's
-// (RunClosedLoop adds them). A solve that is late, fails, is non-finite or violates a constraint is never
-// applied: the LQR's command is, for that sample, and the event is counted; the next sample tries the MPC
-// again, warm-started from its last good solution.
+// The NMPC in place of the LQR (issue 5). Three modes (control.mpc.mode):
+//  - synchronous: every sample it solves the OptimalControlProblem on the full coupled model from the current
+//    estimate, warm-started from its previous solution, and applies the first planned torque;
+//  - asynchronous (simulated time, deterministic): a solve starts every solver_period and its plan becomes the
+//    active one a solver_period later (the time a solver thread is given; the solve itself takes no simulated
+//    time);
+//  - threaded: the solver runs in its own thread on the newest estimate the loop hands it (at most one solve
+//    start per solver_period), and every finished plan becomes the active one at once; the loop never waits
+//    for it. The run must be paced to the wall clock (RequiresRealTime), so the plans' age is real.
+// In the last two, every sample applies the active plan at the current time with local feedback,
+// u = u_plan(t) + K (x_plan(t) - x), K the Riccati gain of the coupled model linearised at the set point for
+// the sample period (OCS2's scheme). Its torques go through the same friction compensation and supervisor as
+// the LQR's (RunClosedLoop adds them). A solve that is late, fails, is non-finite or violates a constraint is
+// never applied: the LQR's command is, for that sample (synchronous) or while no usable plan younger than
+// max_plan_age covers the present, and the event is counted; the next solve tries again, warm-started from
+// the last good solution. In the threaded mode max_plan_age is also the solve deadline (if shorter).
 #pragma once
 
 #include <cmath>
@@ -23,6 +29,8 @@
 namespace scara {
 
 struct MpcSolveRecord {
+  static MpcSolveRecord Of(const NmpcSolution& s);
+
   SolveStatus status = SolveStatus::kFailed;
   int iterations = 0;
   double solve_time = 0;     // s, wall clock
@@ -45,16 +53,24 @@ std::string ToJson(const MpcStatistics& s, double sample_period);
 class MpcController final : public Controller {
  public:
   explicit MpcController(const RobotFile& robot);
+  ~MpcController() override;
 
   std::string Name() const override { return "mpc"; }
   void Reset() override;
   ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) override;
+  void Finish() override;
+  bool RequiresRealTime() const override { return robot_.control.mpc.mode == MpcParams::Mode::kThreaded; }
   std::string StatisticsJson() const override;
 
+  // The solves so far (threaded mode: those the solver thread finished before Finish()).
   const std::vector<MpcSolveRecord>& records() const { return records_; }
+  // Asynchronous and threaded modes: how old the applied plan was at each sample it served (s, controller
+  // time since the state it was solved from).
+  const std::vector<double>& plan_ages() const { return plan_ages_; }
   // Samples that got the LQR's command (synchronous: a solve not usable; asynchronous: no usable plan
   // covering the sample).
   long fallbacks() const { return fallbacks_; }
+  // For options and injected faults before a run (threaded mode: the solver thread owns it during a run).
   NmpcSolver& solver() { return *solver_; }
   const OptimalControlProblem& ocp() const { return *ocp_; }
 
@@ -64,9 +80,14 @@ class MpcController final : public Controller {
     double t0 = 0;  // s, controller time of node 0
     Eigen::VectorXd z;
   };
+  class SolverThread;  // the threaded mode's solver thread (mpc_controller.cc)
+
   ControlOutput FromTorque(const State<double>& x, const Eigen::Vector2d& tau) const;
   ControlOutput ComputeAsynchronous(const StateEstimate& estimate, const Setpoint& setpoint);
-  void RecordSolve(const NmpcSolution& s);
+  ControlOutput ComputeThreaded(const StateEstimate& estimate, const Setpoint& setpoint);
+  // The active plan at controller time `now` with local feedback, or the LQR when none covers it.
+  ControlOutput FollowPlan(double now, const StateEstimate& estimate, const Setpoint& setpoint);
+  void StopThread();
   // K of u = u_plan + K (x_plan - x) at the set point p0.
   const Eigen::Matrix<double, kControlSize, kStateSize>& FeedbackGain(const Eigen::Vector2d& p0, Elbow elbow);
 
@@ -83,6 +104,8 @@ class MpcController final : public Controller {
   Elbow K_elbow_ = Elbow::kPositive;
   long fallbacks_ = 0;
   std::vector<MpcSolveRecord> records_;
+  std::vector<double> plan_ages_;
+  std::unique_ptr<SolverThread> thread_;
 };
 
 }  // namespace scara

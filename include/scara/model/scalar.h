@@ -1,13 +1,16 @@
 // Scalar types and fixed-size vector aliases shared by every model.
 //
 // All kinematics and dynamics are templates on the scalar T. They are explicitly instantiated (in the
-// .cc files) for double and for AutoDiff, the ceres::Jet with one derivative per state and control of the
-// coupled model, which is what the NMPC differentiates with. Other scalars work too: the definitions
+// .cc files) for double, for AutoDiff, the ceres::Jet with one derivative per state and control of the
+// coupled model, which is what the NMPC differentiates with, and for SecondOrderAutoDiff, which carries the
+// Hessian in the same 10 variables too (the NMPC's exact Hessian). Other scalars work too: the definitions
 // are in the headers.
 #pragma once
 
 #include <ceres/jet.h>
 #include <Eigen/Core>
+
+#include "scara/model/second_order_jet.h"
 
 namespace scara {
 
@@ -18,6 +21,7 @@ inline constexpr int kStateSize = 8;    // the dof and their rates
 inline constexpr int kControlSize = 2;  // joint torques
 
 using AutoDiff = ceres::Jet<double, kStateSize + kControlSize>;
+using SecondOrderAutoDiff = SecondOrderJet<kStateSize + kControlSize>;
 
 template <typename T>
 using Vec2 = Eigen::Matrix<T, 2, 1>;
@@ -35,11 +39,14 @@ using State = Eigen::Matrix<T, kStateSize, 1>;
 
 }  // namespace scara
 
-// Declares the explicit instantiations of a function template for double and AutoDiff (the .cc defines them
-// with SCARA_INSTANTIATE). DECL is a macro taking the scalar type.
+// Declares the explicit instantiations of a function template for the three scalars (the .cc files define
+// them with SCARA_INSTANTIATE and SCARA_INSTANTIATE_SECOND_ORDER). DECL is a macro taking the scalar type.
 #define SCARA_EXTERN_TEMPLATES(DECL) \
   extern DECL(double);               \
-  extern DECL(::scara::AutoDiff)
+  extern DECL(::scara::AutoDiff);    \
+  extern DECL(::scara::SecondOrderAutoDiff)
 #define SCARA_INSTANTIATE(DECL) \
   DECL(double);                 \
   DECL(::scara::AutoDiff)
+// The SecondOrderAutoDiff instantiations, all in src/model/second_order_instantiations.cc.
+#define SCARA_INSTANTIATE_SECOND_ORDER(DECL) DECL(::scara::SecondOrderAutoDiff)

@@ -43,8 +43,10 @@ struct NmpcSolution {
   Eigen::Vector2d u0() const { return z.segment<kControlSize>(kStateSize); }
 };
 
-// Injected faults, for tests of the fallback: the next `count` solves fail or run past their deadline.
-enum class InjectedFault { kNone, kFail, kLate };
+// Injected faults, for tests of the fallback: the next `count` solves fail, run past their deadline, or
+// stall (take `stall_seconds` of wall clock more before Ipopt starts, as a solver thread that falls behind;
+// usable if that still fits max_solve_time).
+enum class InjectedFault { kNone, kFail, kLate, kStall };
 
 class NmpcSolver {
  public:
@@ -63,7 +65,7 @@ class NmpcSolver {
                             bool warm_start = true);
   // Forgets the previous solution (the next solve is cold).
   void Reset();
-  void InjectFault(InjectedFault fault, int count);
+  void InjectFault(InjectedFault fault, int count, double stall_seconds = 0.1);
   // Sets an Ipopt option for every later solve (over the defaults chosen here), for measuring levers;
   // `mu_init` sets the warm starts' barrier only (cold solves keep 0.1), `warm_start_init_point` is the
   // solver's own. Options Ipopt fixes when it builds its algorithm (linear_solver, hessian_approximation,

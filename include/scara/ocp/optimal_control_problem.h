@@ -35,6 +35,7 @@ using StageJacobian = Eigen::Matrix<double, kStateSize, kStageVars>;         // 
 using ResidualJacobian = Eigen::Matrix<double, kStageResiduals, kStageVars>;  // d r / d (x, u)
 using PathJacobian = Eigen::Matrix<double, kPathConstraints, 2>;              // d g / d q
 using StateMatrix = Eigen::Matrix<double, kStateSize, kStateSize>;
+using StageHessian = Eigen::Matrix<double, kStageVars, kStageVars>;
 
 // The problem linearised at the upright rest over a set point (an equilibrium at zero torque: the arm moves
 // in the horizontal plane): dx/dt = A dx + B du, and the Hessian of one interval's stage cost there.
@@ -87,6 +88,14 @@ class OptimalControlProblem {
   EquilibriumLinearization Linearize(const Eigen::Vector2d& p0, Elbow elbow) const;
   // The terminal cost for the set point p0 (m). Throws scara::Error when p0 is outside the reach.
   TerminalCost Terminal(const Eigen::Vector2d& p0, Elbow elbow) const;
+
+  // The exact Hessian in (x, u) of  sigma |r(x, u)|^2 + nu^T F(x, u) + mu^T g(x)  (r the stage residual
+  // toward p0, F one interval, g the node's path constraints), by SecondOrderAutoDiff: one stage's block of
+  // the NLP's Lagrangian Hessian (nu = -lambda of the dynamics defect x_{k+1} - F(x_k, u_k)).
+  StageHessian StageLagrangianHessian(const State<double>& x, const Vec2<double>& u, const Eigen::Vector2d& p0,
+                                      double sigma, const State<double>& nu, const Eigen::Vector3d& mu) const;
+  // The Hessian in x of mu^T g(x) (the last node's path constraints; only the q block is not zero).
+  StateMatrix PathHessian(const State<double>& x, const Eigen::Vector3d& mu) const;
 
   // g(q) = (|p|, p_x, p_y) and its bounds; dg/dq when `jacobian` is not null.
   Eigen::Vector3d PathConstraint(const State<double>& x, PathJacobian* jacobian = nullptr) const;

@@ -154,8 +154,8 @@ struct FrictionPolygonParams {
 //     + w_joint_rate |dq|^2 + w_torque |tau|^2
 // plus a terminal cost from the Riccati solution of the linearised coupled model at the set point.
 struct MpcParams {
-  enum class Hessian { kGaussNewton, kLimitedMemory };
-  enum class Mode { kSynchronous, kAsynchronous };
+  enum class Hessian { kGaussNewton, kExact, kLimitedMemory };
+  enum class Mode { kSynchronous, kAsynchronous, kThreaded };
   int horizon = 25;        // shooting intervals N
   double interval = 0.03;  // s, length of one interval (N * interval is the horizon in seconds)
   int rk4_steps = 1;       // RK4 steps per interval
@@ -171,7 +171,11 @@ struct MpcParams {
   Hessian hessian = Hessian::kGaussNewton;
   Mode mode = Mode::kSynchronous;
   double solver_period = 0.01;   // s, asynchronous mode: a solve starts this often and its plan is used from
-                                 // one solver period later (the time the solver thread is given)
+                                 // one solver period later (the time the solver thread is given); threaded
+                                 // mode: solves start at most this often (controller time)
+  double max_plan_age = 0.05;    // s, asynchronous and threaded modes: a plan older than this is not followed
+                                 // (the LQR's command is); threaded: also the solve deadline when shorter
+                                 // than max_solve_time
   bool warm_start = true;        // from the previous solution shifted in time (false: every solve cold)
   double max_solve_time = 0.5;   // s, wall clock per solve; a later solve is not applied (the LQR's is)
   int max_iterations = 100;        // Ipopt iterations per solve

@@ -1,6 +1,8 @@
 // The control loop in simulated time: at every sample read -> estimate -> controller -> friction
 // compensation -> supervisor (torque limits) -> write, on the plant behind the hardware interface. Logs the
-// truth beside the estimate and summarises the run.
+// truth beside the estimate and summarises the run. As fast as the computer goes, unless the controller has
+// work on the wall clock beside the loop (Controller::RequiresRealTime, the threaded NMPC): then every sample
+// starts at its slot, start + k T of wall clock.
 #pragma once
 
 #include <string>
@@ -44,6 +46,9 @@ struct RunSummary {
   long saturated_samples = 0;
   std::vector<Event> events;
   double compute_median = 0, compute_p99 = 0, compute_max = 0;  // s per sample
+  bool real_time = false;                                       // paced to the wall clock
+  long overruns = 0;        // real time: samples that started after their slot had ended (> T late)
+  double max_lateness = 0;  // s, real time: the latest start of a sample after its slot began
   std::string controller_statistics_json;  // Controller::StatisticsJson() at the end of the run
 };
 
