@@ -58,9 +58,10 @@ control:
                                        # threaded: also the solve deadline when shorter than max_solve_time
     warm_start: true                   # from the previous solution shifted in time, primal and dual (false: always cold)
     max_solve_time: 0.5                # s, wall clock per solve; a late or failed solve is replaced by the LQR's command.
-                                       # Simulated runs treat a solve as instantaneous, so this only guards against stuck
-                                       # solves; on the robot it must fit the sample period. benchmarks/mpc_timing measures
-                                       # the real times against the 2 ms period (docs/performance.md).
+                                       # The synchronous and asynchronous modes treat a solve as instantaneous in simulated
+                                       # time, so this only guards against stuck solves (synchronous on the robot: it must
+                                       # fit the sample period); the threaded mode runs on the wall clock. benchmarks/mpc_timing
+                                       # measures the real times against the 2 ms period (docs/performance.md).
     max_iterations: 100                # Ipopt iterations per solve
     tolerance: 1.0e-4                  # Ipopt tol and constr_viol_tol (1e-6 costs a warm iteration more, docs/performance.md)
 
