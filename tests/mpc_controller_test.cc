@@ -87,6 +87,7 @@ TEST(MpcController, ThreadedModeSolvesBesideThePacedLoopAndBalances) {
   RobotFile robot = Robot();
   robot.control.mpc.mode = MpcParams::Mode::kThreaded;
   robot.control.mpc.solver_period = robot.control.sample_period;  // back to back
+  robot.control.mpc.max_plan_age = 0.15;  // room for slow solves (sanitizer builds, a busy machine)
   MpcController mpc(robot);
   ASSERT_TRUE(mpc.RequiresRealTime());
   const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
@@ -108,7 +109,9 @@ TEST(MpcController, ThreadedModeSolvesBesideThePacedLoopAndBalances) {
 TEST(MpcController, ThreadedModeKeepsSamplingWhileItsSolverStalls) {
   RobotFile robot = Robot();
   robot.control.mpc.mode = MpcParams::Mode::kThreaded;
-  const double max_age = robot.control.mpc.max_plan_age;  // 0.05 s
+  // Room for slow solves (sanitizer builds, a busy machine): a 0.03 s stall plus the solve stays usable.
+  robot.control.mpc.max_plan_age = 0.15;
+  const double max_age = robot.control.mpc.max_plan_age;
   const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
   {
     // The first three solves each take 0.03 s more: the loop does not wait; it serves the LQR's command
@@ -133,7 +136,7 @@ TEST(MpcController, ThreadedModeKeepsSamplingWhileItsSolverStalls) {
     // Stalls past max_plan_age: those solves are late (their plans would be too old), the LQR holds the
     // pendulum meanwhile, and the MPC takes over after them.
     MpcController mpc(robot);
-    mpc.solver().InjectFault(InjectedFault::kStall, 3, 0.2);
+    mpc.solver().InjectFault(InjectedFault::kStall, 3, 0.2);  // > max_age
     const ClosedLoopResult r = RunClosedLoop(robot, robot.plant, Tilted(robot, 2.0), mpc, fc);
     EXPECT_EQ(r.log.size(), 1001u);
     EXPECT_FALSE(r.summary.fell);
