@@ -42,6 +42,11 @@ find_package(CLI11 REQUIRED)
 # Ipopt 3.11 (coinor-libipopt-dev, MUMPS inside) ships no CMake package: its header folder and library.
 find_path(IPOPT_INCLUDE_DIR coin/IpIpoptApplication.hpp REQUIRED)
 find_library(IPOPT_LIBRARY ipopt REQUIRED)
+# SuiteSparse (libsuitesparse-dev): CAMD and LDL behind the NMPC's KKT factorisation (src/ocp/kkt_ldlt.h).
+find_path(SUITESPARSE_INCLUDE_DIR suitesparse/ldl.h REQUIRED)
+find_library(LDL_LIBRARY ldl REQUIRED)
+find_library(CAMD_LIBRARY camd REQUIRED)
+find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
 
 include(GNUInstallDirs)
 
@@ -75,6 +80,7 @@ add_library(scara
   src/ident/friction_measurement.cc
   src/ocp/optimal_control_problem.cc
   src/ocp/ipopt_adapter.cc
+  src/ocp/kkt_ldlt.cc
   src/ocp/nmpc_solver.cc
   src/control/mpc_controller.cc
 )
@@ -83,7 +89,8 @@ target_include_directories(scara PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # ceres::Jet (header-only) appears in the public model headers as an explicitly instantiated scalar.
-target_link_libraries(scara PUBLIC Eigen3::Eigen Ceres::ceres PRIVATE yaml-cpp ${IPOPT_LIBRARY})
+target_link_libraries(scara PUBLIC Eigen3::Eigen Ceres::ceres PRIVATE yaml-cpp ${IPOPT_LIBRARY}
+  ${LDL_LIBRARY} ${CAMD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
 # Ipopt's headers stay private (src/ocp/); HAVE_CSTDDEF is what its pkg-config file asks for.
 target_include_directories(scara PRIVATE ${IPOPT_INCLUDE_DIR}/coin)
 target_compile_definitions(scara PRIVATE HAVE_CSTDDEF)

@@ -98,14 +98,17 @@ void BM_StageLagrangianHessian(benchmark::State& st) {
 BENCHMARK(BM_StageLagrangianHessian)->Unit(benchmark::kMicrosecond);
 
 // One solve from the tilted state: cold (from the state held over the horizon), or warm (from the solution
-// one 2 ms sample earlier, shifted, after the plant followed it); Gauss-Newton (range 2 = 0) or exact (1).
+// one 2 ms sample earlier, shifted, after the plant followed it); range 2: 0 Gauss-Newton, 1 exact Hessian,
+// both with the LDL^T (the default), 2 Gauss-Newton with MUMPS.
 void BM_Solve(benchmark::State& st) {
   const int N = static_cast<int>(st.range(0));
   const bool warm = st.range(1) != 0;
-  const bool exact = st.range(2) != 0;
-  const scara::OptimalControlProblem ocp(
-      Robot().model, Robot().workspace,
-      Params(N, exact ? scara::MpcParams::Hessian::kExact : scara::MpcParams::Hessian::kGaussNewton));
+  const bool exact = st.range(2) == 1;
+  const bool mumps = st.range(2) == 2;
+  scara::MpcParams params =
+      Params(N, exact ? scara::MpcParams::Hessian::kExact : scara::MpcParams::Hessian::kGaussNewton);
+  params.linear_solver = mumps ? scara::MpcParams::LinearSolver::kMumps : scara::MpcParams::LinearSolver::kLdl;
+  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, params);
   scara::NmpcSolver solver(ocp);
   const Eigen::Vector2d p0(0.45, 0.1);
   const scara::State<double> x0 = TiltedState();
@@ -124,9 +127,10 @@ void BM_Solve(benchmark::State& st) {
     }
   }
   st.counters["iterations"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
-  st.SetLabel(std::string(warm ? "warm" : "cold") + (exact ? ", exact Hessian" : ", Gauss-Newton"));
+  st.SetLabel(std::string(warm ? "warm" : "cold") + (exact ? ", exact Hessian" : ", Gauss-Newton") +
+             (mumps ? ", MUMPS" : ", LDL"));
 }
-BENCHMARK(BM_Solve)->ArgsProduct({{10, 25, 40}, {0, 1}, {0}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Solve)->ArgsProduct({{10, 25, 40}, {0, 1}, {0, 2}})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Solve)->ArgsProduct({{25}, {0, 1}, {1}})->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -49,6 +49,7 @@ control:
     tilt_bound: 0.4                    # rad, |alpha|, |beta| at every node; or "none"
     workspace_penalty: hard            # "hard", or a weight (per m, e.g. 1000) of an exact L1 penalty on workspace slacks
     hessian: gauss_newton              # or "exact" (with the constraints' curvature), "lbfgs" (Ipopt's limited-memory quasi-Newton)
+    linear_solver: ldl                 # KKT factorisation: "ldl" (SuiteSparse CAMD + LDL behind Ipopt's MA27 interface) or "mumps"
     mode: synchronous                  # or "asynchronous": a solve every solver_period, its plan used one solver_period
                                        # later at the current time with local feedback (docs/control.md); or "threaded":
                                        # the solver in its own thread, the newest plan used with the same feedback, the

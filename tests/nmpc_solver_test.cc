@@ -115,6 +115,42 @@ TEST(NmpcSolver, ExactHessianFindsTheGaussNewtonOptimumInFewerIterations) {
   EXPECT_LT((wa.z - wb.z).cwiseAbs().maxCoeff(), 1e-4);
 }
 
+// The KKT factorisation (SuiteSparse's LDL^T behind Ipopt's MA27 interface, the default) against Ipopt's own
+// MUMPS: the same optimum with the workspace constraint active, for the Gauss-Newton and the exact Hessian
+// (indefinite: Ipopt's inertia correction sees the LDL^T's inertia) and the soft workspace, cold and warm.
+TEST(NmpcSolver, TheLdlFactorisationFindsMumpsOptimum) {
+  const RobotFile& robot = testing::DefaultRobot();
+  const Eigen::Vector2d p0(robot.workspace.x_max - 0.04, 0.1);
+  State<double> x = RestOver(p0);
+  x[3] = 0.05;
+  for (const auto& [hessian, penalty] : {std::pair{MpcParams::Hessian::kGaussNewton, 0.0},
+                                         std::pair{MpcParams::Hessian::kExact, 0.0},
+                                         std::pair{MpcParams::Hessian::kGaussNewton, 1000.0}}) {
+    MpcParams ldl = Unhurried();
+    ldl.tolerance = 1e-8;
+    ldl.hessian = hessian;
+    ldl.workspace_penalty = penalty;
+    MpcParams mumps = ldl;
+    ldl.linear_solver = MpcParams::LinearSolver::kLdl;
+    mumps.linear_solver = MpcParams::LinearSolver::kMumps;
+    const OptimalControlProblem ocp_ldl(robot.model, robot.workspace, ldl), ocp_mumps(robot.model, robot.workspace, mumps);
+    NmpcSolver a(ocp_ldl), b(ocp_mumps);
+    const std::string what = std::string(hessian == MpcParams::Hessian::kExact ? "exact" : "Gauss-Newton") +
+                             (penalty > 0 ? ", soft workspace" : "");
+    State<double> xi = x;
+    double shift = 0;
+    for (int solve = 0; solve < 2; ++solve) {  // cold, then warm one sample later
+      const NmpcSolution sa = a.Solve(xi, p0, shift), sb = b.Solve(xi, p0, shift);
+      ASSERT_TRUE(Usable(sa.status) && Usable(sb.status)) << what << ": " << sa.ipopt_status << ", " << sb.ipopt_status;
+      EXPECT_EQ(sa.warm_started, solve == 1);
+      EXPECT_NEAR(sa.objective, sb.objective, 1e-7 * (1 + std::abs(sb.objective))) << what;
+      EXPECT_LT((sa.z - sb.z).cwiseAbs().maxCoeff(), 1e-5) << what << ", solve " << solve;
+      shift = robot.control.sample_period;
+      xi = ocp_ldl.Integrate(xi, sa.u0(), shift);
+    }
+  }
+}
+
 TEST(NmpcSolver, KeepsTheWorkspaceAndTorqueLimitsWithThemActive) {
   const RobotFile& robot = testing::DefaultRobot();
   const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried());

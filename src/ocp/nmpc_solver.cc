@@ -9,6 +9,7 @@
 #include <coin/IpIpoptApplication.hpp>
 
 #include "ipopt_adapter.h"
+#include "kkt_ldlt.h"
 #include "scara/common/error.h"
 
 namespace scara {
@@ -56,12 +57,22 @@ struct NmpcSolver::Impl {
     Ipopt::OptionsList& o = *app->Options();
     o.SetStringValue("sb", "yes");  // no banner
     o.SetIntegerValue("print_level", 0);
-    o.SetStringValue("linear_solver", "mumps");
-    // Measured by the prototype of issue 5 and again here (docs/performance.md): MUMPS' default 1000 %
-    // memory reserve makes a large allocation at every factorisation; scaling buys nothing on this problem.
-    o.SetIntegerValue("mumps_mem_percent", 5);
-    o.SetIntegerValue("mumps_scaling", 0);
-    o.SetIntegerValue("mumps_permuting_scaling", 0);
+    if (problem.params().linear_solver == MpcParams::LinearSolver::kLdl) {
+      // SuiteSparse's LDL^T behind Ipopt's MA27 interface (kkt_ldlt.h); it asks for exactly the memory it
+      // needs, and MA27's usual MC19 scaling is not there.
+      internal::RegisterKktLdltAsMa27();
+      o.SetStringValue("linear_solver", "ma27");
+      o.SetStringValue("linear_system_scaling", "none");
+      o.SetNumericValue("ma27_la_init_factor", 1.0);
+      o.SetNumericValue("ma27_liw_init_factor", 1.0);
+    } else {
+      o.SetStringValue("linear_solver", "mumps");
+      // Measured by the prototype of issue 5 and again here (docs/performance.md): MUMPS' default 1000 %
+      // memory reserve makes a large allocation at every factorisation; scaling buys nothing on this problem.
+      o.SetIntegerValue("mumps_mem_percent", 5);
+      o.SetIntegerValue("mumps_scaling", 0);
+      o.SetIntegerValue("mumps_permuting_scaling", 0);
+    }
     o.SetStringValue("nlp_scaling_method", "none");
     o.SetStringValue("fast_step_computation", "yes");
     o.SetStringValue("hessian_approximation",

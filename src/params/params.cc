@@ -399,7 +399,7 @@ E ReadChoice(const YamlValue& v, std::initializer_list<std::pair<const char*, E>
 
 MpcParams ReadMpc(const YamlValue& v) {
   v.AllowOnly({"horizon", "interval", "rk4_steps", "weights", "tilt_bound", "workspace_penalty", "hessian",
-               "mode", "solver_period", "max_plan_age", "warm_start", "max_solve_time", "max_iterations",
+               "linear_solver", "mode", "solver_period", "max_plan_age", "warm_start", "max_solve_time", "max_iterations",
                "tolerance"});
   MpcParams m;
   m.horizon = static_cast<int>(v.At("horizon").Integer());
@@ -419,6 +419,8 @@ MpcParams ReadMpc(const YamlValue& v) {
       v.At("hessian"), {{"gauss_newton", MpcParams::Hessian::kGaussNewton},
                         {"exact", MpcParams::Hessian::kExact},
                         {"lbfgs", MpcParams::Hessian::kLimitedMemory}});
+  m.linear_solver = ReadChoice<MpcParams::LinearSolver>(
+      v.At("linear_solver"), {{"mumps", MpcParams::LinearSolver::kMumps}, {"ldl", MpcParams::LinearSolver::kLdl}});
   m.mode = ReadChoice<MpcParams::Mode>(v.At("mode"), {{"synchronous", MpcParams::Mode::kSynchronous},
                                                       {"asynchronous", MpcParams::Mode::kAsynchronous},
                                                       {"threaded", MpcParams::Mode::kThreaded}});

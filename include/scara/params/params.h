@@ -156,6 +156,9 @@ struct FrictionPolygonParams {
 struct MpcParams {
   enum class Hessian { kGaussNewton, kExact, kLimitedMemory };
   enum class Mode { kSynchronous, kAsynchronous, kThreaded };
+  // The factorisation of Ipopt's KKT systems: MUMPS (Ipopt's own), or SuiteSparse's CAMD + LDL behind Ipopt's
+  // MA27 interface (src/ocp/kkt_ldlt.h).
+  enum class LinearSolver { kMumps, kLdl };
   int horizon = 25;        // shooting intervals N
   double interval = 0.03;  // s, length of one interval (N * interval is the horizon in seconds)
   int rk4_steps = 1;       // RK4 steps per interval
@@ -169,6 +172,7 @@ struct MpcParams {
   double tilt_bound = 0.4;       // rad, |alpha|, |beta| at every node; 0: none
   double workspace_penalty = 0;  // per m of workspace violation (exact L1 penalty on slacks); 0: hard
   Hessian hessian = Hessian::kGaussNewton;
+  LinearSolver linear_solver = LinearSolver::kLdl;
   Mode mode = Mode::kSynchronous;
   double solver_period = 0.01;   // s, asynchronous mode: a solve starts this often and its plan is used from
                                  // one solver period later (the time the solver thread is given); threaded

@@ -1,0 +1,222 @@
+#include "kkt_ldlt.h"
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <vector>
+
+#include <coin/HSLLoader.h>
+#include <suitesparse/camd.h>
+extern "C" {  // ldl.h declares C functions without saying so
+#include <suitesparse/ldl.h>
+}
+
+namespace scara::internal {
+namespace {
+
+// Sizes of what the factorisation keeps in Ipopt's arrays (see the layouts in KktLdltFactor).
+long RealsNeeded(long n, long nz, long lnz) { return nz + n + lnz + n + 2 * nz; }
+long IntegersNeeded(long n, long nz, long lnz) {
+  return 2 + (n + 1) + lnz + 2 * n + (n + 1) + 2 * nz + 3 * n;
+}
+
+// The full symmetric pattern (both triangles) of MA27's 1-based triplets as 0-based compressed columns.
+void Expand(int n, int nz, const int* irn, const int* icn, int* Ap, int* Ai) {
+  std::fill(Ap, Ap + n + 1, 0);
+  for (int t = 0; t < nz; ++t) {
+    ++Ap[icn[t]];
+    if (irn[t] != icn[t]) ++Ap[irn[t]];
+  }
+  for (int j = 0; j < n; ++j) Ap[j + 1] += Ap[j];
+  std::vector<int> next(Ap, Ap + n);
+  for (int t = 0; t < nz; ++t) {
+    const int i = irn[t] - 1, j = icn[t] - 1;
+    Ai[next[j]++] = i;
+    if (i != j) Ai[next[i]++] = j;
+  }
+}
+
+}  // namespace
+
+void KktLdltInitialize(int* icntl, double* cntl) {
+  // MA27's control arrays have 30 and 5 entries; nothing here reads them.
+  std::fill(icntl, icntl + 30, 0);
+  std::fill(cntl, cntl + 5, 0.0);
+}
+
+void KktLdltAnalyse(int* n_in, int* nz_in, const int* irn, const int* icn, int* /*iw*/, int* /*liw*/,
+                    int* ikeep, int* /*iw1*/, int* nsteps, int* iflag, int* /*icntl*/, double* /*cntl*/,
+                    int* info, double* ops) {
+  std::fill(info, info + 20, 0);
+  const int n = *n_in, nz = *nz_in;
+  if (n < 1 || nz < 0) {
+    info[0] = n < 1 ? -1 : -2;
+    *iflag = info[0];
+    return;
+  }
+  for (int t = 0; t < nz; ++t) {
+    if (irn[t] < 1 || irn[t] > n || icn[t] < 1 || icn[t] > n) {
+      info[0] = 1;
+      info[1] = t + 1;
+      *iflag = 1;
+      return;
+    }
+  }
+  std::vector<int> Ap(n + 1), Ai(2 * static_cast<std::size_t>(nz));
+  Expand(n, nz, irn, icn, Ap.data(), Ai.data());
+  // The constraint rows: the trailing indices with no off-diagonal entry among themselves (Ipopt's [x, s | c,
+  // d] with a diagonal (c, d) block). Everything before the last off-diagonal entry's smaller index is
+  // primal.
+  int split = 0;
+  for (int t = 0; t < nz; ++t) {
+    if (irn[t] != icn[t]) split = std::max(split, std::min(irn[t], icn[t]));
+  }
+  std::vector<int> set(n);
+  for (int i = 0; i < n; ++i) set[i] = i < split ? 0 : 1;
+  double control[CAMD_CONTROL], camd_info[CAMD_INFO];
+  camd_defaults(control);
+  int* P = ikeep;
+  int* parent = ikeep + n;
+  int* counts = ikeep + 2 * n;
+  const int status = camd_order(n, Ap.data(), Ai.data(), P, control, camd_info, set.data());
+  if (status != CAMD_OK && status != CAMD_OK_BUT_JUMBLED) {
+    info[0] = -10;
+    *iflag = -10;
+    return;
+  }
+  std::vector<int> Lp(n + 1), flag(n), Pinv(n);
+  ldl_symbolic(n, Ap.data(), Ai.data(), Lp.data(), parent, counts, flag.data(), P, Pinv.data());
+  const long lnz = Lp[n];
+  double flops = 0;
+  for (int k = 0; k < n; ++k) flops += static_cast<double>(counts[k]) * counts[k];
+  *ops = flops;
+  *nsteps = 1;
+  *iflag = 0;
+  info[4] = static_cast<int>(RealsNeeded(n, nz, lnz));     // NRLNEC: LA the factorisation needs
+  info[5] = static_cast<int>(IntegersNeeded(n, nz, lnz));  // NIRNEC: LIW
+  info[6] = info[4];
+  info[7] = info[5];
+}
+
+void KktLdltFactor(int* n_in, int* nz_in, const int* irn, const int* icn, double* a, int* la, int* iw,
+                   int* liw, int* ikeep, int* /*nsteps*/, int* maxfrt, int* /*iw1*/, int* /*icntl*/,
+                   double* /*cntl*/, int* info) {
+  std::fill(info, info + 20, 0);
+  const int n = *n_in, nz = *nz_in;
+  int* P = ikeep;
+  int* parent = ikeep + n;
+  const int* counts = ikeep + 2 * n;
+  long lnz = 0;
+  for (int k = 0; k < n; ++k) lnz += counts[k];
+  const long reals = RealsNeeded(n, nz, lnz), integers = IntegersNeeded(n, nz, lnz);
+  if (*liw < integers) {
+    info[0] = -3;
+    info[1] = static_cast<int>(integers);
+    return;
+  }
+  if (*la < reals) {
+    info[0] = -4;
+    info[1] = static_cast<int>(reals);
+    return;
+  }
+  // IW: [nz, lnz] Lp(n+1) Li(lnz) P(n) Pinv(n) | work: Ap(n+1) Ai(2 nz) Lnz(n) Flag(n) Pattern(n)
+  // A:  values(nz) D(n) Lx(lnz) | work: Y(n) Ax(2 nz)
+  iw[0] = nz;
+  iw[1] = static_cast<int>(lnz);
+  int* Lp = iw + 2;
+  int* Li = Lp + n + 1;
+  int* perm = Li + lnz;
+  int* Pinv = perm + n;
+  int* Ap = Pinv + n;
+  int* Ai = Ap + n + 1;
+  int* Lnz = Ai + 2 * static_cast<long>(nz);
+  int* flag = Lnz + n;
+  int* pattern = flag + n;
+  double* D = a + nz;
+  double* Lx = D + n;
+  double* Y = Lx + lnz;
+  double* Ax = Y + n;
+
+  std::copy(P, P + n, perm);
+  for (int k = 0; k < n; ++k) Pinv[P[k]] = k;
+  Lp[0] = 0;
+  for (int k = 0; k < n; ++k) Lp[k + 1] = Lp[k] + counts[k];
+  // The values into the full pattern (rebuilt here: Ipopt reallocates IW after the analysis).
+  std::fill(Ap, Ap + n + 1, 0);
+  for (int t = 0; t < nz; ++t) {
+    ++Ap[icn[t]];
+    if (irn[t] != icn[t]) ++Ap[irn[t]];
+  }
+  for (int j = 0; j < n; ++j) Ap[j + 1] += Ap[j];
+  std::copy(Ap, Ap + n, Lnz);  // as the next free position per column
+  for (int t = 0; t < nz; ++t) {
+    const int i = irn[t] - 1, j = icn[t] - 1;
+    const int p = Lnz[j]++;
+    Ai[p] = i;
+    Ax[p] = a[t];
+    if (i != j) {
+      const int q = Lnz[i]++;
+      Ai[q] = j;
+      Ax[q] = a[t];
+    }
+  }
+  const int done = ldl_numeric(n, Ap, Ai, Ax, Lp, parent, Lnz, Li, Lx, D, Y, pattern, flag, perm, Pinv);
+  *maxfrt = n;  // the solve's workspace W: one permuted right-hand side
+  info[8] = static_cast<int>(std::min<long>(reals, 2147483647L));
+  info[9] = static_cast<int>(std::min<long>(integers, 2147483647L));
+  if (done < n) {  // D(done) is exactly zero: rank deficient (the rank found so far)
+    info[0] = 3;
+    info[1] = done;
+    return;
+  }
+  // A pivot D_k = A_kk - sum_i L_ki^2 D_i that cancelled down to rounding is a zero too: what it adds up is
+  // kept in Y (free after the factorisation), and |D_k| <= kZeroPivot * (|A_kk| + sum_i L_ki^2 |D_i|) counts
+  // as a missing rank, so that Ipopt regularises instead of taking a step from a meaningless factor.
+  constexpr double kZeroPivot = 1e-12;
+  std::fill(Y, Y + n, 0.0);
+  for (int j = 0; j < n; ++j) {
+    for (int p = Ap[P[j]]; p < Ap[P[j] + 1]; ++p) {
+      if (Ai[p] == P[j]) Y[j] += std::abs(Ax[p]);
+    }
+    for (int p = Lp[j]; p < Lp[j + 1]; ++p) Y[Li[p]] += Lx[p] * Lx[p] * std::abs(D[j]);
+  }
+  int negative = 0, zero = 0;
+  for (int k = 0; k < n; ++k) {
+    if (!std::isfinite(D[k])) {
+      info[0] = -10;
+      return;
+    }
+    if (std::abs(D[k]) <= kZeroPivot * Y[k]) ++zero;
+    if (D[k] < 0) ++negative;
+  }
+  info[14] = negative;
+  if (zero > 0) {
+    info[0] = 3;
+    info[1] = n - zero;
+  }
+}
+
+void KktLdltSolve(int* n_in, double* a, int* /*la*/, int* iw, int* /*liw*/, double* w, int* /*maxfrt*/,
+                  double* rhs, int* /*iw1*/, int* /*nsteps*/, int* /*icntl*/, double* /*info*/) {
+  const int n = *n_in;
+  const int nz = iw[0];
+  const long lnz = iw[1];
+  int* Lp = iw + 2;
+  int* Li = Lp + n + 1;
+  int* perm = Li + lnz;
+  double* D = a + nz;
+  double* Lx = D + n;
+  ldl_perm(n, w, rhs, perm);
+  ldl_lsolve(n, w, Lp, Li, Lx);
+  ldl_dsolve(n, w, D);
+  ldl_ltsolve(n, w, Lp, Li, Lx);
+  ldl_permt(n, rhs, w, perm);
+}
+
+void RegisterKktLdltAsMa27() {
+  static std::once_flag once;
+  std::call_once(once,
+                 [] { LSL_setMA27(&KktLdltAnalyse, &KktLdltFactor, &KktLdltSolve, &KktLdltInitialize); });
+}
+
+}  // namespace scara::internal

@@ -1,0 +1,40 @@
+// A sparse LDL^T of Ipopt's KKT systems behind MA27's calling sequence, so that Ipopt 3.11 can use it
+// through its linear-solver loader (LSL_setMA27 in coin/HSLLoader.h) as linear_solver "ma27" (issue 5,
+// docs/performance.md "Linear solver"). Private to src/ocp/.
+//
+// Ipopt's augmented system is ordered [x, s | c, d]: the primal variables and slacks first, then one row
+// per equality and inequality constraint, whose block is diagonal (-delta_c I). SuiteSparse's CAMD orders
+// the primal part first (fill-reducing within each part), and SuiteSparse's LDL factors A(P, P) = L D L^T
+// with 1 x 1 pivots and no pivoting: the Gauss-Newton Hessian plus the barrier terms is positive definite,
+// so the primal pivots are positive and the constraint rows' pivots (the negative definite Schur complement
+// -J H^-1 J^T) negative. Whatever the Hessian, a factorisation that exists has exactly the inertia of the
+// matrix (Sylvester), which is what Ipopt's inertia correction needs; an exactly zero pivot is reported as
+// rank deficiency (MA27's iflag 3) and Ipopt regularises. Ipopt checks the residual of every solve itself
+// and refines or regularises when it is too large.
+//
+// Like MA27 the routines keep no state: the ordering and the elimination tree live in IKEEP, the factor in
+// Ipopt's arrays A and IW, whose sizes the analysis asks for (INFO(5), INFO(6)). Indices are MA27's 1-based
+// triplets; an entry (i, j) stands for (j, i) too, repeated entries add up.
+#pragma once
+
+namespace scara::internal {
+
+// MA27's four routines (ma27id, ma27ad, ma27bd, ma27cd), with MA27's argument lists. INFO(1) = 0 on success;
+// analysis: 1 (an index out of range), -1 (N < 1), -2 (NZ < 0), -10 (CAMD failed); factorisation: -3 / -4
+// (LIW / LA too small, INFO(2) the size needed), 3 (a zero pivot, INFO(2) = the rank found), -10 (a pivot
+// not finite); INFO(15) the number of negative pivots.
+void KktLdltInitialize(int* icntl, double* cntl);
+void KktLdltAnalyse(int* n, int* nz, const int* irn, const int* icn, int* iw, int* liw, int* ikeep, int* iw1,
+                    int* nsteps, int* iflag, int* icntl, double* cntl, int* info, double* ops);
+void KktLdltFactor(int* n, int* nz, const int* irn, const int* icn, double* a, int* la, int* iw, int* liw,
+                   int* ikeep, int* nsteps, int* maxfrt, int* iw1, int* icntl, double* cntl, int* info);
+// Solves in place of `rhs`; `w` holds `maxfrt` doubles (set to N by the factorisation). The last argument is
+// MA27's INFO (HSLLoader.h declares it as a double*; it is not used).
+void KktLdltSolve(int* n, double* a, int* la, int* iw, int* liw, double* w, int* maxfrt, double* rhs,
+                  int* iw1, int* nsteps, int* icntl, double* info);
+
+// Hands the four routines to Ipopt's loader (once per process): afterwards linear_solver "ma27" is this
+// factorisation (with linear_system_scaling "none": MC19 is not there).
+void RegisterKktLdltAsMa27();
+
+}  // namespace scara::internal

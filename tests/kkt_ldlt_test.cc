@@ -1,0 +1,210 @@
+// The MA27-compatible LDL^T of the NMPC's KKT systems (src/ocp/kkt_ldlt.h), called as Ipopt calls MA27:
+// it solves KKT matrices in Ipopt's layout [x, s | c, d] to rounding against Eigen's dense LU, reports the
+// inertia Eigen's eigenvalues give (also for an indefinite Hessian), and reports a zero pivot, too little
+// memory and a bad index as MA27 does.
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <Eigen/Dense>
+
+#include "../src/ocp/kkt_ldlt.h"
+
+namespace scara::internal {
+namespace {
+
+// A symmetric matrix as MA27's 1-based triplets: each off-diagonal entry once, in the upper or the lower
+// triangle at random, some of them split into two entries that add up.
+struct Triplets {
+  int n = 0;
+  std::vector<int> irn, icn;
+  std::vector<double> values;
+};
+
+Triplets ToTriplets(const Eigen::MatrixXd& K, std::mt19937& rng) {
+  Triplets t;
+  t.n = static_cast<int>(K.rows());
+  std::bernoulli_distribution coin(0.5);
+  for (int j = 0; j < t.n; ++j) {
+    for (int i = j; i < t.n; ++i) {
+      // Ipopt passes the diagonal of every row (also zeros) and the structural nonzeros.
+      if (i != j && K(i, j) == 0) continue;
+      const bool upper = coin(rng);
+      const int r = upper ? j : i, c = upper ? i : j;
+      if (coin(rng) && i != j) {  // split into two parts
+        t.irn.push_back(r + 1);
+        t.icn.push_back(c + 1);
+        t.values.push_back(0.25 * K(i, j));
+        t.irn.push_back(c + 1);
+        t.icn.push_back(r + 1);
+        t.values.push_back(0.75 * K(i, j));
+      } else {
+        t.irn.push_back(r + 1);
+        t.icn.push_back(c + 1);
+        t.values.push_back(K(i, j));
+      }
+    }
+  }
+  return t;
+}
+
+// A multiple-shooting-like KKT matrix in Ipopt's order: stage-block Hessian H (n_x, banded), slacks of the
+// inequality rows, equality rows chaining neighbouring blocks, inequality rows with -I on their slack, and
+// -delta on the constraint block's diagonal. `indefinite` flips the sign of some Hessian diagonal entries.
+Eigen::MatrixXd Kkt(int stages, int m_in, bool indefinite, double delta, std::mt19937& rng) {
+  std::normal_distribution<double> g(0.0, 1.0);
+  const int b = 4;  // block size
+  const int nx = stages * b, ns = m_in, nc = (stages - 1) * 2, nd = m_in;
+  const int dim = nx + ns + nc + nd;
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(dim, dim);
+  for (int s = 0; s < stages; ++s) {
+    Eigen::MatrixXd R = Eigen::MatrixXd::NullaryExpr(b, b, [&] { return g(rng); });
+    Eigen::MatrixXd H = R * R.transpose() + 0.5 * Eigen::MatrixXd::Identity(b, b);
+    if (indefinite && s % 3 == 1) H(0, 0) -= 8.0;
+    K.block(s * b, s * b, b, b) = H;
+  }
+  for (int i = 0; i < ns; ++i) K(nx + i, nx + i) = 0.1 + std::abs(g(rng));  // slack barrier terms
+  for (int r = 0; r < nc; ++r) {  // two equality rows per neighbouring pair of stages
+    const int s = r / 2;
+    for (int j = s * b; j < (s + 2) * b; ++j) {
+      if (std::abs(g(rng)) > 0.6) K(nx + ns + r, j) = K(j, nx + ns + r) = g(rng);
+    }
+    K(nx + ns + r, s * b + r % 2) = K(s * b + r % 2, nx + ns + r) = 1.0;  // full row rank
+  }
+  for (int r = 0; r < nd; ++r) {  // inequality rows: a few primal entries and -1 on their slack
+    const int row = nx + ns + nc + r;
+    for (int j = 0; j < nx; ++j) {
+      if (std::abs(g(rng)) > 1.8) K(row, j) = K(j, row) = g(rng);
+    }
+    K(row, nx + r) = K(nx + r, row) = -1.0;
+  }
+  for (int r = nx + ns; r < dim; ++r) K(r, r) = -delta;
+  return K;
+}
+
+// Ipopt's calling sequence (Ma27TSolverInterface): analyse, allocate what INFO(5), INFO(6) ask for, factor,
+// solve. Returns INFO(1) of the factorisation; fills the negative pivots and the solution of K x = rhs.
+int FactorAndSolve(const Triplets& t, const Eigen::VectorXd& rhs, int* negative, Eigen::VectorXd* x,
+                   double la_factor = 1.0) {
+  int n = t.n, nz = static_cast<int>(t.values.size());
+  int icntl[30];
+  double cntl[5];
+  KktLdltInitialize(icntl, cntl);
+  int liw = 2 * (2 * nz + 3 * n + 1);
+  std::vector<int> iw(liw), ikeep(3 * n), iw1(2 * n);
+  int nsteps = 0, iflag = 0, info[20];
+  double ops = 0;
+  KktLdltAnalyse(&n, &nz, t.irn.data(), t.icn.data(), iw.data(), &liw, ikeep.data(), iw1.data(), &nsteps,
+                 &iflag, icntl, cntl, info, &ops);
+  if (info[0] != 0) return info[0];
+  int la = std::max(nz, static_cast<int>(la_factor * info[4]));
+  liw = info[5];
+  std::vector<double> a(la);
+  iw.assign(liw, 0);
+  std::copy(t.values.begin(), t.values.end(), a.begin());
+  int maxfrt = 0;
+  KktLdltFactor(&n, &nz, t.irn.data(), t.icn.data(), a.data(), &la, iw.data(), &liw, ikeep.data(), &nsteps,
+                &maxfrt, iw1.data(), icntl, cntl, info);
+  *negative = info[14];
+  if (info[0] != 0) return info[0];
+  EXPECT_GE(maxfrt, n);
+  std::vector<double> w(maxfrt);
+  *x = rhs;
+  double unused = 0;
+  KktLdltSolve(&n, a.data(), &la, iw.data(), &liw, w.data(), &maxfrt, x->data(), iw1.data(), &nsteps, icntl,
+               &unused);
+  return 0;
+}
+
+int NegativeEigenvalues(const Eigen::MatrixXd& K) {
+  const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(K).eigenvalues();
+  return static_cast<int>((ev.array() < 0).count());
+}
+
+TEST(KktLdlt, SolvesKktSystemsAndCountsTheConstraintRowsAsNegative) {
+  std::mt19937 rng(3);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::MatrixXd K = Kkt(6 + trial % 5, 3 + trial % 4, false, trial % 2 ? 0.0 : 1e-8, rng);
+    const Triplets t = ToTriplets(K, rng);
+    const Eigen::VectorXd rhs =
+        Eigen::VectorXd::NullaryExpr(K.rows(), [&] { return std::normal_distribution<>()(rng); });
+    int negative = -1;
+    Eigen::VectorXd x;
+    ASSERT_EQ(FactorAndSolve(t, rhs, &negative, &x), 0) << "trial " << trial;
+    const Eigen::VectorXd reference = K.fullPivLu().solve(rhs);
+    EXPECT_LT((x - reference).cwiseAbs().maxCoeff(), 1e-9 * (1 + reference.cwiseAbs().maxCoeff()))
+        << "trial " << trial;
+    EXPECT_LT((K * x - rhs).cwiseAbs().maxCoeff(), 1e-10 * (1 + rhs.cwiseAbs().maxCoeff()));
+    // A positive definite Hessian and full-rank constraints: one negative pivot per constraint row.
+    const int rows = static_cast<int>(K.rows()) - (6 + trial % 5) * 4 - (3 + trial % 4);
+    EXPECT_EQ(negative, rows) << "trial " << trial;
+    EXPECT_EQ(negative, NegativeEigenvalues(K));
+  }
+}
+
+TEST(KktLdlt, ReportsTheInertiaOfAnIndefiniteHessian) {
+  // What Ipopt's inertia correction relies on: with a Hessian that is not positive definite the number of
+  // negative pivots is still the matrix's number of negative eigenvalues (more than the constraint rows).
+  std::mt19937 rng(11);
+  int more = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::MatrixXd K = Kkt(7, 4, true, 1e-8, rng);
+    const Triplets t = ToTriplets(K, rng);
+    const Eigen::VectorXd rhs = Eigen::VectorXd::Ones(K.rows());
+    int negative = -1;
+    Eigen::VectorXd x;
+    ASSERT_EQ(FactorAndSolve(t, rhs, &negative, &x), 0) << "trial " << trial;
+    EXPECT_EQ(negative, NegativeEigenvalues(K)) << "trial " << trial;
+    EXPECT_LT((K * x - rhs).cwiseAbs().maxCoeff(), 1e-8);
+    const int rows = static_cast<int>(K.rows()) - 7 * 4 - 4;
+    more += negative > rows;
+  }
+  EXPECT_GT(more, 10);  // the test matrices are indefinite beyond the constraints
+}
+
+TEST(KktLdlt, ReportsAZeroPivotAsRankDeficiency) {
+  // A constraint row that is another one times 1 (its pivot comes out exactly zero) or times 1/3 (it cancels
+  // to rounding only): J loses rank and so does the matrix. With one entry more the matrix is regular.
+  struct Case {
+    double factor, extra;
+    int info;
+  };
+  for (const Case c : {Case{1.0, 0.0, 3}, Case{1.0 / 3.0, 0.0, 3}, Case{1.0 / 3.0, 1e-2, 0}}) {
+    std::mt19937 rng(5);
+    Eigen::MatrixXd K = Kkt(5, 2, false, 0.0, rng);
+    const int r0 = 20 + 2 + 1, r1 = r0 + 1;  // two equality rows of the first stages, r0 with 6 entries
+    K.row(r1) = c.factor * K.row(r0);
+    K.col(r1) = c.factor * K.col(r0);
+    K(r1, r1) = K(r0, r0) = K(r0, r1) = K(r1, r0) = 0.0;
+    K(r1, 9) = K(9, r1) = c.extra;
+    Triplets t;
+    t.n = static_cast<int>(K.rows());
+    for (int j = 0; j < t.n; ++j) {  // the values as they are (no splitting)
+      for (int i = j; i < t.n; ++i) {
+        if (i == j || K(i, j) != 0) {
+          t.irn.push_back(i + 1);
+          t.icn.push_back(j + 1);
+          t.values.push_back(K(i, j));
+        }
+      }
+    }
+    int negative = 0;
+    Eigen::VectorXd x;
+    EXPECT_EQ(FactorAndSolve(t, Eigen::VectorXd::Ones(t.n), &negative, &x), c.info)
+        << "factor " << c.factor << ", extra " << c.extra;
+  }
+}
+
+TEST(KktLdlt, AsksForMoreMemoryAndRejectsBadIndices) {
+  std::mt19937 rng(7);
+  const Triplets t = ToTriplets(Kkt(5, 2, false, 1e-8, rng), rng);
+  int negative = 0;
+  Eigen::VectorXd x;
+  EXPECT_EQ(FactorAndSolve(t, Eigen::VectorXd::Ones(t.n), &negative, &x, 0.5), -4);  // LA too small
+  Triplets bad = t;
+  bad.irn[3] = t.n + 1;
+  EXPECT_EQ(FactorAndSolve(bad, Eigen::VectorXd::Ones(t.n), &negative, &x), 1);
+}
+
+}  // namespace
+}  // namespace scara::internal
