@@ -115,7 +115,10 @@ struct NmpcSolver::Impl {
   }
 
   // The previous solution moved `shift` s forward: node k takes the state at t_k + shift, integrated exactly
-  // from the node it falls after under that interval's torque; multipliers move with their stage.
+  // from the node it falls after under that interval's torque; multipliers move with their stage. Past its
+  // horizon the plan goes on as the terminal cost assumes, under the LQR u = -K (x - x_ref) with the costate
+  // -P (x_{j+1} - x_ref) as the dynamics' multiplier: first-order optimal, where holding the last torque open
+  // loop lets the pendulum fall away and leaves the new tail far from stationary.
   void Shift(double shift, Eigen::VectorXd* z, Eigen::VectorXd* zl, Eigen::VectorXd* zu,
              Eigen::VectorXd* lambda) const {
     const int N = ocp.horizon();
@@ -123,32 +126,37 @@ struct NmpcSolver::Impl {
     const int whole = static_cast<int>(std::floor(shift / dt + 1e-12));
     const double frac = std::max(0.0, shift - whole * dt);
     const Eigen::VectorXd& p = prev_z;
+    // The plan extended to node N + whole + 1: states xs, torques us, dynamics multipliers ls.
+    const int M = N + whole;
+    std::vector<State<double>> xs(M + 2);
+    std::vector<Vec2<double>> us(M + 1);
+    std::vector<State<double>> ls(M + 1);
+    for (int j = 0; j <= N; ++j) xs[j] = p.segment<kStateSize>(ocp.state_index(j));
+    for (int j = 0; j < N; ++j) {
+      us[j] = p.segment<kControlSize>(ocp.control_index(j));
+      ls[j] = prev_lambda.segment<kStateSize>(kStateSize * j);
+    }
+    for (int j = N; j <= M; ++j) {
+      us[j] = (-terminal.K * (xs[j] - terminal.x_ref)).cwiseMax(ocp.control_lower()).cwiseMin(ocp.control_upper());
+      xs[j + 1] = ocp.Step(xs[j], us[j]);
+      ls[j] = -terminal.P * (xs[j + 1] - terminal.x_ref);
+    }
     z->resize(p.size());
     zl->resize(p.size());
     zu->resize(p.size());
     lambda->resize(prev_lambda.size());
-    auto x_of = [&](int k) { return State<double>(p.segment<kStateSize>(ocp.state_index(k))); };
-    auto u_of = [&](int k) { return Vec2<double>(p.segment<kControlSize>(ocp.control_index(std::min(k, N - 1)))); };
     for (int k = 0; k <= N; ++k) {
       const int j = k + whole;
-      State<double> x;
-      if (j < N) {
-        x = ocp.Integrate(x_of(j), u_of(j), frac);
-      } else {  // past the old horizon: the last node, integrated on under the last torque
-        x = x_of(N);
-        for (int i = N; i < j; ++i) x = ocp.Step(x, u_of(N - 1));
-        x = ocp.Integrate(x, u_of(N - 1), frac);
-      }
-      z->segment<kStateSize>(ocp.state_index(k)) = x;
+      z->segment<kStateSize>(ocp.state_index(k)) = ocp.Integrate(xs[j], us[j], frac);
       const int js = std::min(j, N);
       zl->segment<kStateSize>(ocp.state_index(k)) = prev_zl.segment<kStateSize>(ocp.state_index(js));
       zu->segment<kStateSize>(ocp.state_index(k)) = prev_zu.segment<kStateSize>(ocp.state_index(js));
       if (k < N) {
         const int ju = std::min(j, N - 1);
-        z->segment<kControlSize>(ocp.control_index(k)) = u_of(ju);
+        z->segment<kControlSize>(ocp.control_index(k)) = us[j];
         zl->segment<kControlSize>(ocp.control_index(k)) = prev_zl.segment<kControlSize>(ocp.control_index(ju));
         zu->segment<kControlSize>(ocp.control_index(k)) = prev_zu.segment<kControlSize>(ocp.control_index(ju));
-        lambda->segment<kStateSize>(kStateSize * k) = prev_lambda.segment<kStateSize>(kStateSize * ju);
+        lambda->segment<kStateSize>(kStateSize * k) = ls[j];
       }
       if (k >= 1) {
         const int jp = std::min(std::max(j, 1), N);

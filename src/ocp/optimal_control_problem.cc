@@ -176,6 +176,7 @@ TerminalCost OptimalControlProblem::Terminal(const Eigen::Vector2d& p0, Elbow el
   TerminalCost t;
   t.x_ref = lin.x_ref;
   t.P = 2.0 * lqr.P;
+  t.K = lqr.K;
   return t;
 }
 

@@ -45,10 +45,13 @@ struct EquilibriumLinearization {
   Eigen::Matrix<double, kStageVars, kStageVars> H = Eigen::Matrix<double, kStageVars, kStageVars>::Zero();
 };
 
-// The terminal cost around the set point's equilibrium.
+// The terminal cost around the set point's equilibrium, and the LQR policy whose cost-to-go it is.
 struct TerminalCost {
   State<double> x_ref = State<double>::Zero();  // upright at rest, the pivot at x0
   StateMatrix P = StateMatrix::Zero();          // 1/2 (x - x_ref)^T P (x - x_ref)
+  // u = -K (x - x_ref), N m (torque held over each interval): the discrete LQR of the same Riccati solution.
+  // The warm start extends a plan past its horizon with it (NmpcSolver).
+  Eigen::Matrix<double, kControlSize, kStateSize> K = Eigen::Matrix<double, kControlSize, kStateSize>::Zero();
 };
 
 class OptimalControlProblem {
