@@ -203,7 +203,8 @@ struct NmpcSolver::Impl {
   const OptimalControlProblem& ocp;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
   Ipopt::SmartPtr<internal::OcpNlp> nlp;
-  bool first = true;  // OptimizeTNLP once, ReOptimizeTNLP after
+  bool first = true;            // OptimizeTNLP once, ReOptimizeTNLP after
+  bool same_structure = false;  // warm_start_same_structure for the next solve
   bool have_previous = false;
   static constexpr int kMaxWarmFailures = 3;
   int warm_failures = 0;  // unusable warm solves in a row
@@ -237,6 +238,8 @@ void NmpcSolver::InjectFault(InjectedFault fault, int count, double stall_second
 void NmpcSolver::SetIpoptOption(const std::string& name, const std::string& value) {
   SCARA_THROW_UNLESS(name != "warm_start_init_point",
                      "Ipopt option 'warm_start_init_point': set by the solver per solve (use warm_start)");
+  SCARA_THROW_UNLESS(name != "warm_start_same_structure",
+                     "Ipopt option 'warm_start_same_structure': set by the solver per solve");
   if (name == "mu_init") {  // the warm starts' barrier; cold solves keep 0.1
     char* end = nullptr;
     const double v = std::strtod(value.c_str(), &end);
@@ -296,6 +299,10 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   m.nlp->SetDeadline(start, fault == InjectedFault::kLate ? 0.0 : ocp.params().max_solve_time);
   m.nlp->ResetCounters();
 
+  // Once a solve has factorised the KKT system, later ones keep its symbolic analysis (the NLP's structure
+  // never changes): 11 % of a warm solve with the LDL^T (docs/performance.md). Set before that, Ipopt throws
+  // INVALID_WARMSTART; after an unusable solve the next one analyses afresh.
+  m.app->Options()->SetStringValue("warm_start_same_structure", m.same_structure ? "yes" : "no");
   const Ipopt::ApplicationReturnStatus status =
       m.first ? m.app->OptimizeTNLP(m.nlp) : m.app->ReOptimizeTNLP(m.nlp);
   m.first = false;
@@ -336,6 +343,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   }
   // A usable solution becomes the next warm start; after a failure the next solve starts from the last good
   // one, shifted by the accumulated time (the caller passes it).
+  m.same_structure = Usable(s.status) && (m.same_structure || s.iterations >= 1);
   m.warm_failures = Usable(s.status) || !warm ? 0 : m.warm_failures + 1;
   if (Usable(s.status)) {
     m.prev_z = s.z;
