@@ -83,13 +83,20 @@ int main(int argc, char** argv) {
   }
   raw << "scenario,start,solve_time,iterations,callback_time\n";
   const scara::MpcParams& m = robot.control.mpc;
+  const std::string solver =
+      std::string("Ipopt 3.11.9, ") +
+      (m.linear_solver == scara::MpcParams::LinearSolver::kLdl ? "SuiteSparse CAMD + LDL (as MA27)"
+                                                               : "MUMPS 5.5 (sequential)") +
+      (m.hessian == scara::MpcParams::Hessian::kGaussNewton ? ", Gauss-Newton Hessian"
+       : m.hessian == scara::MpcParams::Hessian::kExact     ? ", exact Hessian"
+                                                            : ", L-BFGS");
   json << std::setprecision(6) << "{\n  \"machine\": {\"cpu\": \"" << CpuModel()
        << "\", \"hardware_threads\": " << std::thread::hardware_concurrency()
-       << "},\n  \"solver\": \"Ipopt 3.11.9, MUMPS 5.5 (sequential), Gauss-Newton Hessian\",\n  \"horizon\": "
+       << "},\n  \"solver\": \"" << solver << "\",\n  \"horizon\": "
        << m.horizon << ", \"interval\": " << m.interval << ", \"sample_period\": " << T
        << ",\n  \"runs\": [\n";
   std::cout << "NMPC closed-loop solve times, N = " << m.horizon << " x " << m.interval << " s, sample period "
-            << T * 1e3 << " ms, " << CpuModel() << "\n\n"
+            << T * 1e3 << " ms, " << solver << ", " << CpuModel() << "\n\n"
             << std::left << std::setw(14) << "scenario" << std::setw(6) << "start" << std::right << std::setw(7)
             << "solves" << std::setw(9) << "median" << std::setw(9) << "p90" << std::setw(9) << "p99"
             << std::setw(9) << "p99.9" << std::setw(9) << "max" << std::setw(10) << "p99/T" << std::setw(8)
@@ -174,7 +181,7 @@ int main(int argc, char** argv) {
   }
   json << "\n  ]\n}\n";
   std::cout << "\n(ms; \"> T\": solves longer than the sample period; cb %: median share of a solve in our "
-               "callbacks, the rest is Ipopt and MUMPS; loop: estimation + controller + compensation per sample; "
+               "callbacks, the rest is Ipopt and its linear solver; loop: estimation + controller + compensation per sample; "
                "late: samples that started after their slot; LQR smp: samples served by the LQR)\nwrote "
             << out_dir << "/mpc_timing.json and mpc_solve_times.csv\n";
   return 0;
