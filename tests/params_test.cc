@@ -239,6 +239,12 @@ TEST(Params, TheMpcBlockIsCheckedLikeTheRest) {
                  {"control\\.mpc\\.hessian", "expected 'gauss_newton', 'exact' or 'lbfgs'"});
   EXPECT_EQ(ParseRobotFile(Edit("hessian: gauss_newton", "hessian: exact"), "scara.yaml").control.mpc.hessian,
             MpcParams::Hessian::kExact);
+  EXPECT_EQ(f.control.mpc.linear_solver, MpcParams::LinearSolver::kLdl);
+  EXPECT_EQ(ParseRobotFile(Edit("linear_solver: ldl", "linear_solver: mumps"), "scara.yaml").control.mpc.linear_solver,
+            MpcParams::LinearSolver::kMumps);
+  ExpectRejected(Edit("linear_solver: ldl", "linear_solver: ma27"),
+                 {"control\\.mpc\\.linear_solver", "expected 'mumps' or 'ldl'"});
+  ExpectRejected(Edit("    linear_solver: ldl", ""), {"missing key 'control\\.mpc\\.linear_solver'"});
   ExpectRejected(Edit("horizon: 25", "horizon: 1"), {"control\\.mpc\\.horizon", "must lie in \\[2, 200\\]"});
   ExpectRejected(Edit("warm_start: true", "warm_start: yes"), {"control\\.mpc\\.warm_start", "true or false"});
   ExpectRejected(Edit("interval: 0.03", "interval: 0.001"), {"control\\.mpc\\.interval"});

@@ -91,18 +91,16 @@ class MpcController::SolverThread {
             solver_.Solve(r.x, r.p0, have_usable ? r.t - last_usable_t : 0.0, params_.warm_start);
         std::lock_guard<std::mutex> lock(mutex_);
         records_.push_back(MpcSolveRecord::Of(s));
-        if (Usable(s.status)) {
+        if (Usable(s.status)) {  // published, and the next warm start shifts from it
           newest_ = Plan{true, r.t, s.z};
           fresh_ = true;
+          last_usable_t = r.t;
+          have_usable = true;
         }
       } catch (...) {
         std::lock_guard<std::mutex> lock(mutex_);
         error_ = std::current_exception();
         return;
-      }
-      if (Usable(solver_.last().status)) {
-        last_usable_t = r.t;
-        have_usable = true;
       }
     }
   }
