@@ -13,8 +13,8 @@
 namespace scara::internal {
 namespace {
 
-// A symmetric matrix as MA27's 1-based triplets: each off-diagonal entry once, in the upper or the lower
-// triangle at random, some of them split into two entries that add up.
+// A symmetric matrix as MA27's 1-based triplets: each entry once, off-diagonal ones in the upper or the lower
+// triangle at random, some of them (diagonal ones too) split into two entries that add up.
 struct Triplets {
   int n = 0;
   std::vector<int> irn, icn;
@@ -31,7 +31,7 @@ Triplets ToTriplets(const Eigen::MatrixXd& K, std::mt19937& rng) {
       if (i != j && K(i, j) == 0) continue;
       const bool upper = coin(rng);
       const int r = upper ? j : i, c = upper ? i : j;
-      if (coin(rng) && i != j) {  // split into two parts
+      if (coin(rng)) {  // split into two parts (Ipopt sums W, Sigma and delta on the diagonal too)
         t.irn.push_back(r + 1);
         t.icn.push_back(c + 1);
         t.values.push_back(0.25 * K(i, j));
@@ -142,6 +142,52 @@ TEST(KktLdlt, SolvesKktSystemsAndCountsTheConstraintRowsAsNegative) {
   }
 }
 
+TEST(KktLdlt, OneAnalysisServesNewValuesAndManyRightHandSides) {
+  // What Ipopt does every iteration: the analysis once, then factorisations of new values on the same pattern
+  // in workspace that is not cleared (here filled with garbage), each solved for several right-hand sides.
+  std::mt19937 rng(13);
+  const Eigen::MatrixXd K1 = Kkt(8, 3, false, 1e-8, rng);
+  Eigen::MatrixXd K2 = K1;
+  K2.topLeftCorner(32, 32) *= 3.0;  // the Hessian blocks change, the pattern does not
+  K2.diagonal().tail(K1.rows() - 32 - 3).setConstant(-1e-6);
+  const Triplets t = ToTriplets(K1, rng);
+  int n = t.n, nz = static_cast<int>(t.values.size());
+  int icntl[30];
+  double cntl[5];
+  KktLdltInitialize(icntl, cntl);
+  int liw = 2 * (2 * nz + 3 * n + 1);
+  std::vector<int> iw(liw), ikeep(3 * n), iw1(2 * n);
+  int nsteps = 0, iflag = 0, info[20];
+  double ops = 0;
+  KktLdltAnalyse(&n, &nz, t.irn.data(), t.icn.data(), iw.data(), &liw, ikeep.data(), iw1.data(), &nsteps, &iflag,
+                 icntl, cntl, info, &ops);
+  ASSERT_EQ(info[0], 0);
+  int la = std::max(nz, info[4]);
+  liw = info[5];
+  std::vector<double> a(la, std::nan(""));
+  iw.assign(liw, -123456);
+  for (const Eigen::MatrixXd* K : std::vector<const Eigen::MatrixXd*>{&K1, &K2, &K1}) {
+    for (int e = 0; e < nz; ++e) {  // the values of K at the pattern of the triplets, split as in t
+      const int i = t.irn[e] - 1, j = t.icn[e] - 1;
+      a[e] = (*K)(i, j) * (K1(i, j) != 0 ? t.values[e] / K1(i, j) : 1.0);
+    }
+    int maxfrt = 0;
+    KktLdltFactor(&n, &nz, t.irn.data(), t.icn.data(), a.data(), &la, iw.data(), &liw, ikeep.data(), &nsteps,
+                  &maxfrt, iw1.data(), icntl, cntl, info);
+    ASSERT_EQ(info[0], 0);
+    EXPECT_EQ(info[14], NegativeEigenvalues(*K));
+    std::vector<double> w(maxfrt);
+    for (int r = 0; r < 3; ++r) {
+      const Eigen::VectorXd rhs = Eigen::VectorXd::NullaryExpr(n, [&] { return std::normal_distribution<>()(rng); });
+      Eigen::VectorXd x = rhs;
+      double unused = 0;
+      KktLdltSolve(&n, a.data(), &la, iw.data(), &liw, w.data(), &maxfrt, x.data(), iw1.data(), &nsteps, icntl,
+                   &unused);
+      EXPECT_LT((*K * x - rhs).cwiseAbs().maxCoeff(), 1e-9 * (1 + rhs.cwiseAbs().maxCoeff()));
+    }
+  }
+}
+
 TEST(KktLdlt, ReportsTheInertiaOfAnIndefiniteHessian) {
   // What Ipopt's inertia correction relies on: with a Hessian that is not positive definite the number of
   // negative pivots is still the matrix's number of negative eigenvalues (more than the constraint rows).
@@ -162,14 +208,14 @@ TEST(KktLdlt, ReportsTheInertiaOfAnIndefiniteHessian) {
   EXPECT_GT(more, 10);  // the test matrices are indefinite beyond the constraints
 }
 
-TEST(KktLdlt, ReportsAZeroPivotAsRankDeficiency) {
+TEST(KktLdlt, ReportsAZeroPivotAsSingular) {
   // A constraint row that is another one times 1 (its pivot comes out exactly zero) or times 1/3 (it cancels
   // to rounding only): J loses rank and so does the matrix. With one entry more the matrix is regular.
   struct Case {
     double factor, extra;
     int info;
   };
-  for (const Case c : {Case{1.0, 0.0, 3}, Case{1.0 / 3.0, 0.0, 3}, Case{1.0 / 3.0, 1e-2, 0}}) {
+  for (const Case c : {Case{1.0, 0.0, -5}, Case{1.0 / 3.0, 0.0, -5}, Case{1.0 / 3.0, 1e-2, 0}}) {
     std::mt19937 rng(5);
     Eigen::MatrixXd K = Kkt(5, 2, false, 0.0, rng);
     const int r0 = 20 + 2 + 1, r1 = r0 + 1;  // two equality rows of the first stages, r0 with 6 entries

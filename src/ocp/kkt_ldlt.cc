@@ -62,7 +62,7 @@ void KktLdltAnalyse(int* n_in, int* nz_in, const int* irn, const int* icn, int* 
       return;
     }
   }
-  std::vector<int> Ap(n + 1), Ai(2 * static_cast<std::size_t>(nz));
+  std::vector<int> Ap(n + 1), Ai(std::max<std::size_t>(1, 2 * static_cast<std::size_t>(nz)));
   Expand(n, nz, irn, icn, Ap.data(), Ai.data());
   // The constraint rows: the trailing indices with no off-diagonal entry among themselves (Ipopt's [x, s | c,
   // d] with a diagonal (c, d) block). Everything before the last off-diagonal entry's smaller index is
@@ -71,8 +71,8 @@ void KktLdltAnalyse(int* n_in, int* nz_in, const int* irn, const int* icn, int* 
   for (int t = 0; t < nz; ++t) {
     if (irn[t] != icn[t]) split = std::max(split, std::min(irn[t], icn[t]));
   }
-  std::vector<int> set(n);
-  for (int i = 0; i < n; ++i) set[i] = i < split ? 0 : 1;
+  std::vector<int> set(n);  // CAMD's constraint sets (0 first); all 0 when nothing couples
+  for (int i = 0; i < n; ++i) set[i] = i < split || split == 0 ? 0 : 1;
   double control[CAMD_CONTROL], camd_info[CAMD_INFO];
   camd_defaults(control);
   int* P = ikeep;
@@ -164,8 +164,10 @@ void KktLdltFactor(int* n_in, int* nz_in, const int* irn, const int* icn, double
   *maxfrt = n;  // the solve's workspace W: one permuted right-hand side
   info[8] = static_cast<int>(std::min<long>(reals, 2147483647L));
   info[9] = static_cast<int>(std::min<long>(integers, 2147483647L));
-  if (done < n) {  // D(done) is exactly zero: rank deficient (the rank found so far)
-    info[0] = 3;
+  // A zero pivot is reported as MA27's -5 (singular), which Ipopt always answers by regularising; with 3
+  // (rank deficient) and ma27_ignore_singularity it would solve with the unfinished factor.
+  if (done < n) {  // D(done) is exactly zero
+    info[0] = -5;
     info[1] = done;
     return;
   }
@@ -182,8 +184,9 @@ void KktLdltFactor(int* n_in, int* nz_in, const int* irn, const int* icn, double
   }
   int negative = 0, zero = 0;
   for (int k = 0; k < n; ++k) {
-    if (!std::isfinite(D[k])) {
-      info[0] = -10;
+    if (!std::isfinite(D[k])) {  // overflow without pivoting: singular as well, Ipopt regularises
+      info[0] = -5;
+      info[1] = k;
       return;
     }
     if (std::abs(D[k]) <= kZeroPivot * Y[k]) ++zero;
@@ -191,7 +194,7 @@ void KktLdltFactor(int* n_in, int* nz_in, const int* irn, const int* icn, double
   }
   info[14] = negative;
   if (zero > 0) {
-    info[0] = 3;
+    info[0] = -5;
     info[1] = n - zero;
   }
 }

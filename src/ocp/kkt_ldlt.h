@@ -8,8 +8,8 @@
 // with 1 x 1 pivots and no pivoting: the Gauss-Newton Hessian plus the barrier terms is positive definite,
 // so the primal pivots are positive and the constraint rows' pivots (the negative definite Schur complement
 // -J H^-1 J^T) negative. Whatever the Hessian, a factorisation that exists has exactly the inertia of the
-// matrix (Sylvester), which is what Ipopt's inertia correction needs; an exactly zero pivot is reported as
-// rank deficiency (MA27's iflag 3) and Ipopt regularises. Ipopt checks the residual of every solve itself
+// matrix (Sylvester), which is what Ipopt's inertia correction needs; a zero pivot is reported as singular
+// (MA27's iflag -5) and Ipopt regularises. Ipopt checks the residual of every solve itself
 // and refines or regularises when it is too large.
 //
 // Like MA27 the routines keep no state: the ordering and the elimination tree live in IKEEP, the factor in
@@ -21,8 +21,9 @@ namespace scara::internal {
 
 // MA27's four routines (ma27id, ma27ad, ma27bd, ma27cd), with MA27's argument lists. INFO(1) = 0 on success;
 // analysis: 1 (an index out of range), -1 (N < 1), -2 (NZ < 0), -10 (CAMD failed); factorisation: -3 / -4
-// (LIW / LA too small, INFO(2) the size needed), 3 (a zero pivot, INFO(2) = the rank found), -10 (a pivot
-// not finite); INFO(15) the number of negative pivots.
+// (LIW / LA too small, INFO(2) the size needed), -5 (singular: a zero pivot, one that cancelled to rounding,
+// or one not finite; INFO(2) the rank found); INFO(15) the number of negative pivots. The pivot tolerance
+// (CNTL(1)) is not used: there is no pivoting.
 void KktLdltInitialize(int* icntl, double* cntl);
 void KktLdltAnalyse(int* n, int* nz, const int* irn, const int* icn, int* iw, int* liw, int* ikeep, int* iw1,
                     int* nsteps, int* iflag, int* icntl, double* cntl, int* info, double* ops);
