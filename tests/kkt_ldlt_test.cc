@@ -82,37 +82,65 @@ Eigen::MatrixXd Kkt(int stages, int m_in, bool indefinite, double delta, std::mt
   return K;
 }
 
-// Ipopt's calling sequence (Ma27TSolverInterface): analyse, allocate what INFO(5), INFO(6) ask for, factor,
-// solve. Returns INFO(1) of the factorisation; fills the negative pivots and the solution of K x = rhs.
+// Ipopt's calling sequence (Ma27TSolverInterface): analyse the pattern of `t`, allocate what INFO(5) and
+// INFO(6) ask for (times `la_factor`), then factor values on that pattern and solve, as often as wanted. The
+// workspace is not cleared between calls (Ipopt's is not either); it starts filled with `fill`.
+class Ma27Calls {
+ public:
+  Ma27Calls(const Triplets& t, double la_factor = 1.0, double fill = 0.0)
+      : t_(t), n_(t.n), nz_(static_cast<int>(t.values.size())), ikeep_(3 * n_), iw1_(2 * n_) {
+    KktLdltInitialize(icntl_, cntl_);
+    int liw = 2 * (2 * nz_ + 3 * n_ + 1);
+    std::vector<int> iw(liw);
+    int iflag = 0;
+    double ops = 0;
+    KktLdltAnalyse(&n_, &nz_, t.irn.data(), t.icn.data(), iw.data(), &liw, ikeep_.data(), iw1_.data(),
+                   &nsteps_, &iflag, icntl_, cntl_, info_, &ops);
+    analysis_ = info_[0];
+    la_ = std::max(nz_, static_cast<int>(la_factor * info_[4]));
+    liw_ = info_[5];
+    a_.assign(la_, fill);
+    iw_.assign(liw_, fill == 0.0 ? 0 : -123456);  // garbage too when fill is not 0
+  }
+  int analysis() const { return analysis_; }
+  // Factors `values` (one per triplet); returns INFO(1), and the negative pivots (INFO(15)).
+  int Factor(const std::vector<double>& values, int* negative) {
+    std::copy(values.begin(), values.end(), a_.begin());
+    KktLdltFactor(&n_, &nz_, t_.irn.data(), t_.icn.data(), a_.data(), &la_, iw_.data(), &liw_, ikeep_.data(),
+                  &nsteps_, &maxfrt_, iw1_.data(), icntl_, cntl_, info_);
+    *negative = info_[14];
+    return info_[0];
+  }
+  Eigen::VectorXd Solve(const Eigen::VectorXd& rhs) {
+    EXPECT_GE(maxfrt_, n_);
+    std::vector<double> w(maxfrt_);
+    Eigen::VectorXd x = rhs;
+    double unused = 0;
+    KktLdltSolve(&n_, a_.data(), &la_, iw_.data(), &liw_, w.data(), &maxfrt_, x.data(), iw1_.data(), &nsteps_,
+                 icntl_, &unused);
+    return x;
+  }
+
+ private:
+  const Triplets& t_;
+  int n_, nz_;
+  int icntl_[30];
+  double cntl_[5];
+  int info_[20] = {};
+  int nsteps_ = 0, maxfrt_ = 0, la_ = 0, liw_ = 0, analysis_ = 0;
+  std::vector<int> ikeep_, iw1_, iw_;
+  std::vector<double> a_;
+};
+
+// Analyse, factor and solve once. Returns the first non-zero INFO(1) or 0; fills the negative pivots and the
+// solution of K x = rhs.
 int FactorAndSolve(const Triplets& t, const Eigen::VectorXd& rhs, int* negative, Eigen::VectorXd* x,
                    double la_factor = 1.0) {
-  int n = t.n, nz = static_cast<int>(t.values.size());
-  int icntl[30];
-  double cntl[5];
-  KktLdltInitialize(icntl, cntl);
-  int liw = 2 * (2 * nz + 3 * n + 1);
-  std::vector<int> iw(liw), ikeep(3 * n), iw1(2 * n);
-  int nsteps = 0, iflag = 0, info[20];
-  double ops = 0;
-  KktLdltAnalyse(&n, &nz, t.irn.data(), t.icn.data(), iw.data(), &liw, ikeep.data(), iw1.data(), &nsteps,
-                 &iflag, icntl, cntl, info, &ops);
-  if (info[0] != 0) return info[0];
-  int la = std::max(nz, static_cast<int>(la_factor * info[4]));
-  liw = info[5];
-  std::vector<double> a(la);
-  iw.assign(liw, 0);
-  std::copy(t.values.begin(), t.values.end(), a.begin());
-  int maxfrt = 0;
-  KktLdltFactor(&n, &nz, t.irn.data(), t.icn.data(), a.data(), &la, iw.data(), &liw, ikeep.data(), &nsteps,
-                &maxfrt, iw1.data(), icntl, cntl, info);
-  *negative = info[14];
-  if (info[0] != 0) return info[0];
-  EXPECT_GE(maxfrt, n);
-  std::vector<double> w(maxfrt);
-  *x = rhs;
-  double unused = 0;
-  KktLdltSolve(&n, a.data(), &la, iw.data(), &liw, w.data(), &maxfrt, x->data(), iw1.data(), &nsteps, icntl,
-               &unused);
+  Ma27Calls ma27(t, la_factor);
+  if (ma27.analysis() != 0) return ma27.analysis();
+  const int info = ma27.Factor(t.values, negative);
+  if (info != 0) return info;
+  *x = ma27.Solve(rhs);
   return 0;
 }
 
@@ -151,38 +179,21 @@ TEST(KktLdlt, OneAnalysisServesNewValuesAndManyRightHandSides) {
   K2.topLeftCorner(32, 32) *= 3.0;  // the Hessian blocks change, the pattern does not
   K2.diagonal().tail(K1.rows() - 32 - 3).setConstant(-1e-6);
   const Triplets t = ToTriplets(K1, rng);
-  int n = t.n, nz = static_cast<int>(t.values.size());
-  int icntl[30];
-  double cntl[5];
-  KktLdltInitialize(icntl, cntl);
-  int liw = 2 * (2 * nz + 3 * n + 1);
-  std::vector<int> iw(liw), ikeep(3 * n), iw1(2 * n);
-  int nsteps = 0, iflag = 0, info[20];
-  double ops = 0;
-  KktLdltAnalyse(&n, &nz, t.irn.data(), t.icn.data(), iw.data(), &liw, ikeep.data(), iw1.data(), &nsteps, &iflag,
-                 icntl, cntl, info, &ops);
-  ASSERT_EQ(info[0], 0);
-  int la = std::max(nz, info[4]);
-  liw = info[5];
-  std::vector<double> a(la, std::nan(""));
-  iw.assign(liw, -123456);
+  Ma27Calls ma27(t, 1.0, std::nan(""));  // workspace of NaNs (and -123456 in the integers)
+  ASSERT_EQ(ma27.analysis(), 0);
   for (const Eigen::MatrixXd* K : std::vector<const Eigen::MatrixXd*>{&K1, &K2, &K1}) {
-    for (int e = 0; e < nz; ++e) {  // the values of K at the pattern of the triplets, split as in t
+    std::vector<double> values(t.values.size());
+    for (std::size_t e = 0; e < values.size(); ++e) {  // the values of K, split as in t
       const int i = t.irn[e] - 1, j = t.icn[e] - 1;
-      a[e] = (*K)(i, j) * (K1(i, j) != 0 ? t.values[e] / K1(i, j) : 1.0);
+      values[e] = (*K)(i, j) * (K1(i, j) != 0 ? t.values[e] / K1(i, j) : 1.0);
     }
-    int maxfrt = 0;
-    KktLdltFactor(&n, &nz, t.irn.data(), t.icn.data(), a.data(), &la, iw.data(), &liw, ikeep.data(), &nsteps,
-                  &maxfrt, iw1.data(), icntl, cntl, info);
-    ASSERT_EQ(info[0], 0);
-    EXPECT_EQ(info[14], NegativeEigenvalues(*K));
-    std::vector<double> w(maxfrt);
+    int negative = -1;
+    ASSERT_EQ(ma27.Factor(values, &negative), 0);
+    EXPECT_EQ(negative, NegativeEigenvalues(*K));
     for (int r = 0; r < 3; ++r) {
-      const Eigen::VectorXd rhs = Eigen::VectorXd::NullaryExpr(n, [&] { return std::normal_distribution<>()(rng); });
-      Eigen::VectorXd x = rhs;
-      double unused = 0;
-      KktLdltSolve(&n, a.data(), &la, iw.data(), &liw, w.data(), &maxfrt, x.data(), iw1.data(), &nsteps, icntl,
-                   &unused);
+      const Eigen::VectorXd rhs =
+          Eigen::VectorXd::NullaryExpr(t.n, [&] { return std::normal_distribution<>()(rng); });
+      const Eigen::VectorXd x = ma27.Solve(rhs);
       EXPECT_LT((*K * x - rhs).cwiseAbs().maxCoeff(), 1e-9 * (1 + rhs.cwiseAbs().maxCoeff()));
     }
   }
