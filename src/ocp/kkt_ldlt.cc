@@ -20,19 +20,27 @@ long IntegersNeeded(long n, long nz, long lnz) {
   return 2 + (n + 1) + lnz + 2 * n + (n + 1) + 2 * nz + 3 * n;
 }
 
-// The full symmetric pattern (both triangles) of MA27's 1-based triplets as 0-based compressed columns.
-void Expand(int n, int nz, const int* irn, const int* icn, int* Ap, int* Ai) {
+// The full symmetric matrix (both triangles) of MA27's 1-based triplets as 0-based compressed columns Ap, Ai,
+// with the values into Ax when `values` is given; `next` is workspace of n.
+void Expand(int n, int nz, const int* irn, const int* icn, const double* values, int* Ap, int* Ai, double* Ax,
+            int* next) {
   std::fill(Ap, Ap + n + 1, 0);
   for (int t = 0; t < nz; ++t) {
     ++Ap[icn[t]];
     if (irn[t] != icn[t]) ++Ap[irn[t]];
   }
   for (int j = 0; j < n; ++j) Ap[j + 1] += Ap[j];
-  std::vector<int> next(Ap, Ap + n);
+  std::copy(Ap, Ap + n, next);
   for (int t = 0; t < nz; ++t) {
     const int i = irn[t] - 1, j = icn[t] - 1;
-    Ai[next[j]++] = i;
-    if (i != j) Ai[next[i]++] = j;
+    const int p = next[j]++;
+    Ai[p] = i;
+    if (values) Ax[p] = values[t];
+    if (i != j) {
+      const int q = next[i]++;
+      Ai[q] = j;
+      if (values) Ax[q] = values[t];
+    }
   }
 }
 
@@ -62,8 +70,8 @@ void KktLdltAnalyse(int* n_in, int* nz_in, const int* irn, const int* icn, int* 
       return;
     }
   }
-  std::vector<int> Ap(n + 1), Ai(std::max<std::size_t>(1, 2 * static_cast<std::size_t>(nz)));
-  Expand(n, nz, irn, icn, Ap.data(), Ai.data());
+  std::vector<int> Ap(n + 1), Ai(std::max<std::size_t>(1, 2 * static_cast<std::size_t>(nz))), next(n);
+  Expand(n, nz, irn, icn, nullptr, Ap.data(), Ai.data(), nullptr, next.data());
   // The constraint rows: the trailing indices with no off-diagonal entry among themselves (Ipopt's [x, s | c,
   // d] with a diagonal (c, d) block). Everything before the last off-diagonal entry's smaller index is
   // primal.
@@ -141,25 +149,9 @@ void KktLdltFactor(int* n_in, int* nz_in, const int* irn, const int* icn, double
   for (int k = 0; k < n; ++k) Pinv[P[k]] = k;
   Lp[0] = 0;
   for (int k = 0; k < n; ++k) Lp[k + 1] = Lp[k] + counts[k];
-  // The values into the full pattern (rebuilt here: Ipopt reallocates IW after the analysis).
-  std::fill(Ap, Ap + n + 1, 0);
-  for (int t = 0; t < nz; ++t) {
-    ++Ap[icn[t]];
-    if (irn[t] != icn[t]) ++Ap[irn[t]];
-  }
-  for (int j = 0; j < n; ++j) Ap[j + 1] += Ap[j];
-  std::copy(Ap, Ap + n, Lnz);  // as the next free position per column
-  for (int t = 0; t < nz; ++t) {
-    const int i = irn[t] - 1, j = icn[t] - 1;
-    const int p = Lnz[j]++;
-    Ai[p] = i;
-    Ax[p] = a[t];
-    if (i != j) {
-      const int q = Lnz[i]++;
-      Ai[q] = j;
-      Ax[q] = a[t];
-    }
-  }
+  // The values into the full pattern (rebuilt here: Ipopt reallocates IW after the analysis); Lnz serves as
+  // the workspace (ldl_numeric sets it afresh).
+  Expand(n, nz, irn, icn, a, Ap, Ai, Ax, Lnz);
   const int done = ldl_numeric(n, Ap, Ai, Ax, Lp, parent, Lnz, Li, Lx, D, Y, pattern, flag, perm, Pinv);
   *maxfrt = n;  // the solve's workspace W: one permuted right-hand side
   info[8] = static_cast<int>(std::min<long>(reals, 2147483647L));
@@ -172,8 +164,8 @@ void KktLdltFactor(int* n_in, int* nz_in, const int* irn, const int* icn, double
     return;
   }
   // A pivot D_k = A_kk - sum_i L_ki^2 D_i that cancelled down to rounding is a zero too: what it adds up is
-  // kept in Y (free after the factorisation), and |D_k| <= kZeroPivot * (|A_kk| + sum_i L_ki^2 |D_i|) counts
-  // as a missing rank, so that Ipopt regularises instead of taking a step from a meaningless factor.
+  // kept in Y (free after the factorisation), and |D_k| <= kZeroPivot * (|A_kk| + sum_i L_ki^2 |D_i|) makes
+  // the matrix singular, so that Ipopt regularises instead of taking a step from a meaningless factor.
   constexpr double kZeroPivot = 1e-12;
   std::fill(Y, Y + n, 0.0);
   for (int j = 0; j < n; ++j) {

@@ -399,8 +399,8 @@ E ReadChoice(const YamlValue& v, std::initializer_list<std::pair<const char*, E>
 
 MpcParams ReadMpc(const YamlValue& v) {
   v.AllowOnly({"horizon", "interval", "rk4_steps", "weights", "tilt_bound", "workspace_penalty", "hessian",
-               "linear_solver", "mode", "solver_period", "max_plan_age", "warm_start", "max_solve_time", "max_iterations",
-               "tolerance"});
+               "linear_solver", "mode", "solver_period", "max_plan_age", "warm_start", "max_solve_time",
+               "max_iterations", "tolerance"});
   MpcParams m;
   m.horizon = static_cast<int>(v.At("horizon").Integer());
   m.interval = v.At("interval").Number();

@@ -68,9 +68,9 @@ class NmpcSolver {
   void InjectFault(InjectedFault fault, int count, double stall_seconds = 0.1);
   // Sets an Ipopt option for every later solve (over the defaults chosen here), for measuring levers;
   // `mu_init` sets the warm starts' barrier only (cold solves keep 0.1), `warm_start_init_point` and
-  // `warm_start_same_structure` are the solver's own. Options Ipopt fixes when it builds its algorithm (linear_solver, hessian_approximation,
-  // mu_strategy) take effect only if set before the first solve. Throws scara::Error naming the option when
-  // Ipopt rejects it.
+  // `warm_start_same_structure` are the solver's own. Options Ipopt fixes when it builds its algorithm
+  // (linear_solver, hessian_approximation, mu_strategy) take effect only if set before the first solve.
+  // Throws scara::Error naming the option when Ipopt rejects it.
   void SetIpoptOption(const std::string& name, const std::string& value);
 
   const NmpcSolution& last() const;
