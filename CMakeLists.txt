@@ -82,6 +82,7 @@ add_library(scara
   src/ocp/ipopt_adapter.cc
   src/ocp/kkt_ldlt.cc
   src/ocp/nmpc_solver.cc
+  src/ocp/plan_feedback.cc
   src/control/mpc_controller.cc
 )
 add_library(scara::scara ALIAS scara)

@@ -55,6 +55,13 @@ control:
                                        # the solver in its own thread, the newest plan used with the same feedback, the
                                        # loop paced to the wall clock
     solver_period: 0.01                # s, asynchronous: between solves; threaded: at least between solve starts
+    local_feedback: plan               # asynchronous and threaded: between solves u = u_plan + K (x_plan - x), K the plan's own
+                                       # time-varying LQR (N m per state unit; none for a saturated torque); "plan_constrained" (with
+                                       # every active constraint's curvature), "equilibrium" (the set point's LQR at the sample period)
+                                       # or "none" (docs/control.md "Following a plan")
+    delay_compensation: true           # asynchronous and threaded: solve from the state predicted (nominal model, active plan
+                                       # followed) for when the plan takes over (a solver_period ahead; threaded: the median
+                                       # of the recent solve times); false: from the estimate
     max_plan_age: 0.05                 # s, asynchronous and threaded: an older plan is not followed (the LQR's command is);
                                        # threaded: also the solve deadline when shorter than max_solve_time
     warm_start: true                   # from the previous solution shifted in time, primal and dual (false: always cold)

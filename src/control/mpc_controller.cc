@@ -1,6 +1,7 @@
 #include "scara/control/mpc_controller.h"
 
 #include <algorithm>
+#include <cmath>
 #include <condition_variable>
 #include <exception>
 #include <iomanip>
@@ -17,14 +18,24 @@
 
 namespace scara {
 
+namespace {
+// The problem's parameters: in the threaded mode a solve that runs past max_plan_age would deliver a plan too
+// old to follow, so that is its deadline too.
+MpcParams ProblemParams(const MpcParams& m) {
+  MpcParams p = m;
+  if (m.mode == MpcParams::Mode::kThreaded) p.max_solve_time = std::min(m.max_solve_time, m.max_plan_age);
+  return p;
+}
+}  // namespace
+
 // The threaded mode's solver thread: it waits for a request (the newest estimate the loop posted, at most one
 // solve start per solver_period of controller time), solves it warm-started from its last usable solution
 // shifted by the time between the two requests, and publishes the plan. The loop only ever swaps small
 // things under the mutex; it never waits for a solve.
 class MpcController::SolverThread {
  public:
-  SolverThread(NmpcSolver& solver, const MpcParams& params)
-      : solver_(solver), params_(params), worker_([this] { Run(); }) {}
+  SolverThread(NmpcSolver& solver, const MpcParams& params, double sample_period)
+      : solver_(solver), params_(params), T_(sample_period), worker_([this] { Run(); }) {}
   ~SolverThread() { Stop(); }
 
   void Post(const State<double>& x, double t, const Eigen::Vector2d& p0) {
@@ -72,8 +83,11 @@ class MpcController::SolverThread {
     batch.sched_priority = 0;
     pthread_setschedparam(pthread_self(), SCHED_BATCH, &batch);
     double last_start = -std::numeric_limits<double>::infinity();
-    double last_usable_t = 0;
+    double last_usable_t0 = 0;
     bool have_usable = false;
+    Plan last;  // the newest plan published: what the loop follows while the next is solved
+    EquilibriumGain cache;
+    std::vector<double> latencies;  // s, the last kLatencyWindow solve times (wall clock = controller time)
     for (;;) {
       Request r;
       {
@@ -87,14 +101,27 @@ class MpcController::SolverThread {
       }
       last_start = r.t;
       try {
-        const NmpcSolution& s =
-            solver_.Solve(r.x, r.p0, have_usable ? r.t - last_usable_t : 0.0, params_.warm_start);
+        // delay_compensation: solve from the state predicted for when the plan will be there, a high
+        // quantile of the recent solve times ahead (whole samples); the loop takes it up from then on.
+        State<double> x0 = r.x;
+        double ahead = params_.delay_compensation ? Latency(latencies) : 0.0;
+        if (ahead > 0 && !MpcController::Predict(solver_.ocp(), params_.max_plan_age, last, r.t, r.x, ahead, T_, &x0)) {
+          ahead = 0;
+        }
+        const double t0 = r.t + ahead;
+        const NmpcSolution& s = solver_.Solve(x0, r.p0, have_usable ? std::max(0.0, t0 - last_usable_t0) : 0.0,
+                                              params_.warm_start);
+        latencies.push_back(s.solve_time);
+        if (latencies.size() > kLatencyWindow) latencies.erase(latencies.begin());
+        Plan plan;
+        if (Usable(s.status)) plan = Plan{true, t0, r.t, s.z, LocalGains(solver_, s, r.p0, params_, T_, &cache)};
         std::lock_guard<std::mutex> lock(mutex_);
         records_.push_back(MpcSolveRecord::Of(s));
-        if (Usable(s.status)) {  // published, and the next warm start shifts from it
-          newest_ = Plan{true, r.t, s.z};
+        if (plan.valid) {  // published, and the next warm start shifts from it
+          last = plan;
+          newest_ = std::move(plan);
           fresh_ = true;
-          last_usable_t = r.t;
+          last_usable_t0 = t0;
           have_usable = true;
         }
       } catch (...) {
@@ -105,8 +132,19 @@ class MpcController::SolverThread {
     }
   }
 
+  // The prediction's horizon: the median of the recent solve times rounded up to whole samples, at most half
+  // of max_plan_age; 0 before any solve. (A high quantile is dominated by the few solves that ride a
+  // constraint for tens of iterations: predicting that far makes every plan wait, measured.)
+  static constexpr std::size_t kLatencyWindow = 20;
+  double Latency(const std::vector<double>& latencies) const {
+    if (latencies.empty()) return 0.0;
+    const double samples = std::ceil(Quantile(latencies, 0.5) / T_ - 1e-9);
+    return std::min(std::max(samples, 1.0) * T_, 0.5 * params_.max_plan_age);
+  }
+
   NmpcSolver& solver_;
   const MpcParams params_;
+  const double T_;  // s, the loop's sample period
   std::mutex mutex_;
   std::condition_variable wake_;
   bool stop_ = false;
@@ -119,15 +157,6 @@ class MpcController::SolverThread {
   std::thread worker_;  // last: starts once everything above exists
 };
 
-namespace {
-// The problem's parameters: in the threaded mode a solve that runs past max_plan_age would deliver a plan too
-// old to follow, so that is its deadline too.
-MpcParams ProblemParams(const MpcParams& m) {
-  MpcParams p = m;
-  if (m.mode == MpcParams::Mode::kThreaded) p.max_solve_time = std::min(m.max_solve_time, m.max_plan_age);
-  return p;
-}
-}  // namespace
 
 MpcController::MpcController(const RobotFile& robot)
     : robot_(robot),
@@ -196,36 +225,54 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
   return FromTorque(x, s.u0());
 }
 
-const Eigen::Matrix<double, kControlSize, kStateSize>& MpcController::FeedbackGain(const Eigen::Vector2d& p0,
-                                                                                  Elbow elbow) {
-  if (p0 == K_p0_ && elbow == K_elbow_) return K_;
-  // The coupled model linearised at the upright rest over p0, discretised at the sample period, with the
-  // stage cost's Hessian there (scaled from one interval to one sample) as Q and R.
-  const double T = robot_.control.sample_period;
-  const EquilibriumLinearization lin = ocp_->Linearize(p0, elbow);
-  const Eigen::Matrix<double, kStageVars, kStageVars> H = (T / ocp_->interval()) * lin.H;
-  const DiscreteLqr lqr =
-      SolveDiscreteLqr(DiscretizeZeroOrderHold(lin.A, lin.B, T), H.topLeftCorner<kStateSize, kStateSize>(),
-                       H.bottomRightCorner<kControlSize, kControlSize>());
-  K_ = lqr.K;
-  K_p0_ = p0;
-  K_elbow_ = elbow;
-  return K_;
+std::vector<ControlGain> MpcController::LocalGains(const NmpcSolver& solver, const NmpcSolution& s,
+                                                   const Eigen::Vector2d& p0, const MpcParams& params, double T,
+                                                   EquilibriumGain* cache) {
+  const OptimalControlProblem& ocp = solver.ocp();
+  switch (params.local_feedback) {
+    case MpcParams::LocalFeedback::kPlan:
+      return PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), ConstraintCurvature::kTorqueLimits);
+    case MpcParams::LocalFeedback::kPlanConstrained:
+      return PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), ConstraintCurvature::kAll);
+    case MpcParams::LocalFeedback::kNone: return {};
+    case MpcParams::LocalFeedback::kEquilibrium: break;
+  }
+  const Elbow elbow = s.z[1] >= 0 ? Elbow::kPositive : Elbow::kNegative;
+  if (p0 != cache->p0 || elbow != cache->elbow) {
+    // The coupled model linearised at the upright rest over p0, discretised at the sample period, with the
+    // stage cost's Hessian there (scaled from one interval to one sample) as Q and R.
+    const EquilibriumLinearization lin = ocp.Linearize(p0, elbow);
+    const StageHessian H = (T / ocp.interval()) * lin.H;
+    cache->K = SolveDiscreteLqr(DiscretizeZeroOrderHold(lin.A, lin.B, T), H.topLeftCorner<kStateSize, kStateSize>(),
+                                H.bottomRightCorner<kControlSize, kControlSize>())
+                   .K;
+    cache->p0 = p0;
+    cache->elbow = elbow;
+  }
+  return std::vector<ControlGain>(ocp.horizon(), cache->K);
 }
 
 ControlOutput MpcController::ComputeAsynchronous(const StateEstimate& estimate, const Setpoint& setpoint) {
   const MpcParams& m = robot_.control.mpc;
   const double now = time_;
   time_ += robot_.control.sample_period;
-  if (pending_.valid && now >= pending_.t0 + m.solver_period - 1e-9) {
+  if (pending_.valid && now >= pending_.t_state + m.solver_period - 1e-9) {
     active_ = pending_;
     pending_.valid = false;
   }
   if (now >= next_solve_ - 1e-9) {
-    const NmpcSolution& s = solver_->Solve(estimate.AsState(), setpoint.p_pivot_W, since_usable_, m.warm_start);
+    // The plan takes over a solver_period from now: with delay_compensation it starts from the state
+    // predicted for then, so that its node 0 is the present when it is first followed.
+    const double T = robot_.control.sample_period;
+    State<double> x0 = estimate.AsState();
+    const double ahead =
+        m.delay_compensation && Predict(*ocp_, m.max_plan_age, active_, now, x0, m.solver_period, T, &x0)
+            ? m.solver_period
+            : 0.0;
+    const NmpcSolution& s = solver_->Solve(x0, setpoint.p_pivot_W, since_usable_, m.warm_start);
     records_.push_back(MpcSolveRecord::Of(s));
     if (Usable(s.status)) {
-      pending_ = Plan{true, now, s.z};
+      pending_ = Plan{true, now + ahead, now, s.z, LocalGains(*solver_, s, setpoint.p_pivot_W, m, T, &equilibrium_gain_)};
       since_usable_ = m.solver_period;
     } else {
       since_usable_ += m.solver_period;
@@ -238,29 +285,63 @@ ControlOutput MpcController::ComputeAsynchronous(const StateEstimate& estimate, 
 ControlOutput MpcController::ComputeThreaded(const StateEstimate& estimate, const Setpoint& setpoint) {
   const double now = time_;
   time_ += robot_.control.sample_period;
-  if (!thread_) thread_ = std::make_unique<SolverThread>(*solver_, robot_.control.mpc);
+  if (!thread_) thread_ = std::make_unique<SolverThread>(*solver_, robot_.control.mpc, robot_.control.sample_period);
+  // A plan solved from a predicted state waits for its node 0's time (pending_); a newer one replaces it.
   Plan newest;
-  if (thread_->Take(&newest)) active_ = std::move(newest);
+  if (thread_->Take(&newest)) {
+    if (newest.t0 > now + 1e-9) {
+      pending_ = std::move(newest);
+    } else {
+      active_ = std::move(newest);
+      pending_.valid = false;
+    }
+  }
+  if (pending_.valid && now >= pending_.t0 - 1e-9) {
+    active_ = std::move(pending_);
+    pending_.valid = false;
+  }
   thread_->Post(estimate.AsState(), now, setpoint.p_pivot_W);
   return FollowPlan(now, estimate, setpoint);
 }
 
+bool MpcController::PlanTorque(const OptimalControlProblem& ocp, double max_plan_age, const Plan& plan,
+                               double now, const State<double>& x, Eigen::Vector2d* tau) {
+  // Node j and the time into its interval.
+  const double into = now - plan.t0;
+  const int j = plan.valid ? static_cast<int>(std::floor(into / ocp.interval() + 1e-9)) : -1;
+  if (!plan.valid || j < 0 || j >= ocp.horizon() || now - plan.t_state > max_plan_age + 1e-9) return false;
+  const Vec2<double> u_plan = plan.z.segment<kControlSize>(ocp.control_index(j));
+  *tau = u_plan;
+  if (!plan.K.empty()) {
+    const State<double> x_plan = ocp.Integrate(plan.z.segment<kStateSize>(ocp.state_index(j)), u_plan,
+                                               std::max(0.0, into - j * ocp.interval()));
+    *tau += plan.K[j] * (x_plan - x);
+  }
+  *tau = tau->cwiseMax(ocp.control_lower()).cwiseMin(ocp.control_upper());
+  return true;
+}
+
+bool MpcController::Predict(const OptimalControlProblem& ocp, double max_plan_age, const Plan& plan, double now,
+                            const State<double>& x, double ahead, double T, State<double>* y) {
+  State<double> xt = x;
+  Eigen::Vector2d tau;
+  for (double t = now; t < now + ahead - 1e-9; t += T) {
+    if (!PlanTorque(ocp, max_plan_age, plan, t, xt, &tau)) return false;
+    xt = ocp.Integrate(xt, tau, std::min(T, now + ahead - t));
+  }
+  *y = xt;
+  return true;
+}
+
 ControlOutput MpcController::FollowPlan(double now, const StateEstimate& estimate, const Setpoint& setpoint) {
   const State<double> x = estimate.AsState();
-  // The active plan at the current time: node j and the time into its interval.
-  const double into = now - active_.t0;
-  const int j = active_.valid ? static_cast<int>(std::floor(into / ocp_->interval() + 1e-9)) : -1;
-  if (!active_.valid || j < 0 || j >= ocp_->horizon() || into > robot_.control.mpc.max_plan_age + 1e-9) {
+  Eigen::Vector2d tau;
+  if (!PlanTorque(*ocp_, robot_.control.mpc.max_plan_age, active_, now, x, &tau)) {
     ++fallbacks_;
     return fallback_.Compute(estimate, setpoint);
   }
-  plan_ages_.push_back(into);
-  const Vec2<double> u_plan = active_.z.segment<kControlSize>(ocp_->control_index(j));
-  const State<double> x_plan = ocp_->Integrate(active_.z.segment<kStateSize>(ocp_->state_index(j)), u_plan,
-                                               std::max(0.0, into - j * ocp_->interval()));
-  const Elbow elbow = x[1] >= 0 ? Elbow::kPositive : Elbow::kNegative;
-  const Eigen::Vector2d tau = u_plan + FeedbackGain(setpoint.p_pivot_W, elbow) * (x_plan - x);
-  return FromTorque(x, tau.cwiseMax(ocp_->control_lower()).cwiseMin(ocp_->control_upper()));
+  plan_ages_.push_back(now - active_.t_state);
+  return FromTorque(x, tau);
 }
 
 MpcStatistics Summarize(const std::vector<MpcSolveRecord>& records) {

@@ -254,6 +254,7 @@ void NmpcSolver::SetIpoptOption(const std::string& name, const std::string& valu
 
 const NmpcSolution& NmpcSolver::last() const { return impl_->solution; }
 const OptimalControlProblem& NmpcSolver::ocp() const { return impl_->ocp; }
+const TerminalCost& NmpcSolver::terminal() const { return impl_->terminal; }
 
 const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vector2d& p0, double shift,
                                       bool warm_start) {
@@ -314,6 +315,15 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   s.callback_time = m.nlp->callback_seconds();
   const bool have_point = m.nlp->z().size() == ocp.num_variables();
   s.z = have_point ? m.nlp->z() : z;
+  if (have_point) {
+    s.z_lower = m.nlp->z_lower();
+    s.z_upper = m.nlp->z_upper();
+    s.lambda = m.nlp->lambda();
+  } else {
+    s.z_lower.resize(0);
+    s.z_upper.resize(0);
+    s.lambda.resize(0);
+  }
   s.objective = m.nlp->objective();
   switch (status) {
     case Ipopt::Solve_Succeeded: s.status = SolveStatus::kSuccess; break;
@@ -347,9 +357,9 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   m.warm_failures = Usable(s.status) || !warm ? 0 : m.warm_failures + 1;
   if (Usable(s.status)) {
     m.prev_z = s.z;
-    m.prev_zl = m.nlp->z_lower();
-    m.prev_zu = m.nlp->z_upper();
-    m.prev_lambda = m.nlp->lambda();
+    m.prev_zl = s.z_lower;
+    m.prev_zu = s.z_upper;
+    m.prev_lambda = s.lambda;
     m.have_previous = true;
   }
   s.solve_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

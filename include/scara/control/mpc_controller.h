@@ -5,15 +5,19 @@
 //    active one a solver_period later (the time a solver thread is given; the solve itself takes no simulated
 //    time);
 //  - threaded: the solver runs in its own thread on the newest estimate the loop hands it (at most one solve
-//    start per solver_period), and every finished plan becomes the active one at once; the loop never waits
-//    for it. The run must be paced to the wall clock (RequiresRealTime), so the plans' age is real.
+//    start per solver_period), and every finished plan becomes the active one as soon as it is there (or at
+//    its node 0's time, see below); the loop never waits for it. The run must be paced to the wall clock
+//    (RequiresRealTime), so the plans' age is real.
 // In the last two, every sample applies the active plan at the current time with local feedback,
-// u = u_plan(t) + K (x_plan(t) - x), K the Riccati gain of the coupled model linearised at the set point for
-// the sample period (OCS2's scheme). Its torques go through the same friction compensation and supervisor as
-// the LQR's (RunClosedLoop adds them). A solve that is late, fails, is non-finite or violates a constraint is
-// never applied: the LQR's command is, for that sample (synchronous) or while no usable plan younger than
-// max_plan_age covers the present, and the event is counted; the next solve tries again, warm-started from
-// the last good solution. In the threaded mode max_plan_age is also the solve deadline (if shorter).
+// u = u_plan(t) + K_j (x_plan(t) - x), by default K_j the plan's own time-varying LQR of its interval j
+// (plan_feedback.h; control.mpc.local_feedback), and with delay_compensation a solve starts from the state
+// predicted for when its plan will be followed (asynchronous: a solver_period ahead; threaded: the median of
+// the recent solve times), on the nominal model with the active plan followed. Its torques go through the
+// same friction compensation and supervisor as the LQR's (RunClosedLoop adds them). A solve that is late,
+// fails, is non-finite or violates a constraint is never applied: the LQR's command is, for that sample
+// (synchronous) or while no usable plan younger than max_plan_age covers the present, and the event is
+// counted; the next solve tries again, warm-started from the last good solution. In the threaded mode
+// max_plan_age is also the solve deadline (if shorter).
 #pragma once
 
 #include <cmath>
@@ -77,8 +81,17 @@ class MpcController final : public Controller {
  private:
   struct Plan {
     bool valid = false;
-    double t0 = 0;  // s, controller time of node 0
+    double t0 = 0;       // s, controller time of node 0
+    double t_state = 0;  // s, controller time of the estimate it was solved from (t0 minus the prediction)
     Eigen::VectorXd z;
+    std::vector<ControlGain> K;  // the local feedback's gain per interval (empty: none)
+  };
+  // The equilibrium LQR gain of a set point (local_feedback equilibrium), cached per set point and elbow;
+  // each thread that makes plans has its own.
+  struct EquilibriumGain {
+    Eigen::Vector2d p0 = Eigen::Vector2d::Constant(NAN);
+    Elbow elbow = Elbow::kPositive;
+    ControlGain K = ControlGain::Zero();
   };
   class SolverThread;  // the threaded mode's solver thread (mpc_controller.cc)
 
@@ -88,8 +101,20 @@ class MpcController final : public Controller {
   // The active plan at controller time `now` with local feedback, or the LQR when none covers it.
   ControlOutput FollowPlan(double now, const StateEstimate& estimate, const Setpoint& setpoint);
   void StopThread();
-  // K of u = u_plan + K (x_plan - x) at the set point p0.
-  const Eigen::Matrix<double, kControlSize, kStateSize>& FeedbackGain(const Eigen::Vector2d& p0, Elbow elbow);
+
+  // The local feedback's gains of a usable solution toward p0 (m), by local_feedback: the plan's own
+  // (plan_feedback.h), the equilibrium LQR's at the sample period T (s), or none.
+  static std::vector<ControlGain> LocalGains(const NmpcSolver& solver, const NmpcSolution& s,
+                                             const Eigen::Vector2d& p0, const MpcParams& params, double T,
+                                             EquilibriumGain* cache);
+  // The torque `plan` gives the state x at controller time `now` (its node's torque and the local feedback,
+  // clipped to the limits); false when the plan does not cover `now` or is older than max_plan_age (s).
+  static bool PlanTorque(const OptimalControlProblem& ocp, double max_plan_age, const Plan& plan, double now,
+                         const State<double>& x, Eigen::Vector2d* tau);
+  // delay_compensation: the state `ahead` s after `now` on the nominal model with `plan` followed from x,
+  // sample by sample (period T, s); false (and *y untouched) when the plan does not cover that time.
+  static bool Predict(const OptimalControlProblem& ocp, double max_plan_age, const Plan& plan, double now,
+                      const State<double>& x, double ahead, double T, State<double>* y);
 
   RobotFile robot_;
   std::unique_ptr<OptimalControlProblem> ocp_;
@@ -98,10 +123,8 @@ class MpcController final : public Controller {
   double since_usable_ = 0;  // s since the last usable solve
   double time_ = 0;          // s, the controller's clock (one sample per Compute)
   double next_solve_ = 0;    // s, asynchronous: when the next solve starts
-  Plan active_, pending_;
-  Eigen::Matrix<double, kControlSize, kStateSize> K_ = Eigen::Matrix<double, kControlSize, kStateSize>::Zero();
-  Eigen::Vector2d K_p0_ = Eigen::Vector2d::Constant(NAN);
-  Elbow K_elbow_ = Elbow::kPositive;
+  Plan active_, pending_;  // pending_: a plan whose node 0 lies ahead (asynchronous; delay_compensation)
+  EquilibriumGain equilibrium_gain_;
   long fallbacks_ = 0;
   std::vector<MpcSolveRecord> records_;
   std::vector<double> plan_ages_;

@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 
 #include "scara/ocp/optimal_control_problem.h"
+#include "scara/ocp/plan_feedback.h"
 
 namespace scara {
 
@@ -33,6 +34,8 @@ struct NmpcSolution {
   SolveStatus status = SolveStatus::kFailed;
   std::string ipopt_status;  // Ipopt's own return status, for logs
   Eigen::VectorXd z;         // the trajectory [x_0, u_0, ..., x_N] (variables of the OCP)
+  // Ipopt's multipliers at z (plan_feedback.h's PrimalDualPoint; empty when Ipopt returned no point).
+  Eigen::VectorXd z_lower, z_upper, lambda;
   int iterations = 0;
   double solve_time = 0;       // s, wall clock of the whole solve
   double callback_time = 0;    // s, of it inside our callbacks (model, derivatives, Hessian)
@@ -41,6 +44,7 @@ struct NmpcSolution {
   double workspace_slack = 0;  // m, the largest slack of the soft workspace constraints (0 when hard)
   bool warm_started = false;
   Eigen::Vector2d u0() const { return z.segment<kControlSize>(kStateSize); }
+  PrimalDualPoint primal_dual() const { return {z, z_lower, z_upper, lambda}; }
 };
 
 // Injected faults, for tests of the fallback: the next `count` solves fail, run past their deadline, or
@@ -74,6 +78,8 @@ class NmpcSolver {
   void SetIpoptOption(const std::string& name, const std::string& value);
 
   const NmpcSolution& last() const;
+  // The terminal cost of the last solve (its set point's).
+  const TerminalCost& terminal() const;
   const OptimalControlProblem& ocp() const;
 
  private:

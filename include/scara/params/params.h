@@ -159,6 +159,11 @@ struct MpcParams {
   // The factorisation of Ipopt's KKT systems: MUMPS (Ipopt's own), or SuiteSparse's CAMD + LDL behind Ipopt's
   // MA27 interface (src/ocp/kkt_ldlt.h).
   enum class LinearSolver { kMumps, kLdl };
+  // Asynchronous and threaded modes: the local feedback between solves (docs/control.md "Following a plan"):
+  // the plan's own time-varying LQR (plan_feedback.h; saturated torques get none), the same with every active
+  // constraint's curvature (the solution's sensitivity), the equilibrium LQR of the set point at the sample
+  // period, or none (the plan's torque alone).
+  enum class LocalFeedback { kPlan, kPlanConstrained, kEquilibrium, kNone };
   int horizon = 25;        // shooting intervals N
   double interval = 0.03;  // s, length of one interval (N * interval is the horizon in seconds)
   int rk4_steps = 1;       // RK4 steps per interval
@@ -177,6 +182,9 @@ struct MpcParams {
   double solver_period = 0.01;   // s, asynchronous mode: a solve starts this often and its plan is used from
                                  // one solver period later (the time the solver thread is given); threaded
                                  // mode: solves start at most this often (controller time)
+  LocalFeedback local_feedback = LocalFeedback::kPlan;
+  bool delay_compensation = true;  // asynchronous and threaded modes: solve from the state predicted for when
+                                   // the plan takes over
   double max_plan_age = 0.05;    // s, asynchronous and threaded modes: a plan older than this is not followed
                                  // (the LQR's command is); threaded: also the solve deadline when shorter
                                  // than max_solve_time
