@@ -1,17 +1,19 @@
 // The plan's own local feedback (docs/control.md "Following a plan"): the time-varying LQR of the
 // OptimalControlProblem's LQ approximation along a solution, so that between solves
 //   u_k(x) = u_k* - K_k (x - x_k*)                         (x the state at node k's time, * the plan)
-// approximates the solution's sensitivity to the state (OCS2's scheme; the gains of the interior point's own
-// Newton step with the active set held). The approximation, stage by stage:
+// (OCS2's scheme). The approximation, stage by stage:
 //  - dynamics: the interval's exact Jacobian [A_k B_k] = dF/d(x, u) at (x_k*, u_k*);
 //  - cost: the Gauss-Newton Hessian 2 J_r^T J_r of the stage residual (positive semidefinite, whatever
-//  Hessian
-//    the solver used), the terminal cost's P at node N;
-//  - constraints: the barrier curvature of the interior point at its solution, Sigma = z / (distance to the
-//    bound) for every bound and path constraint (the eliminated slack of Ipopt's KKT system). An active
-//    constraint (z of order one, distance of order mu) weighs like an equality, so the feedback does not push
-//    the state across a workspace limit the plan rides, and a saturated torque gets no feedback; inactive
-//    ones (z ~ mu / distance) weigh nothing. Soft workspace rows combine with their slack's curvature.
+//    Hessian the solver used), the terminal cost's P at node N;
+//  - constraints (ConstraintCurvature): the interior point's barrier curvature at its solution,
+//    Sigma = z / (distance to the bound), the eliminated slack of Ipopt's KKT system. An active constraint
+//    (z of order one, distance of order mu) weighs like an equality, an inactive one (z ~ mu / distance)
+//    nothing; soft workspace rows combine with their slack's. With the torque limits only, a saturated
+//    torque gets no feedback; with all of them the gains are the solution's sensitivity to the state with
+//    the active set held (plan_feedback_test: within 1 % of re-solved differences, also with the workspace
+//    limit active, where without the curvature they are 55 % off). As a feedback between solves that
+//    sensitivity is too stiff near a workspace limit (it holds the state on the limit in both directions,
+//    deadbeat-like; measured in docs/control.md), so the controller's default uses the torque limits only.
 // Riccati, backward from S_N = P + Sigma_N:
 //   Q_xx = H_xx + A^T S A,  Q_uu = H_uu + B^T S B,  Q_ux = H_ux + B^T S A,
 //   K_k = Q_uu^-1 Q_ux,     S_k = Q_xx - Q_ux^T K_k.
