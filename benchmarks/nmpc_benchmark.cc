@@ -1,6 +1,7 @@
 // The NMPC's pieces (Google Benchmark): the model and its derivative in double and Jet, one interval of RK4
 // with its Jacobian, one evaluation of each Ipopt callback of the whole NLP (the Hessian Gauss-Newton and
-// exact), and one solve cold and warm for N in {10, 25, 40} (and with the exact Hessian at N = 25). Run: build/benchmarks/nmpc_benchmark (scripts/bench writes out/bench/).
+// exact), one solve cold and warm for N in {10, 25, 40} (and with the exact Hessian at N = 25), and the plan's
+// feedback gains. Run: build/benchmarks/nmpc_benchmark (scripts/bench writes out/bench/).
 #include <benchmark/benchmark.h>
 
 #include <coin/IpIpoptApplication.hpp>
@@ -134,5 +135,20 @@ BENCHMARK(BM_Solve)->ArgsProduct({{10, 25, 40}, {0, 1}, {0, 2}})->Unit(benchmark
 BENCHMARK(BM_Solve)->ArgsProduct({{25}, {0, 1}, {1}})->Unit(benchmark::kMillisecond);
 
 }  // namespace
+
+// The local feedback's gains of one solution (the asynchronous and threaded modes compute them after every
+// usable solve, in the solver's thread): range(0) the ConstraintCurvature (0 none, 1 torque limits, 2 all).
+void BM_PlanFeedbackGains(benchmark::State& st) {
+  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25));
+  scara::NmpcSolver solver(ocp);
+  const Eigen::Vector2d p0(0.45, 0.1);
+  const scara::NmpcSolution s = solver.Solve(TiltedState(), p0, 0.0, false);
+  if (!scara::Usable(s.status)) st.SkipWithError("the solve failed");
+  const auto curvature = static_cast<scara::ConstraintCurvature>(st.range(0));
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(scara::PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), curvature));
+  }
+}
+BENCHMARK(BM_PlanFeedbackGains)->DenseRange(0, 2)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();
