@@ -1,7 +1,7 @@
 // The NMPC's pieces (Google Benchmark): the model and its derivative in double and Jet, one interval of RK4
 // with its Jacobian, one evaluation of each Ipopt callback of the whole NLP (the Hessian Gauss-Newton and
-// exact), one solve cold and warm for N in {10, 25, 40} (and with the exact Hessian at N = 25), and the plan's
-// feedback gains. Run: build/benchmarks/nmpc_benchmark (scripts/bench writes out/bench/).
+// exact), one solve cold and warm for N in {10, 25, 40} (and with the exact Hessian at N = 25), and the
+// plan's feedback gains. Run: build/benchmarks/nmpc_benchmark (scripts/bench writes out/bench/).
 #include <benchmark/benchmark.h>
 
 #include <coin/IpIpoptApplication.hpp>
@@ -146,7 +146,8 @@ void BM_PlanFeedbackGains(benchmark::State& st) {
   if (!scara::Usable(s.status)) st.SkipWithError("the solve failed");
   const auto curvature = static_cast<scara::ConstraintCurvature>(st.range(0));
   for (auto _ : st) {
-    benchmark::DoNotOptimize(scara::PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), curvature));
+    benchmark::DoNotOptimize(
+        scara::PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), curvature));
   }
 }
 BENCHMARK(BM_PlanFeedbackGains)->DenseRange(0, 2)->Unit(benchmark::kMicrosecond);

@@ -246,15 +246,18 @@ TEST(Params, TheMpcBlockIsCheckedLikeTheRest) {
                  {"control\\.mpc\\.linear_solver", "expected 'mumps' or 'ldl'"});
   ExpectRejected(Edit("    linear_solver: ldl", ""), {"missing key 'control\\.mpc\\.linear_solver'"});
   EXPECT_EQ(f.control.mpc.local_feedback, MpcParams::LocalFeedback::kPlan);
-  EXPECT_EQ(ParseRobotFile(Edit("local_feedback: plan", "local_feedback: none"), "scara.yaml").control.mpc.local_feedback,
+  EXPECT_EQ(ParseRobotFile(Edit("local_feedback: plan", "local_feedback: none"), "scara.yaml")
+                .control.mpc.local_feedback,
             MpcParams::LocalFeedback::kNone);
-  ExpectRejected(Edit("local_feedback: plan", "local_feedback: lqr"),
-                 {"control\\.mpc\\.local_feedback", "expected 'plan', 'plan_constrained', 'equilibrium' or 'none'"});
+  ExpectRejected(
+      Edit("local_feedback: plan", "local_feedback: lqr"),
+      {"control\\.mpc\\.local_feedback", "expected 'plan', 'plan_constrained', 'equilibrium' or 'none'"});
   ExpectRejected(Edit("    local_feedback: plan", ""), {"missing key 'control\\.mpc\\.local_feedback'"});
   EXPECT_TRUE(f.control.mpc.delay_compensation);
   ExpectRejected(Edit("delay_compensation: true", "delay_compensation: 1"),
                  {"control\\.mpc\\.delay_compensation", "true or false"});
-  ExpectRejected(Edit("    delay_compensation: true", ""), {"missing key 'control\\.mpc\\.delay_compensation'"});
+  ExpectRejected(Edit("    delay_compensation: true", ""),
+                 {"missing key 'control\\.mpc\\.delay_compensation'"});
   ExpectRejected(Edit("horizon: 25", "horizon: 1"), {"control\\.mpc\\.horizon", "must lie in \\[2, 200\\]"});
   ExpectRejected(Edit("warm_start: true", "warm_start: yes"), {"control\\.mpc\\.warm_start", "true or false"});
   ExpectRejected(Edit("interval: 0.03", "interval: 0.001"), {"control\\.mpc\\.interval"});

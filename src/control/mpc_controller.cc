@@ -1,5 +1,7 @@
 #include "scara/control/mpc_controller.h"
 
+#include <pthread.h>
+#include <sched.h>
 #include <algorithm>
 #include <cmath>
 #include <condition_variable>
@@ -7,11 +9,10 @@
 #include <iomanip>
 #include <limits>
 #include <mutex>
-#include <pthread.h>
-#include <sched.h>
 #include <sstream>
 #include <thread>
 
+#include "scara/common/error.h"
 #include "scara/common/statistics.h"
 #include "scara/control/riccati.h"
 #include "scara/model/arm_kinematics.h"
@@ -29,9 +30,10 @@ MpcParams ProblemParams(const MpcParams& m) {
 }  // namespace
 
 // The threaded mode's solver thread: it waits for a request (the newest estimate the loop posted, at most one
-// solve start per solver_period of controller time), solves it warm-started from its last usable solution
-// shifted by the time between the two requests, and publishes the plan. The loop only ever swaps small
-// things under the mutex; it never waits for a solve.
+// solve start per solver_period of controller time), solves it (from the predicted state, with
+// delay_compensation) warm-started from its last usable solution shifted by the time between their node-0
+// times, and publishes the plan with its gains. The loop only ever swaps small things under the mutex; it
+// never waits for a solve.
 class MpcController::SolverThread {
  public:
   SolverThread(NmpcSolver& solver, const MpcParams& params, double sample_period)
@@ -85,7 +87,9 @@ class MpcController::SolverThread {
     double last_start = -std::numeric_limits<double>::infinity();
     double last_usable_t0 = 0;
     bool have_usable = false;
-    Plan last;  // the newest plan published: what the loop follows while the next is solved
+    // The plans the loop follows while the next is solved: `last`, the newest published, and before its
+    // node 0's time `previous`.
+    Plan previous, last;
     EquilibriumGain cache;
     std::vector<double> latencies;  // s, the last kLatencyWindow solve times (wall clock = controller time)
     for (;;) {
@@ -101,23 +105,31 @@ class MpcController::SolverThread {
       }
       last_start = r.t;
       try {
-        // delay_compensation: solve from the state predicted for when the plan will be there, a high
-        // quantile of the recent solve times ahead (whole samples); the loop takes it up from then on.
+        // delay_compensation: solve from the state predicted for when the plan will be there, the median of
+        // the recent solve times ahead, and never before the last plan's node 0 (node times stay ordered, so
+        // the warm start's shift is theirs); the loop takes the plan up from then on.
         State<double> x0 = r.x;
-        double ahead = params_.delay_compensation ? Latency(latencies) : 0.0;
-        if (ahead > 0 && !MpcController::Predict(solver_.ocp(), params_.max_plan_age, last, r.t, r.x, ahead, T_, &x0)) {
-          ahead = 0;
+        double ahead = 0.0;
+        if (params_.delay_compensation) {
+          ahead = std::max(Latency(latencies), have_usable ? last_usable_t0 - r.t : 0.0);
+          if (ahead > 0 && !MpcController::Predict(solver_.ocp(), params_.max_plan_age, previous, last, r.t,
+                                                   r.x, ahead, T_, &x0)) {
+            ahead = 0;
+          }
         }
         const double t0 = r.t + ahead;
-        const NmpcSolution& s = solver_.Solve(x0, r.p0, have_usable ? std::max(0.0, t0 - last_usable_t0) : 0.0,
-                                              params_.warm_start);
+        const NmpcSolution& s = solver_.Solve(
+            x0, r.p0, have_usable ? std::max(0.0, t0 - last_usable_t0) : 0.0, params_.warm_start);
         latencies.push_back(s.solve_time);
         if (latencies.size() > kLatencyWindow) latencies.erase(latencies.begin());
+        MpcSolveRecord record = MpcSolveRecord::Of(s);
         Plan plan;
-        if (Usable(s.status)) plan = Plan{true, t0, r.t, s.z, LocalGains(solver_, s, r.p0, params_, T_, &cache)};
+        const bool usable =
+            Usable(s.status) && MakePlan(solver_, s, t0, r.t, r.p0, params_, T_, &cache, &plan, &record);
         std::lock_guard<std::mutex> lock(mutex_);
-        records_.push_back(MpcSolveRecord::Of(s));
-        if (plan.valid) {  // published, and the next warm start shifts from it
+        records_.push_back(record);
+        if (usable) {  // published, and the next warm start shifts from it
+          previous = std::move(last);
           last = plan;
           newest_ = std::move(plan);
           fresh_ = true;
@@ -133,13 +145,14 @@ class MpcController::SolverThread {
   }
 
   // The prediction's horizon: the median of the recent solve times rounded up to whole samples, at most half
-  // of max_plan_age; 0 before any solve. (A high quantile is dominated by the few solves that ride a
-  // constraint for tens of iterations: predicting that far makes every plan wait, measured.)
+  // of max_plan_age (whole samples too); 0 before any solve. (A high quantile is dominated by the few solves
+  // that ride a constraint for tens of iterations: predicting that far makes every plan wait, measured.)
   static constexpr std::size_t kLatencyWindow = 20;
   double Latency(const std::vector<double>& latencies) const {
     if (latencies.empty()) return 0.0;
     const double samples = std::ceil(Quantile(latencies, 0.5) / T_ - 1e-9);
-    return std::min(std::max(samples, 1.0) * T_, 0.5 * params_.max_plan_age);
+    const double most = std::max(1.0, std::floor(0.5 * params_.max_plan_age / T_ + 1e-9));
+    return std::min(std::max(samples, 1.0), most) * T_;
   }
 
   NmpcSolver& solver_;
@@ -156,7 +169,6 @@ class MpcController::SolverThread {
   std::exception_ptr error_;
   std::thread worker_;  // last: starts once everything above exists
 };
-
 
 MpcController::MpcController(const RobotFile& robot)
     : robot_(robot),
@@ -177,6 +189,7 @@ void MpcController::Reset() {
   StopThread();
   solver_->Reset();
   since_usable_ = 0;
+  usable_t0_ = NAN;
   fallbacks_ = 0;
   records_.clear();
   plan_ages_.clear();
@@ -226,16 +239,19 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
 }
 
 std::vector<ControlGain> MpcController::LocalGains(const NmpcSolver& solver, const NmpcSolution& s,
-                                                   const Eigen::Vector2d& p0, const MpcParams& params, double T,
-                                                   EquilibriumGain* cache) {
+                                                   const Eigen::Vector2d& p0, const MpcParams& params,
+                                                   double T, EquilibriumGain* cache) {
   const OptimalControlProblem& ocp = solver.ocp();
   switch (params.local_feedback) {
     case MpcParams::LocalFeedback::kPlan:
-      return PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), ConstraintCurvature::kTorqueLimits);
+      return PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(),
+                               ConstraintCurvature::kTorqueLimits);
     case MpcParams::LocalFeedback::kPlanConstrained:
       return PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), ConstraintCurvature::kAll);
-    case MpcParams::LocalFeedback::kNone: return {};
-    case MpcParams::LocalFeedback::kEquilibrium: break;
+    case MpcParams::LocalFeedback::kNone:
+      return {};
+    case MpcParams::LocalFeedback::kEquilibrium:
+      break;
   }
   const Elbow elbow = s.z[1] >= 0 ? Elbow::kPositive : Elbow::kNegative;
   if (p0 != cache->p0 || elbow != cache->elbow) {
@@ -243,13 +259,28 @@ std::vector<ControlGain> MpcController::LocalGains(const NmpcSolver& solver, con
     // stage cost's Hessian there (scaled from one interval to one sample) as Q and R.
     const EquilibriumLinearization lin = ocp.Linearize(p0, elbow);
     const StageHessian H = (T / ocp.interval()) * lin.H;
-    cache->K = SolveDiscreteLqr(DiscretizeZeroOrderHold(lin.A, lin.B, T), H.topLeftCorner<kStateSize, kStateSize>(),
-                                H.bottomRightCorner<kControlSize, kControlSize>())
-                   .K;
+    cache->K =
+        SolveDiscreteLqr(DiscretizeZeroOrderHold(lin.A, lin.B, T), H.topLeftCorner<kStateSize, kStateSize>(),
+                         H.bottomRightCorner<kControlSize, kControlSize>())
+            .K;
     cache->p0 = p0;
     cache->elbow = elbow;
   }
   return std::vector<ControlGain>(ocp.horizon(), cache->K);
+}
+
+bool MpcController::MakePlan(const NmpcSolver& solver, const NmpcSolution& s, double t0, double t_state,
+                             const Eigen::Vector2d& p0, const MpcParams& params, double T,
+                             EquilibriumGain* cache, Plan* plan, MpcSolveRecord* record) {
+  *plan = Plan{true, t0, t_state, s.z, LocalGains(solver, s, p0, params, T, cache)};
+  for (const ControlGain& K : plan->K) {
+    if (K.allFinite()) continue;
+    *plan = Plan{};  // a gain that is not finite: the solve is not used
+    record->status = SolveStatus::kNonFinite;
+    record->applied = false;
+    return false;
+  }
+  return true;
 }
 
 ControlOutput MpcController::ComputeAsynchronous(const StateEstimate& estimate, const Setpoint& setpoint) {
@@ -265,18 +296,21 @@ ControlOutput MpcController::ComputeAsynchronous(const StateEstimate& estimate, 
     // predicted for then, so that its node 0 is the present when it is first followed.
     const double T = robot_.control.sample_period;
     State<double> x0 = estimate.AsState();
-    const double ahead =
-        m.delay_compensation && Predict(*ocp_, m.max_plan_age, active_, now, x0, m.solver_period, T, &x0)
-            ? m.solver_period
-            : 0.0;
-    const NmpcSolution& s = solver_->Solve(x0, setpoint.p_pivot_W, since_usable_, m.warm_start);
-    records_.push_back(MpcSolveRecord::Of(s));
-    if (Usable(s.status)) {
-      pending_ = Plan{true, now + ahead, now, s.z, LocalGains(*solver_, s, setpoint.p_pivot_W, m, T, &equilibrium_gain_)};
-      since_usable_ = m.solver_period;
-    } else {
-      since_usable_ += m.solver_period;
+    const double ahead = m.delay_compensation && Predict(*ocp_, m.max_plan_age, active_, pending_, now, x0,
+                                                         m.solver_period, T, &x0)
+                             ? m.solver_period
+                             : 0.0;
+    // The warm start shifts by the time between the node-0 times.
+    const double shift = std::isnan(usable_t0_) ? 0.0 : std::max(0.0, now + ahead - usable_t0_);
+    const NmpcSolution& s = solver_->Solve(x0, setpoint.p_pivot_W, shift, m.warm_start);
+    MpcSolveRecord record = MpcSolveRecord::Of(s);
+    Plan plan;
+    if (Usable(s.status) && MakePlan(*solver_, s, now + ahead, now, setpoint.p_pivot_W, m, T,
+                                     &equilibrium_gain_, &plan, &record)) {
+      pending_ = std::move(plan);
+      usable_t0_ = now + ahead;
     }
+    records_.push_back(record);
     next_solve_ = now + m.solver_period;
   }
   return FollowPlan(now, estimate, setpoint);
@@ -285,7 +319,8 @@ ControlOutput MpcController::ComputeAsynchronous(const StateEstimate& estimate, 
 ControlOutput MpcController::ComputeThreaded(const StateEstimate& estimate, const Setpoint& setpoint) {
   const double now = time_;
   time_ += robot_.control.sample_period;
-  if (!thread_) thread_ = std::make_unique<SolverThread>(*solver_, robot_.control.mpc, robot_.control.sample_period);
+  if (!thread_)
+    thread_ = std::make_unique<SolverThread>(*solver_, robot_.control.mpc, robot_.control.sample_period);
   // A plan solved from a predicted state waits for its node 0's time (pending_); a newer one replaces it.
   Plan newest;
   if (thread_->Take(&newest)) {
@@ -321,11 +356,13 @@ bool MpcController::PlanTorque(const OptimalControlProblem& ocp, double max_plan
   return true;
 }
 
-bool MpcController::Predict(const OptimalControlProblem& ocp, double max_plan_age, const Plan& plan, double now,
-                            const State<double>& x, double ahead, double T, State<double>* y) {
+bool MpcController::Predict(const OptimalControlProblem& ocp, double max_plan_age, const Plan& older,
+                            const Plan& newer, double now, const State<double>& x, double ahead, double T,
+                            State<double>* y) {
   State<double> xt = x;
   Eigen::Vector2d tau;
   for (double t = now; t < now + ahead - 1e-9; t += T) {
+    const Plan& plan = newer.valid && t >= newer.t0 - 1e-9 ? newer : older;
     if (!PlanTorque(ocp, max_plan_age, plan, t, xt, &tau)) return false;
     xt = ocp.Integrate(xt, tau, std::min(T, now + ahead - t));
   }

@@ -107,7 +107,6 @@ std::vector<ControlGain> PlanFeedbackGains(const OptimalControlProblem& ocp, con
     const Eigen::Matrix2d Quu = H.bottomRightCorner<kControlSize, kControlSize>() + B.transpose() * S * B;
     const ControlGain Qux = H.bottomLeftCorner<kControlSize, kStateSize>() + B.transpose() * S * A;
     K[k] = Quu.ldlt().solve(Qux);
-    SCARA_THROW_UNLESS(K[k].allFinite(), "PlanFeedbackGains: the gain of stage " << k << " is not finite");
     S = Qxx - Qux.transpose() * K[k];
     S = 0.5 * (S + S.transpose()).eval();
   }

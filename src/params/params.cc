@@ -399,8 +399,8 @@ E ReadChoice(const YamlValue& v, std::initializer_list<std::pair<const char*, E>
 
 MpcParams ReadMpc(const YamlValue& v) {
   v.AllowOnly({"horizon", "interval", "rk4_steps", "weights", "tilt_bound", "workspace_penalty", "hessian",
-               "linear_solver", "mode", "solver_period", "local_feedback", "delay_compensation", "max_plan_age", "warm_start", "max_solve_time",
-               "max_iterations", "tolerance"});
+               "linear_solver", "mode", "solver_period", "local_feedback", "delay_compensation",
+               "max_plan_age", "warm_start", "max_solve_time", "max_iterations", "tolerance"});
   MpcParams m;
   m.horizon = static_cast<int>(v.At("horizon").Integer());
   m.interval = v.At("interval").Number();
@@ -425,11 +425,11 @@ MpcParams ReadMpc(const YamlValue& v) {
                                                       {"asynchronous", MpcParams::Mode::kAsynchronous},
                                                       {"threaded", MpcParams::Mode::kThreaded}});
   m.solver_period = v.At("solver_period").Number();
-  m.local_feedback = ReadChoice<MpcParams::LocalFeedback>(v.At("local_feedback"),
-                                                          {{"plan", MpcParams::LocalFeedback::kPlan},
-                                                           {"plan_constrained", MpcParams::LocalFeedback::kPlanConstrained},
-                                                           {"equilibrium", MpcParams::LocalFeedback::kEquilibrium},
-                                                           {"none", MpcParams::LocalFeedback::kNone}});
+  m.local_feedback = ReadChoice<MpcParams::LocalFeedback>(
+      v.At("local_feedback"), {{"plan", MpcParams::LocalFeedback::kPlan},
+                               {"plan_constrained", MpcParams::LocalFeedback::kPlanConstrained},
+                               {"equilibrium", MpcParams::LocalFeedback::kEquilibrium},
+                               {"none", MpcParams::LocalFeedback::kNone}});
   m.delay_compensation = v.At("delay_compensation").Bool();
   m.max_plan_age = v.At("max_plan_age").Number();
   m.warm_start = v.At("warm_start").Bool();

@@ -1,7 +1,8 @@
 // The NMPC in place of the LQR (issue 5). Three modes (control.mpc.mode):
 //  - synchronous: every sample it solves the OptimalControlProblem on the full coupled model from the current
 //    estimate, warm-started from its previous solution, and applies the first planned torque;
-//  - asynchronous (simulated time, deterministic): a solve starts every solver_period and its plan becomes the
+//  - asynchronous (simulated time, deterministic): a solve starts every solver_period and its plan becomes
+//  the
 //    active one a solver_period later (the time a solver thread is given; the solve itself takes no simulated
 //    time);
 //  - threaded: the solver runs in its own thread on the newest estimate the loop hands it (at most one solve
@@ -107,23 +108,31 @@ class MpcController final : public Controller {
   static std::vector<ControlGain> LocalGains(const NmpcSolver& solver, const NmpcSolution& s,
                                              const Eigen::Vector2d& p0, const MpcParams& params, double T,
                                              EquilibriumGain* cache);
+  // The plan of a usable solution with node 0 at t0 (s), solved from the estimate of t_state (s), with its
+  // gains; false (*plan invalid, *record made unusable: status non_finite) when a gain is not finite.
+  static bool MakePlan(const NmpcSolver& solver, const NmpcSolution& s, double t0, double t_state,
+                       const Eigen::Vector2d& p0, const MpcParams& params, double T, EquilibriumGain* cache,
+                       Plan* plan, MpcSolveRecord* record);
   // The torque `plan` gives the state x at controller time `now` (its node's torque and the local feedback,
   // clipped to the limits); false when the plan does not cover `now` or is older than max_plan_age (s).
   static bool PlanTorque(const OptimalControlProblem& ocp, double max_plan_age, const Plan& plan, double now,
                          const State<double>& x, Eigen::Vector2d* tau);
-  // delay_compensation: the state `ahead` s after `now` on the nominal model with `plan` followed from x,
-  // sample by sample (period T, s); false (and *y untouched) when the plan does not cover that time.
-  static bool Predict(const OptimalControlProblem& ocp, double max_plan_age, const Plan& plan, double now,
-                      const State<double>& x, double ahead, double T, State<double>* y);
+  // delay_compensation: the state `ahead` s after `now` on the nominal model, followed from x sample by
+  // sample (period T, s) as the loop will: `older` until `newer` (a plan waiting for its node 0, or invalid)
+  // covers the time; false (and *y untouched) when neither covers some sample.
+  static bool Predict(const OptimalControlProblem& ocp, double max_plan_age, const Plan& older,
+                      const Plan& newer, double now, const State<double>& x, double ahead, double T,
+                      State<double>* y);
 
   RobotFile robot_;
   std::unique_ptr<OptimalControlProblem> ocp_;
   std::unique_ptr<NmpcSolver> solver_;
   LqrController fallback_;
-  double since_usable_ = 0;  // s since the last usable solve
+  double since_usable_ = 0;  // s, synchronous: since the last usable solve
+  double usable_t0_ = NAN;   // s, asynchronous: node 0's time of the last usable solve (NaN: none yet)
   double time_ = 0;          // s, the controller's clock (one sample per Compute)
   double next_solve_ = 0;    // s, asynchronous: when the next solve starts
-  Plan active_, pending_;  // pending_: a plan whose node 0 lies ahead (asynchronous; delay_compensation)
+  Plan active_, pending_;    // pending_: the next plan, followed from its activation (below)
   EquilibriumGain equilibrium_gain_;
   long fallbacks_ = 0;
   std::vector<MpcSolveRecord> records_;

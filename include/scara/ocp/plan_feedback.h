@@ -45,7 +45,8 @@ struct PrimalDualPoint {
 enum class ConstraintCurvature { kNone, kTorqueLimits, kAll };
 
 // K_0 .. K_{N-1} along the solution, toward the pivot set point p0 (m) with the terminal cost it was solved
-// with. Throws scara::Error when the sizes do not fit the problem or a gain is not finite.
+// with. Throws scara::Error when the sizes do not fit the problem; the gains are not finite when the
+// solution is not (the caller checks).
 std::vector<ControlGain> PlanFeedbackGains(const OptimalControlProblem& ocp, const PrimalDualPoint& solution,
                                            const Eigen::Vector2d& p0, const TerminalCost& terminal,
                                            ConstraintCurvature curvature);
