@@ -50,107 +50,102 @@ double RelativeError(const ControlGain& K, const ControlGain& reference) {
   return (K - reference).norm() / reference.norm();
 }
 
+// A problem solved cold from x0 toward p0 (m); the gains of its solution and, by differences, the reference.
+struct Solved {
+  Solved(const MpcParams& params, const Eigen::Vector2d& set_point, const State<double>& start)
+      : ocp(testing::DefaultRobot().model, testing::DefaultRobot().workspace, params),
+        solver(ocp),
+        p0(set_point),
+        x0(start),
+        s(solver.Solve(x0, p0, 0.0, false)) {}
+  std::vector<ControlGain> Gains(ConstraintCurvature curvature) const {
+    return PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), curvature);
+  }
+  ControlGain Reference() const { return SensitivityByDifferences(ocp, x0, p0); }
+
+  const OptimalControlProblem ocp;
+  NmpcSolver solver;
+  const Eigen::Vector2d p0;
+  const State<double> x0;
+  const NmpcSolution s;  // a copy: the solver's own is overwritten by the next solve
+};
+
+// The set point 4 cm inside x_max and the pendulum leaning toward it (as in
+// NmpcSolver.KeepsTheWorkspaceAndTorqueLimitsWithThemActive): the plan rides x_max.
+Eigen::Vector2d EdgeSetPoint() { return {testing::DefaultRobot().workspace.x_max - 0.04, 0.1}; }
+State<double> LeaningToTheEdge() {
+  State<double> x = RestOver(EdgeSetPoint());
+  x[3] = 0.05;
+  return x;
+}
+
 TEST(PlanFeedback, AtTheUprightRestEveryGainIsTheTerminalLqr) {
-  const RobotFile& robot = testing::DefaultRobot();
-  const OptimalControlProblem ocp(robot.model, robot.workspace, Tight());
-  NmpcSolver solver(ocp);
   const Eigen::Vector2d p0(0.45, 0.1);
-  const NmpcSolution& s = solver.Solve(RestOver(p0), p0, 0.0, false);
-  ASSERT_TRUE(Usable(s.status)) << s.ipopt_status;
-  const std::vector<ControlGain> K =
-      PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), ConstraintCurvature::kAll);
-  ASSERT_EQ(static_cast<int>(K.size()), ocp.horizon());
+  const Solved rest(Tight(), p0, RestOver(p0));
+  ASSERT_TRUE(Usable(rest.s.status)) << rest.s.ipopt_status;
+  const std::vector<ControlGain> K = rest.Gains(ConstraintCurvature::kAll);
+  ASSERT_EQ(static_cast<int>(K.size()), rest.ocp.horizon());
   // The Riccati recursion started from the DARE's P stays there (up to RK4 against the exact discretisation).
-  for (int k = 0; k < ocp.horizon(); ++k) {
-    EXPECT_LT(RelativeError(K[k], solver.terminal().K), 1e-4) << "interval " << k;
+  for (int k = 0; k < rest.ocp.horizon(); ++k) {
+    EXPECT_LT(RelativeError(K[k], rest.solver.terminal().K), 1e-4) << "interval " << k;
   }
 }
 
 TEST(PlanFeedback, MatchesTheSolutionsSensitivityToTheState) {
-  const RobotFile& robot = testing::DefaultRobot();
-  const OptimalControlProblem ocp(robot.model, robot.workspace, Tight());
   const Eigen::Vector2d p0(0.45, 0.1);
   State<double> x0 = RestOver(p0);
   x0[2] = 0.03;
   x0[3] = -0.02;
-  NmpcSolver solver(ocp);
-  const NmpcSolution& s = solver.Solve(x0, p0, 0.0, false);
-  ASSERT_TRUE(Usable(s.status)) << s.ipopt_status;
-  const std::vector<ControlGain> K =
-      PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), ConstraintCurvature::kAll);
-  const ControlGain reference = SensitivityByDifferences(ocp, x0, p0);
+  const Solved tilted(Tight(), p0, x0);
+  ASSERT_TRUE(Usable(tilted.s.status)) << tilted.s.ipopt_status;
+  const ControlGain K0 = tilted.Gains(ConstraintCurvature::kAll)[0], reference = tilted.Reference();
   // Measured 0.8 % (the Gauss-Newton Hessian leaves out the dynamics' curvature); the gain of the rest is
   // 3.5 % away, so this tells the plan's linearisation from the equilibrium's.
-  EXPECT_LT(RelativeError(K[0], reference), 0.02) << "K_0\n" << K[0] << "\n-du0/dx0\n" << reference;
-  EXPECT_GT(RelativeError(solver.terminal().K, reference), 0.02);
+  EXPECT_LT(RelativeError(K0, reference), 0.02) << "K_0\n" << K0 << "\n-du0/dx0\n" << reference;
+  EXPECT_GT(RelativeError(tilted.solver.terminal().K, reference), 0.02);
 }
 
 TEST(PlanFeedback, WithTheWorkspaceLimitActiveTheBarrierCurvatureMakesItTheConstrainedSensitivity) {
-  const RobotFile& robot = testing::DefaultRobot();
-  const OptimalControlProblem ocp(robot.model, robot.workspace, Tight());
-  // As in NmpcSolver.KeepsTheWorkspaceAndTorqueLimitsWithThemActive: the plan rides x_max.
-  const Eigen::Vector2d p0(robot.workspace.x_max - 0.04, 0.1);
-  State<double> x0 = RestOver(p0);
-  x0[3] = 0.05;
-  NmpcSolver solver(ocp);
-  const NmpcSolution& s = solver.Solve(x0, p0, 0.0, false);
-  ASSERT_TRUE(Usable(s.status)) << s.ipopt_status;
+  const Solved edge(Tight(), EdgeSetPoint(), LeaningToTheEdge());
+  ASSERT_TRUE(Usable(edge.s.status)) << edge.s.ipopt_status;
   double largest_x = -1e9;
-  for (int k = 1; k <= ocp.horizon(); ++k) {
-    largest_x = std::max(largest_x, ocp.PathConstraint(s.z.segment<kStateSize>(ocp.state_index(k)))[1]);
+  for (int k = 1; k <= edge.ocp.horizon(); ++k) {
+    largest_x = std::max(largest_x,
+                         edge.ocp.PathConstraint(edge.s.z.segment<kStateSize>(edge.ocp.state_index(k)))[1]);
   }
-  ASSERT_GT(largest_x, robot.workspace.x_max - 1e-6);  // active
-  const ControlGain reference = SensitivityByDifferences(ocp, x0, p0);
-  const std::vector<ControlGain> K =
-      PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), ConstraintCurvature::kAll);
-  EXPECT_LT(RelativeError(K[0], reference), 0.02) << "K_0\n" << K[0] << "\n-du0/dx0\n" << reference;  // 0.4 %
+  ASSERT_GT(largest_x, testing::DefaultRobot().workspace.x_max - 1e-6);  // active
+  const ControlGain reference = edge.Reference(), K0 = edge.Gains(ConstraintCurvature::kAll)[0];
+  EXPECT_LT(RelativeError(K0, reference), 0.02) << "K_0\n" << K0 << "\n-du0/dx0\n" << reference;  // 0.4 %
   // Without the constraints' curvature: the LQR of the cost and the dynamics alone (measured 55 % off).
-  const std::vector<ControlGain> blind =
-      PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), ConstraintCurvature::kNone);
-  EXPECT_GT(RelativeError(blind[0], reference), 0.2);
+  EXPECT_GT(RelativeError(edge.Gains(ConstraintCurvature::kNone)[0], reference), 0.2);
 }
 
 TEST(PlanFeedback, WithTheSoftWorkspaceItsSlackCombinesWithTheConstraint) {
-  const RobotFile& robot = testing::DefaultRobot();
   MpcParams soft = Tight();
   soft.workspace_penalty = 5.0;  // per m: low enough that the plan uses slack (an independent review: 1.6 mm)
-  const OptimalControlProblem ocp(robot.model, robot.workspace, soft);
-  const Eigen::Vector2d p0(robot.workspace.x_max - 0.04, 0.1);
-  State<double> x0 = RestOver(p0);
-  x0[3] = 0.05;
-  NmpcSolver solver(ocp);
-  const NmpcSolution& s = solver.Solve(x0, p0, 0.0, false);
-  ASSERT_TRUE(Usable(s.status)) << s.ipopt_status;
-  ASSERT_GT(s.workspace_slack, 1e-4);  // m: the slack is in use
-  const ControlGain reference = SensitivityByDifferences(ocp, x0, p0);
-  const std::vector<ControlGain> K =
-      PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), ConstraintCurvature::kAll);
-  EXPECT_LT(RelativeError(K[0], reference), 0.02) << "K_0\n" << K[0] << "\n-du0/dx0\n" << reference;
-  const std::vector<ControlGain> blind =
-      PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), ConstraintCurvature::kNone);
-  EXPECT_GT(RelativeError(blind[0], reference), 0.1);
+  const Solved edge(soft, EdgeSetPoint(), LeaningToTheEdge());
+  ASSERT_TRUE(Usable(edge.s.status)) << edge.s.ipopt_status;
+  ASSERT_GT(edge.s.workspace_slack, 1e-4);  // m: the slack is in use
+  const ControlGain reference = edge.Reference(), K0 = edge.Gains(ConstraintCurvature::kAll)[0];
+  EXPECT_LT(RelativeError(K0, reference), 0.02) << "K_0\n" << K0 << "\n-du0/dx0\n" << reference;  // 0.5 %
+  EXPECT_GT(RelativeError(edge.Gains(ConstraintCurvature::kNone)[0], reference), 0.1);            // 30 %
 }
 
 TEST(PlanFeedback, ASaturatedTorqueGetsNoFeedback) {
-  const RobotFile& robot = testing::DefaultRobot();
-  const OptimalControlProblem ocp(robot.model, robot.workspace, Tight());
   // As in NmpcSolver.KeepsTheWorkspaceAndTorqueLimitsWithThemActive: a large tilt, a joint at full torque.
   const Eigen::Vector2d p0(0.45, 0.1);
   State<double> x0 = RestOver(p0);
   x0[2] = 0.25;
   x0[6] = 0.5;
-  NmpcSolver solver(ocp);
-  const NmpcSolution& s = solver.Solve(x0, p0, 0.0, false);
-  ASSERT_TRUE(Usable(s.status)) << s.ipopt_status;
-  const std::vector<ControlGain> with =
-      PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), ConstraintCurvature::kTorqueLimits);
-  const std::vector<ControlGain> without =
-      PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), ConstraintCurvature::kNone);
+  const Solved hard(Tight(), p0, x0);
+  ASSERT_TRUE(Usable(hard.s.status)) << hard.s.ipopt_status;
+  const std::vector<ControlGain> with = hard.Gains(ConstraintCurvature::kTorqueLimits);
+  const std::vector<ControlGain> without = hard.Gains(ConstraintCurvature::kNone);
   int saturated = 0;
-  for (int k = 0; k < ocp.horizon(); ++k) {
+  for (int k = 0; k < hard.ocp.horizon(); ++k) {
     for (int i = 0; i < kControlSize; ++i) {
-      const double u = s.z[ocp.control_index(k) + i];
-      if (std::abs(u) < robot.model.arm.torque_limit[i] * (1 - 1e-6)) continue;
+      const double u = hard.s.z[hard.ocp.control_index(k) + i];
+      if (std::abs(u) < testing::DefaultRobot().model.arm.torque_limit[i] * (1 - 1e-6)) continue;
       ++saturated;
       EXPECT_LT(with[k].row(i).norm(), 1e-3 * without[k].row(i).norm())
           << "interval " << k << ", joint " << i;
@@ -160,15 +155,12 @@ TEST(PlanFeedback, ASaturatedTorqueGetsNoFeedback) {
 }
 
 TEST(PlanFeedback, RejectsMultipliersThatDoNotFitTheProblem) {
-  const RobotFile& robot = testing::DefaultRobot();
-  const OptimalControlProblem ocp(robot.model, robot.workspace, Tight());
-  NmpcSolver solver(ocp);
   const Eigen::Vector2d p0(0.45, 0.1);
-  const NmpcSolution& s = solver.Solve(RestOver(p0), p0, 0.0, false);
-  const Eigen::VectorXd short_lambda = s.lambda.head(s.lambda.size() - 1);
+  const Solved rest(Tight(), p0, RestOver(p0));
+  const Eigen::VectorXd short_lambda = rest.s.lambda.head(rest.s.lambda.size() - 1);
   try {
-    PlanFeedbackGains(ocp, {s.z, s.z_lower, s.z_upper, short_lambda}, p0, solver.terminal(),
-                      ConstraintCurvature::kAll);
+    PlanFeedbackGains(rest.ocp, {rest.s.z, rest.s.z_lower, rest.s.z_upper, short_lambda}, p0,
+                      rest.solver.terminal(), ConstraintCurvature::kAll);
     FAIL() << "expected scara::Error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("constraint multipliers"), std::string::npos) << e.what();
