@@ -45,9 +45,9 @@ void OcpNlp::SetStart(const Eigen::VectorXd& z, bool warm, const Eigen::VectorXd
 bool OcpNlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
                           IndexStyleEnum& index_style) {
   n = ocp_.num_variables();
-  m = num_constraints();
+  m = ocp_.num_constraints();
   nnz_jac_g = N_ * (kStateSize * kStageVars + kStateSize) +
-              N_ * path_rows() * (ocp_.soft_workspace() ? 3 : 2);
+              N_ * ocp_.num_path_rows() * (ocp_.soft_workspace() ? 3 : 2);
   nnz_h_lag = N_ * (kStageVars * (kStageVars + 1) / 2) + kStateSize * (kStateSize + 1) / 2;
   index_style = TNLP::C_STYLE;
   return true;
@@ -79,13 +79,13 @@ bool OcpNlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* 
   for (int k = 1; k <= N_; ++k) {
     for (int i = 0; i < kPathConstraints; ++i) {
       if (ocp_.soft_workspace()) {
-        g_l[path_row(k) + i] = -kInfinity;  // g - s <= upper
-        g_u[path_row(k) + i] = phi[i];
-        g_l[path_row(k) + kPathConstraints + i] = plo[i];  // g + s >= lower
-        g_u[path_row(k) + kPathConstraints + i] = kInfinity;
+        g_l[ocp_.path_row(k) + i] = -kInfinity;  // g - s <= upper
+        g_u[ocp_.path_row(k) + i] = phi[i];
+        g_l[ocp_.path_row(k) + kPathConstraints + i] = plo[i];  // g + s >= lower
+        g_u[ocp_.path_row(k) + kPathConstraints + i] = kInfinity;
       } else {
-        g_l[path_row(k) + i] = plo[i];
-        g_u[path_row(k) + i] = phi[i];
+        g_l[ocp_.path_row(k) + i] = plo[i];
+        g_u[ocp_.path_row(k) + i] = phi[i];
       }
     }
   }
@@ -190,10 +190,10 @@ bool OcpNlp::eval_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::I
   for (int k = 1; k <= N_; ++k) {
     if (ocp_.soft_workspace()) {
       const Eigen::Vector3d s = point_.segment<kPathConstraints>(ocp_.slack_index(k));
-      c.segment<kPathConstraints>(path_row(k)) = g_[k] - s;
-      c.segment<kPathConstraints>(path_row(k) + kPathConstraints) = g_[k] + s;
+      c.segment<kPathConstraints>(ocp_.path_row(k)) = g_[k] - s;
+      c.segment<kPathConstraints>(ocp_.path_row(k) + kPathConstraints) = g_[k] + s;
     } else {
-      c.segment<kPathConstraints>(path_row(k)) = g_[k];
+      c.segment<kPathConstraints>(ocp_.path_row(k)) = g_[k];
     }
   }
   (void)n;
@@ -217,14 +217,14 @@ bool OcpNlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipop
       }
     }
     for (int k = 1; k <= N_; ++k) {
-      for (int r = 0; r < path_rows(); ++r) {
+      for (int r = 0; r < ocp_.num_path_rows(); ++r) {
         const int i = r % kPathConstraints;
         for (int j = 0; j < 2; ++j) {
-          iRow[e] = path_row(k) + r;
+          iRow[e] = ocp_.path_row(k) + r;
           jCol[e++] = ocp_.state_index(k) + j;
         }
         if (ocp_.soft_workspace()) {
-          iRow[e] = path_row(k) + r;
+          iRow[e] = ocp_.path_row(k) + r;
           jCol[e++] = ocp_.slack_index(k) + i;
         }
       }
@@ -242,7 +242,7 @@ bool OcpNlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipop
     }
   }
   for (int k = 1; k <= N_; ++k) {
-    for (int r = 0; r < path_rows(); ++r) {
+    for (int r = 0; r < ocp_.num_path_rows(); ++r) {
       const int i = r % kPathConstraints;
       for (int j = 0; j < 2; ++j) values[e++] = dg_[k](i, j);
       if (ocp_.soft_workspace()) values[e++] = r < kPathConstraints ? -1.0 : 1.0;
@@ -298,9 +298,10 @@ bool OcpNlp::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::N
 }
 
 Eigen::Vector3d OcpNlp::PathMultipliers(const Ipopt::Number* lambda, int k) const {
-  Eigen::Vector3d mu = Eigen::Map<const Eigen::Vector3d>(lambda + path_row(k));
+  Eigen::Vector3d mu = Eigen::Map<const Eigen::Vector3d>(lambda + ocp_.path_row(k));
   // Soft: the rows g - s and g + s both carry g's curvature.
-  if (ocp_.soft_workspace()) mu += Eigen::Map<const Eigen::Vector3d>(lambda + path_row(k) + kPathConstraints);
+  if (ocp_.soft_workspace())
+    mu += Eigen::Map<const Eigen::Vector3d>(lambda + ocp_.path_row(k) + kPathConstraints);
   return mu;
 }
 

@@ -28,11 +28,6 @@ class OcpNlp final : public Ipopt::TNLP {
   }
   void FailEvaluations(bool fail) { fail_ = fail; }
 
-  // Path rows per node: g (hard), or g - s <= upper and g + s >= lower (soft).
-  int path_rows() const { return ocp_.soft_workspace() ? 2 * kPathConstraints : kPathConstraints; }
-  int path_row(int k) const { return kStateSize * ocp_.horizon() + path_rows() * (k - 1); }  // k = 1..N
-  int num_constraints() const { return (kStateSize + path_rows()) * ocp_.horizon(); }
-
   // After a solve.
   const Eigen::VectorXd& z() const { return z_; }
   const Eigen::VectorXd& z_lower() const { return zl_; }

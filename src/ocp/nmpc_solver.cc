@@ -160,8 +160,8 @@ struct NmpcSolver::Impl {
       }
       if (k >= 1) {
         const int jp = std::min(std::max(j, 1), N);
-        const int rows = ocp.soft_workspace() ? 2 * kPathConstraints : kPathConstraints;
-        lambda->segment(kStateSize * N + rows * (k - 1), rows) = prev_lambda.segment(kStateSize * N + rows * (jp - 1), rows);
+        const int rows = ocp.num_path_rows();
+        lambda->segment(ocp.path_row(k), rows) = prev_lambda.segment(ocp.path_row(jp), rows);
         if (ocp.soft_workspace()) {
           z->segment<kPathConstraints>(ocp.slack_index(k)) = p.segment<kPathConstraints>(ocp.slack_index(jp));
           zl->segment<kPathConstraints>(ocp.slack_index(k)) = prev_zl.segment<kPathConstraints>(ocp.slack_index(jp));

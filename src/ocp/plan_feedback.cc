@@ -41,8 +41,7 @@ std::vector<ControlGain> PlanFeedbackGains(const OptimalControlProblem& ocp, con
                                            ConstraintCurvature curvature) {
   const int N = ocp.horizon();
   const int n = ocp.num_variables();
-  const int path_rows = ocp.soft_workspace() ? 2 * kPathConstraints : kPathConstraints;
-  const int m = (kStateSize + path_rows) * N;
+  const int m = ocp.num_constraints();
   SCARA_THROW_UNLESS(
       sol.z.size() == n && sol.z_lower.size() == n && sol.z_upper.size() == n && sol.lambda.size() == m,
       "PlanFeedbackGains: expected " << n << " variables and multipliers and " << m
@@ -62,7 +61,7 @@ std::vector<ControlGain> PlanFeedbackGains(const OptimalControlProblem& ocp, con
                                               sol.z_upper.segment<kStateSize>(ix));
     PathJacobian dg;
     const Eigen::Vector3d g = ocp.PathConstraint(x, &dg);
-    const int row = kStateSize * N + path_rows * (k - 1);
+    const int row = ocp.path_row(k);
     Eigen::Vector3d sigma;
     for (int i = 0; i < kPathConstraints; ++i) {
       const double l1 = sol.lambda[row + i];

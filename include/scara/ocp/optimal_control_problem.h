@@ -76,6 +76,11 @@ class OptimalControlProblem {
   int state_index(int k) const { return kStageVars * k; }                // k = 0..N
   int control_index(int k) const { return kStageVars * k + kStateSize; }  // k = 0..N-1
   int slack_index(int k) const { return num_trajectory_variables() + kPathConstraints * (k - 1); }  // k = 1..N
+  // Constraint rows: the dynamics defects, 8 per interval, then per node k = 1..N its path rows, g (hard) or
+  // g - s <= upper and g + s >= lower (soft).
+  int num_path_rows() const { return soft_workspace() ? 2 * kPathConstraints : kPathConstraints; }
+  int path_row(int k) const { return kStateSize * horizon() + num_path_rows() * (k - 1); }  // k = 1..N
+  int num_constraints() const { return (kStateSize + num_path_rows()) * horizon(); }
 
   // F(x, u) over one interval, and [dF/dx, dF/du] when `jacobian` is not null (exact, by ceres::Jet).
   State<double> Step(const State<double>& x, const Vec2<double>& u, StageJacobian* jacobian = nullptr) const;
