@@ -92,6 +92,8 @@ for key in balanced fell max_tilt rms_tilt final_pivot_error max_workspace_viola
 done
 check "run balanced" grep -q '"balanced": true' "$work/run/summary.json"
 check "log.csv has 3001 rows" test "$(($(wc -l < "$work/run/log.csv") - 1))" -eq 3001
+check "log.csv names the law of every sample (lqr)" \
+  test "$(awk -F, 'NR == 1 { ok = $NF == "law" } NR > 1 && $NF != "lqr" { ok = 0 } END { print ok }' "$work/run/log.csv")" -eq 1
 "$bin" lqr --params "$src/config/scara.yaml" --json > "$work/lqr.json"
 check "lqr --json prints K for both planes" test "$(grep -c '"K"' "$work/lqr.json")" -eq 2
 # Bad scenario: named, non-zero exit, no output folder contents.

@@ -51,7 +51,10 @@ TEST(MpcController, FallsBackToTheLqrWhenASolveFailsOrIsLateAndTakesOverAgain) {
   ClosedLoopResult r = RunClosedLoop(robot, robot.plant.Ideal(), s, mpc, fc);
   ASSERT_EQ(r.log.size(), 16u);  // no sample missed
   ASSERT_EQ(mpc.records().size(), 16u);
-  for (int k = 0; k < 16; ++k) EXPECT_EQ(mpc.records()[k].applied, k >= 3) << "sample " << k;
+  for (int k = 0; k < 16; ++k) {
+    EXPECT_EQ(mpc.records()[k].applied, k >= 3) << "sample " << k;
+    EXPECT_STREQ(r.log[k].law, k >= 3 ? "mpc" : "lqr") << "sample " << k;  // logged per sample
+  }
   EXPECT_EQ(mpc.fallbacks(), 3);
   // The fallback sample got the LQR's torque: the same as an LQR run would have applied.
   LqrController lqr(robot.model, robot.control.lqr, robot.control.sample_period);
@@ -81,6 +84,7 @@ TEST(MpcController, AsynchronousModeAppliesTheNewestPlanWithLocalFeedback) {
   // (one solver period) the LQR's command was applied.
   EXPECT_EQ(mpc.records().size(), (r.log.size() + 4) / 5);
   EXPECT_EQ(mpc.fallbacks(), 5);
+  for (int k = 0; k < 10; ++k) EXPECT_STREQ(r.log[k].law, k < 5 ? "lqr" : "plan") << "sample " << k;
   // Between solves the torque changes every sample (the plan at the current time plus local feedback).
   EXPECT_GT((r.log[101].tau - r.log[102].tau).norm(), 1e-9);
 }

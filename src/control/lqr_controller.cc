@@ -28,6 +28,7 @@ ControlOutput LqrController::Compute(const StateEstimate& e, const Setpoint& sp)
   out.pivot_acceleration_W = PivotAcceleration(e, sp);
   out.ddq_desired = InverseAccelerationKinematics<double>(nominal_.arm, e.q, e.dq, out.pivot_acceleration_W);
   out.tau_rigid_body = compensation_.Torque(e.AsState(), out.ddq_desired);
+  out.law = "lqr";
   return out;
 }
 

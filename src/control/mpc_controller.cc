@@ -212,8 +212,10 @@ MpcSolveRecord MpcSolveRecord::Of(const NmpcSolution& s) {
   return rec;
 }
 
-ControlOutput MpcController::FromTorque(const State<double>& x, const Eigen::Vector2d& tau) const {
+ControlOutput MpcController::FromTorque(const State<double>& x, const Eigen::Vector2d& tau,
+                                        const char* law) const {
   ControlOutput out;
+  out.law = law;
   out.tau_rigid_body = tau;
   const Vec4<double> ddQ = ocp_->model().Accelerations<double>(x, Vec2<double>(tau));
   out.ddq_desired = ddQ.head<2>();
@@ -235,7 +237,7 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
     ++fallbacks_;
     return fallback_.Compute(estimate, setpoint);
   }
-  return FromTorque(x, s.u0());
+  return FromTorque(x, s.u0(), "mpc");
 }
 
 std::vector<ControlGain> MpcController::LocalGains(const NmpcSolver& solver, const NmpcSolution& s,
@@ -378,7 +380,7 @@ ControlOutput MpcController::FollowPlan(double now, const StateEstimate& estimat
     return fallback_.Compute(estimate, setpoint);
   }
   plan_ages_.push_back(now - active_.t_state);
-  return FromTorque(x, tau);
+  return FromTorque(x, tau, "plan");
 }
 
 MpcStatistics Summarize(const std::vector<MpcSolveRecord>& records) {

@@ -97,6 +97,7 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
     row.pivot_error = (row.p_pivot_W - scenario.setpoint_W).norm();
     InWorkspace(robot.workspace, row.p_pivot_W, &row.workspace_violation);
     row.compute_time = compute;
+    row.law = out.law;
     if (k < n) hw.Write(tau);  // the last sample only observes
     for (; events_seen < plant.events().size(); ++events_seen) {
       if (!row.events.empty()) row.events.push_back(';');
@@ -142,7 +143,7 @@ void WriteLogCsv(const std::vector<LogRow>& log, std::ostream& out) {
   out << "t,q1,q2,dq1,dq2,alpha,beta,dalpha,dbeta,est_q1,est_q2,est_dq1,est_dq2,est_alpha,est_beta,est_"
          "dalpha,"
          "est_dbeta,ddx_s,ddy_s,tau_rb1,tau_rb2,tau1,tau2,pivot_x,pivot_y,pivot_error,workspace_violation,"
-         "compute_time,events\n";
+         "compute_time,events,law\n";
   out << std::setprecision(10);
   const int order[8] = {0, 1, 4, 5, 2, 3, 6, 7};
   for (const LogRow& r : log) {
@@ -152,7 +153,7 @@ void WriteLogCsv(const std::vector<LogRow>& log, std::ostream& out) {
     out << "," << r.pivot_acceleration_W.x() << "," << r.pivot_acceleration_W.y() << ","
         << r.tau_rigid_body[0] << "," << r.tau_rigid_body[1] << "," << r.tau[0] << "," << r.tau[1] << ","
         << r.p_pivot_W.x() << "," << r.p_pivot_W.y() << "," << r.pivot_error << "," << r.workspace_violation
-        << "," << r.compute_time << "," << r.events << "\n";
+        << "," << r.compute_time << "," << r.events << "," << r.law << "\n";
   }
 }
 

@@ -20,6 +20,9 @@ struct ControlOutput {
   Eigen::Vector2d pivot_acceleration_W =
       Eigen::Vector2d::Zero();                            // m/s^2, what the controller asks of the pivot
   Eigen::Vector2d ddq_desired = Eigen::Vector2d::Zero();  // rad/s^2
+  // Which law made this command, logged per sample (log.csv "law"): "lqr"; the NMPC's "mpc" (this sample's
+  // solve), "plan" (a plan followed with its local feedback) or "lqr" (its fallback).
+  const char* law = "";
 };
 
 class Controller {

@@ -96,7 +96,7 @@ class MpcController final : public Controller {
   };
   class SolverThread;  // the threaded mode's solver thread (mpc_controller.cc)
 
-  ControlOutput FromTorque(const State<double>& x, const Eigen::Vector2d& tau) const;
+  ControlOutput FromTorque(const State<double>& x, const Eigen::Vector2d& tau, const char* law) const;
   ControlOutput ComputeAsynchronous(const StateEstimate& estimate, const Setpoint& setpoint);
   ControlOutput ComputeThreaded(const StateEstimate& estimate, const Setpoint& setpoint);
   // The active plan at controller time `now` with local feedback, or the LQR when none covers it.
