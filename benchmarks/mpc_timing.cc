@@ -1,4 +1,5 @@
-// Closed-loop timing of the NMPC (issue 5): the reference scenarios on the full plant, warm-started (the
+// Closed-loop timing of the NMPC (issue 5): the reference scenarios on the full plant (tilt_recovery, push,
+// and edge_setpoint, where the workspace constraint is active), warm-started (the
 // default) and cold, every solve timed by the wall clock; then the threaded mode (the solver in its own
 // thread, the loop paced to the wall clock) on tilt_recovery, with the age of the plans the loop applied and
 // the loop's own timing. Prints tables and writes JSON and the raw solve times (for
@@ -39,6 +40,17 @@ int main(int argc, char** argv) {
   std::string only;
   std::string config = SCARA_SOURCE_DIR "/config/scara.yaml";
   bool threaded = true;
+  const char* usage =
+      "usage: mpc_timing [--duration S] [--out DIR] [--scenario tilt_recovery|push|edge_setpoint] [--config FILE] "
+      "[--threaded yes|no] [--ipopt name=value]...\n";
+  if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
+    std::cout << usage;
+    return 0;
+  }
+  if ((argc - 1) % 2 != 0) {
+    std::cerr << "mpc_timing: every option takes one value, got " << argc - 1 << " arguments\n" << usage;
+    return 2;
+  }
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--duration") {
@@ -55,6 +67,10 @@ int main(int argc, char** argv) {
       ipopt.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
     } else if (a == "--scenario") {
       only = argv[i + 1];
+      if (only != "tilt_recovery" && only != "push" && only != "edge_setpoint") {
+        std::cerr << "mpc_timing: --scenario expects tilt_recovery, push or edge_setpoint, got '" << only << "'\n";
+        return 2;
+      }
     } else if (a == "--config") {
       config = argv[i + 1];
     } else if (a == "--threaded") {
@@ -101,9 +117,9 @@ int main(int argc, char** argv) {
             << "solves" << std::setw(9) << "median" << std::setw(9) << "p90" << std::setw(9) << "p99"
             << std::setw(9) << "p99.9" << std::setw(9) << "max" << std::setw(10) << "p99/T" << std::setw(8)
             << "> T" << std::setw(7) << "iter" << std::setw(8) << "it.p99" << std::setw(8) << "cb %"
-            << std::setw(10) << "balanced" << "\n";
+            << std::setw(7) << "LQR" << std::setw(10) << "balanced" << "\n";
   bool first = true;
-  for (const std::string name : {"tilt_recovery", "push"}) {
+  for (const std::string name : {"tilt_recovery", "push", "edge_setpoint"}) {
     if (!only.empty() && only != name) continue;
     scara::Scenario scenario =
         scara::LoadScenario(SCARA_SOURCE_DIR "/experiments/scenarios/" + name + ".yaml", robot);
@@ -127,8 +143,8 @@ int main(int argc, char** argv) {
                 << std::setw(9) << s.time_p999 * 1e3 << std::setw(9) << s.time_max * 1e3 << std::setw(10)
                 << s.time_p99 / T << std::setw(8) << over << std::setw(7) << std::setprecision(0)
                 << s.iterations_median << std::setw(8) << s.iterations_p99 << std::setw(8)
-                << 100 * s.callback_share_median << std::setw(10) << (result.summary.balanced ? "yes" : "no")
-                << "\n";
+                << 100 * s.callback_share_median << std::setw(7) << s.fallbacks << std::setw(10)
+                << (result.summary.balanced ? "yes" : "no") << "\n";
       json << (first ? "" : ",\n") << "    {\"scenario\": \"" << name << "\", \"start\": \""
            << (warm ? "warm" : "cold") << "\", \"duration\": " << scenario.duration
            << ", \"balanced\": " << (result.summary.balanced ? "true" : "false")
@@ -181,7 +197,7 @@ int main(int argc, char** argv) {
   }
   json << "\n  ]\n}\n";
   std::cout << "\n(ms; \"> T\": solves longer than the sample period; cb %: median share of a solve in our "
-               "callbacks, the rest is Ipopt and its linear solver; loop: estimation + controller + compensation per sample; "
+               "callbacks, the rest is Ipopt and its linear solver; LQR: unusable solves, replaced by the LQR's command; loop: estimation + controller + compensation per sample; "
                "late: samples that started after their slot; LQR smp: samples served by the LQR)\nwrote "
             << out_dir << "/mpc_timing.json and mpc_solve_times.csv\n";
   return 0;
