@@ -42,8 +42,8 @@ control:
     weights:                           # stage cost per second of horizon (docs/control.md "NMPC")
       tilt: 2000.0                     # 1/(rad^2 s), alpha and beta
       tilt_rate: 100.0                 # 1/((rad/s)^2 s)
-      pivot: 400.0                     # 1/(m^2 s), pivot position error to the set point x0
-      pivot_velocity: 40.0             # 1/((m/s)^2 s)
+      pivot: 1000.0                    # 1/(m^2 s), pivot position error to the set point x0 (2.5x the LQR's Q, docs/control.md)
+      pivot_velocity: 100.0            # 1/((m/s)^2 s)
       joint_rate: 0.1                  # 1/((rad/s)^2 s)
       torque: 0.1                      # 1/((N m)^2 s), rigid-body joint torque
     tilt_bound: 0.4                    # rad, |alpha|, |beta| at every node; or "none"
