@@ -15,7 +15,7 @@ def main():
         sys.exit("usage: plot_run.py LOG.csv OUT.png TITLE")
     with open(sys.argv[1], newline="") as f:
         rows = list(csv.DictReader(f))
-    d = {k: [float(r[k]) for r in rows] for k in rows[0] if k != "events"}
+    d = {k: [float(r[k]) for r in rows] for k in rows[0] if k not in ("events", "law")}
     t = d["t"]
     fig, ax = plt.subplots(3, 1, figsize=(10, 9), sharex=True)
     ax[0].plot(t, d["alpha"], label="alpha (true)")

@@ -92,6 +92,10 @@ for key in balanced fell max_tilt rms_tilt final_pivot_error max_workspace_viola
 done
 check "run balanced" grep -q '"balanced": true' "$work/run/summary.json"
 check "log.csv has 3001 rows" test "$(($(wc -l < "$work/run/log.csv") - 1))" -eq 3001
+if /usr/bin/python3 -c "import matplotlib" 2> /dev/null; then  # the run's plot reads every column it knows
+  /usr/bin/python3 "$src/scripts/plot_run.py" "$work/run/log.csv" "$work/run.png" "cli_test" > /dev/null 2>&1
+  check "plot_run.py plots the run's log" test -s "$work/run.png"
+fi
 check "log.csv names the law of every sample (lqr)" \
   test "$(awk -F, 'NR == 1 { ok = $NF == "law" } NR > 1 && $NF != "lqr" { ok = 0 } END { print ok }' "$work/run/log.csv")" -eq 1
 "$bin" lqr --params "$src/config/scara.yaml" --json > "$work/lqr.json"
