@@ -41,7 +41,8 @@ int main(int argc, char** argv) {
   std::string config = SCARA_SOURCE_DIR "/config/scara.yaml";
   bool threaded = true;
   const char* usage =
-      "usage: mpc_timing [--duration S] [--out DIR] [--scenario tilt_recovery|push|edge_setpoint] [--config FILE] "
+      "usage: mpc_timing [--duration S] [--out DIR] [--scenario tilt_recovery|push|edge_setpoint] [--config "
+      "FILE] "
       "[--threaded yes|no] [--ipopt name=value]...\n";
   if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
     std::cout << usage;
@@ -68,7 +69,8 @@ int main(int argc, char** argv) {
     } else if (a == "--scenario") {
       only = argv[i + 1];
       if (only != "tilt_recovery" && only != "push" && only != "edge_setpoint") {
-        std::cerr << "mpc_timing: --scenario expects tilt_recovery, push or edge_setpoint, got '" << only << "'\n";
+        std::cerr << "mpc_timing: --scenario expects tilt_recovery, push or edge_setpoint, got '" << only
+                  << "'\n";
         return 2;
       }
     } else if (a == "--config") {
@@ -111,13 +113,14 @@ int main(int argc, char** argv) {
        << "},\n  \"solver\": \"" << solver << "\",\n  \"horizon\": "
        << m.horizon << ", \"interval\": " << m.interval << ", \"sample_period\": " << T
        << ",\n  \"runs\": [\n";
-  std::cout << "NMPC closed-loop solve times, N = " << m.horizon << " x " << m.interval << " s, sample period "
-            << T * 1e3 << " ms, " << solver << ", " << CpuModel() << "\n\n"
-            << std::left << std::setw(14) << "scenario" << std::setw(6) << "start" << std::right << std::setw(7)
-            << "solves" << std::setw(9) << "median" << std::setw(9) << "p90" << std::setw(9) << "p99"
-            << std::setw(9) << "p99.9" << std::setw(9) << "max" << std::setw(10) << "p99/T" << std::setw(8)
-            << "> T" << std::setw(7) << "iter" << std::setw(8) << "it.p99" << std::setw(8) << "cb %"
-            << std::setw(7) << "LQR" << std::setw(10) << "balanced" << "\n";
+  std::cout << "NMPC closed-loop solve times, N = " << m.horizon << " x " << m.interval
+            << " s, sample period " << T * 1e3 << " ms, " << solver << ", " << CpuModel() << "\n\n"
+            << std::left << std::setw(14) << "scenario" << std::setw(6) << "start" << std::right
+            << std::setw(7) << "solves" << std::setw(9) << "median" << std::setw(9) << "p90" << std::setw(9)
+            << "p99" << std::setw(9) << "p99.9" << std::setw(9) << "max" << std::setw(10) << "p99/T"
+            << std::setw(8) << "> T" << std::setw(7) << "iter" << std::setw(8) << "it.p99" << std::setw(8)
+            << "cb %" << std::setw(7) << "LQR" << std::setw(10) << "balanced"
+            << "\n";
   bool first = true;
   for (const std::string name : {"tilt_recovery", "push", "edge_setpoint"}) {
     if (!only.empty() && only != name) continue;
@@ -197,7 +200,8 @@ int main(int argc, char** argv) {
   }
   json << "\n  ]\n}\n";
   std::cout << "\n(ms; \"> T\": solves longer than the sample period; cb %: median share of a solve in our "
-               "callbacks, the rest is Ipopt and its linear solver; LQR: unusable solves, replaced by the LQR's command; loop: estimation + controller + compensation per sample; "
+               "callbacks, the rest is Ipopt and its linear solver; LQR: unusable solves, replaced by the "
+               "LQR's command; loop: estimation + controller + compensation per sample; "
                "late: samples that started after their slot; LQR smp: samples served by the LQR)\nwrote "
             << out_dir << "/mpc_timing.json and mpc_solve_times.csv\n";
   return 0;

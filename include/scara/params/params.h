@@ -171,7 +171,7 @@ struct MpcParams {
   double w_tilt = 2000;          // 1/(rad^2 s)
   double w_tilt_rate = 100;      // 1/((rad/s)^2 s)
   double w_pivot = 1000;         // 1/(m^2 s)
-  double w_pivot_velocity = 100; // 1/((m/s)^2 s)
+  double w_pivot_velocity = 100;  // 1/((m/s)^2 s)
   double w_joint_rate = 0.1;     // 1/((rad/s)^2 s)
   double w_torque = 0.1;         // 1/((N m)^2 s)
   double tilt_bound = 0.4;       // rad, |alpha|, |beta| at every node; 0: none

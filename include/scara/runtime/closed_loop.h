@@ -28,7 +28,7 @@ struct LogRow {
   double workspace_violation = 0;        // m, > 0 outside
   double compute_time = 0;               // s, estimation + controller + compensation
   std::string events;                    // events of this sample, ';'-separated
-  const char* law = "";                 // the controller's law this sample (ControlOutput::law)
+  const char* law = "";                  // the controller's law this sample (ControlOutput::law)
 };
 
 struct RunSummary {
