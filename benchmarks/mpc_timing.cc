@@ -5,7 +5,7 @@
 // the loop's own timing. Prints tables and writes JSON and the raw solve times (for
 // scripts/plot_mpc_timing.py). The deadline is lifted (max_solve_time 1 s) so that the natural distribution
 // is seen; the columns "> T" count the solves that would have missed the 2 ms sample period.
-// Usage: mpc_timing [--duration S] [--out DIR] [--scenario NAME] [--config FILE] [--threaded yes|no]
+// Usage: mpc_timing [--duration S] [--out DIR] [--scenario tilt_recovery|push|edge_setpoint] [--config FILE] [--threaded yes|no]
 //                   [--ipopt name=value]...
 #include <fstream>
 #include <iomanip>
@@ -41,9 +41,8 @@ int main(int argc, char** argv) {
   std::string config = SCARA_SOURCE_DIR "/config/scara.yaml";
   bool threaded = true;
   const char* usage =
-      "usage: mpc_timing [--duration S] [--out DIR] [--scenario tilt_recovery|push|edge_setpoint] [--config "
-      "FILE] "
-      "[--threaded yes|no] [--ipopt name=value]...\n";
+      "usage: mpc_timing [--duration S] [--out DIR] [--scenario tilt_recovery|push|edge_setpoint] "
+      "[--config FILE] [--threaded yes|no] [--ipopt name=value]...\n";
   if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
     std::cout << usage;
     return 0;
