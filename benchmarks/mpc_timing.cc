@@ -5,8 +5,8 @@
 // the loop's own timing. Prints tables and writes JSON and the raw solve times (for
 // scripts/plot_mpc_timing.py). The deadline is lifted (max_solve_time 1 s) so that the natural distribution
 // is seen; the columns "> T" count the solves that would have missed the 2 ms sample period.
-// Usage: mpc_timing [--duration S] [--out DIR] [--scenario tilt_recovery|push|edge_setpoint] [--config FILE] [--threaded yes|no]
-//                   [--ipopt name=value]...
+// Usage: mpc_timing [--duration S] [--out DIR] [--scenario tilt_recovery|push|edge_setpoint]
+//                   [--config FILE] [--threaded yes|no] [--ipopt name=value]...
 #include <fstream>
 #include <iomanip>
 #include <iostream>
