@@ -4,6 +4,7 @@
 // missed. (Solve times are judged in benchmarks/, so the deadline here is generous.)
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -160,6 +161,13 @@ TEST(MpcController, ThreadedModeSolvesBesideThePacedLoopAndBalances) {
   // The LQR served only until the first plan came (well under a second of solving), the plans the rest.
   EXPECT_LT(mpc.fallbacks(), 500);
   EXPECT_EQ(mpc.plan_ages().size() + mpc.fallbacks(), r.log.size());
+  // The log says which served each sample.
+  const auto served_by = [&r](const char* law) {
+    return std::count_if(r.log.begin(), r.log.end(),
+                         [law](const LogRow& row) { return row.law == std::string(law); });
+  };
+  EXPECT_EQ(served_by("lqr"), mpc.fallbacks());
+  EXPECT_EQ(served_by("plan"), static_cast<long>(mpc.plan_ages().size()));
   for (double age : mpc.plan_ages()) ASSERT_LT(age, mpc.ocp().horizon() * mpc.ocp().interval());
 }
 
