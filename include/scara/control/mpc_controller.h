@@ -2,9 +2,8 @@
 //  - synchronous: every sample it solves the OptimalControlProblem on the full coupled model from the current
 //    estimate, warm-started from its previous solution, and applies the first planned torque;
 //  - asynchronous (simulated time, deterministic): a solve starts every solver_period and its plan becomes
-//  the
-//    active one a solver_period later (the time a solver thread is given; the solve itself takes no simulated
-//    time);
+//    the active one a solver_period later (the time a solver thread is given; the solve itself takes no
+//    simulated time);
 //  - threaded: the solver runs in its own thread on the newest estimate the loop hands it (at most one solve
 //    start per solver_period), and every finished plan becomes the active one as soon as it is there (or at
 //    its node 0's time, see below); the loop never waits for it. The run must be paced to the wall clock

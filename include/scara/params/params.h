@@ -168,12 +168,12 @@ struct MpcParams {
   double interval = 0.03;  // s, length of one interval (N * interval is the horizon in seconds)
   int rk4_steps = 1;       // RK4 steps per interval
   // Defaults as in config/scara.yaml (the loader requires every key; these serve code that builds params).
-  double w_tilt = 2000;          // 1/(rad^2 s)
-  double w_tilt_rate = 100;      // 1/((rad/s)^2 s)
-  double w_pivot = 1000;         // 1/(m^2 s)
+  double w_tilt = 2000;           // 1/(rad^2 s)
+  double w_tilt_rate = 100;       // 1/((rad/s)^2 s)
+  double w_pivot = 1000;          // 1/(m^2 s)
   double w_pivot_velocity = 100;  // 1/((m/s)^2 s)
-  double w_joint_rate = 0.1;     // 1/((rad/s)^2 s)
-  double w_torque = 0.1;         // 1/((N m)^2 s)
+  double w_joint_rate = 0.1;      // 1/((rad/s)^2 s)
+  double w_torque = 0.1;          // 1/((N m)^2 s)
   double tilt_bound = 0.4;       // rad, |alpha|, |beta| at every node; 0: none
   double workspace_penalty = 0;  // per m of workspace violation (exact L1 penalty on slacks); 0: hard
   Hessian hessian = Hessian::kGaussNewton;
