@@ -128,9 +128,13 @@ Plant::Vector12 Plant::Derivative(const Vector12& X, const Mode& mode, Eigen::Ve
   const State<double> x = X.head<8>();
   CoupledData<double> local;
   CoupledData<double>& data = data_out != nullptr ? *data_out : local;
-  model_.Compute<double>(x, &data);
-  if (!params_.pendulum_mounted) {
-    // The arm alone: the pendulum's rows become theta_ddot = 0 and its terms leave the arm's rows.
+  if (params_.pendulum_mounted) {
+    model_.Compute<double>(x, &data);
+  } else {
+    // The arm alone: the pendulum's rows become theta_ddot = 0 and its terms leave the arm's rows. Of the
+    // coupled terms only the trigonometry of q is needed (the events' pivot position): the tilt kinematics
+    // and the pendulum's mass matrix are not computed.
+    data.trig = ArmTrig<double>(Vec2<double>(x.head<2>()));
     const Mat2<double> Ma = ArmMassMatrix<double>(params_.model.arm, data.trig, model_.rotor_inertia());
     data.M.setIdentity();
     data.M.topLeftCorner<2, 2>() = Ma;
