@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <functional>
 #include <numbers>
 #include <sstream>
@@ -383,18 +384,12 @@ FrictionPolygonParams ReadFrictionPolygon(const YamlValue& fc) {
   return out;
 }
 
-// One of a few words, each standing for a value; anything else fails naming the words.
+// One of the words of EnumNames<E>; anything else fails naming the words.
 template <typename E>
-E ReadChoice(const YamlValue& v, std::initializer_list<std::pair<const char*, E>> choices) {
-  const std::string word = v.String();
-  std::string expected;
-  std::size_t i = 0;
-  for (const auto& [name, value] : choices) {
-    if (word == name) return value;
-    expected += std::string(i == 0 ? "'" : i + 1 == choices.size() ? " or '" : ", '") + name + "'";
-    ++i;
-  }
-  v.Fail("expected " + expected);
+E ReadChoice(const YamlValue& v) {
+  const std::optional<E> value = ParseEnum<E>(v.String());
+  if (!value) v.Fail("expected " + EnumNameChoice<E>());
+  return *value;
 }
 
 MpcParams ReadMpc(const YamlValue& v) {
@@ -415,21 +410,11 @@ MpcParams ReadMpc(const YamlValue& v) {
   m.w_torque = w.At("torque").Number();
   m.tilt_bound = v.At("tilt_bound").IsWord("none") ? 0.0 : v.At("tilt_bound").Number();
   m.workspace_penalty = v.At("workspace_penalty").IsWord("hard") ? 0.0 : v.At("workspace_penalty").Number();
-  m.hessian = ReadChoice<MpcParams::Hessian>(
-      v.At("hessian"), {{"gauss_newton", MpcParams::Hessian::kGaussNewton},
-                        {"exact", MpcParams::Hessian::kExact},
-                        {"lbfgs", MpcParams::Hessian::kLimitedMemory}});
-  m.linear_solver = ReadChoice<MpcParams::LinearSolver>(
-      v.At("linear_solver"), {{"mumps", MpcParams::LinearSolver::kMumps}, {"ldl", MpcParams::LinearSolver::kLdl}});
-  m.mode = ReadChoice<MpcParams::Mode>(v.At("mode"), {{"synchronous", MpcParams::Mode::kSynchronous},
-                                                      {"asynchronous", MpcParams::Mode::kAsynchronous},
-                                                      {"threaded", MpcParams::Mode::kThreaded}});
+  m.hessian = ReadChoice<MpcParams::Hessian>(v.At("hessian"));
+  m.linear_solver = ReadChoice<MpcParams::LinearSolver>(v.At("linear_solver"));
+  m.mode = ReadChoice<MpcParams::Mode>(v.At("mode"));
   m.solver_period = v.At("solver_period").Number();
-  m.local_feedback = ReadChoice<MpcParams::LocalFeedback>(
-      v.At("local_feedback"), {{"plan", MpcParams::LocalFeedback::kPlan},
-                               {"plan_constrained", MpcParams::LocalFeedback::kPlanConstrained},
-                               {"equilibrium", MpcParams::LocalFeedback::kEquilibrium},
-                               {"none", MpcParams::LocalFeedback::kNone}});
+  m.local_feedback = ReadChoice<MpcParams::LocalFeedback>(v.At("local_feedback"));
   m.delay_compensation = v.At("delay_compensation").Bool();
   m.max_plan_age = v.At("max_plan_age").Number();
   m.warm_start = v.At("warm_start").Bool();

@@ -11,6 +11,8 @@
 
 #include <Eigen/Core>
 
+#include "scara/common/enum_names.h"
+
 namespace scara {
 
 // One arm link. `com` is the distance from the link's joint to its centre of mass along the link.
@@ -192,6 +194,35 @@ struct MpcParams {
   double max_solve_time = 0.5;   // s, wall clock per solve; a later solve is not applied (the LQR's is)
   int max_iterations = 100;        // Ipopt iterations per solve
   double tolerance = 1e-4;         // Ipopt tol and constr_viol_tol (acceptable_tol: x 10)
+};
+
+// The robot file's words for the NMPC's choices (control.mpc.*), also the command line's and the summaries'.
+template <>
+struct EnumNames<MpcParams::Hessian> {
+  static constexpr std::array<std::pair<MpcParams::Hessian, const char*>, 3> kNames{
+      {{MpcParams::Hessian::kGaussNewton, "gauss_newton"},
+       {MpcParams::Hessian::kExact, "exact"},
+       {MpcParams::Hessian::kLimitedMemory, "lbfgs"}}};
+};
+template <>
+struct EnumNames<MpcParams::Mode> {
+  static constexpr std::array<std::pair<MpcParams::Mode, const char*>, 3> kNames{
+      {{MpcParams::Mode::kSynchronous, "synchronous"},
+       {MpcParams::Mode::kAsynchronous, "asynchronous"},
+       {MpcParams::Mode::kThreaded, "threaded"}}};
+};
+template <>
+struct EnumNames<MpcParams::LinearSolver> {
+  static constexpr std::array<std::pair<MpcParams::LinearSolver, const char*>, 2> kNames{
+      {{MpcParams::LinearSolver::kMumps, "mumps"}, {MpcParams::LinearSolver::kLdl, "ldl"}}};
+};
+template <>
+struct EnumNames<MpcParams::LocalFeedback> {
+  static constexpr std::array<std::pair<MpcParams::LocalFeedback, const char*>, 4> kNames{
+      {{MpcParams::LocalFeedback::kPlan, "plan"},
+       {MpcParams::LocalFeedback::kPlanConstrained, "plan_constrained"},
+       {MpcParams::LocalFeedback::kEquilibrium, "equilibrium"},
+       {MpcParams::LocalFeedback::kNone, "none"}}};
 };
 
 struct ControlParams {
