@@ -5,30 +5,57 @@ find_library(MUJOCO_LIBRARY mujoco)
 find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
 include(GoogleTest)
 
-# One helper registers each test, as in Ceres: scara_test(name) builds name.cc into name and adds it to ctest.
-function(scara_test name)
+# Every test carries one label, its cost tier (scripts/test runs them tier by tier):
+#   unit         milliseconds to a second each: the maths, the parsers, the solvers on one problem
+#   integration  closed loops and identification campaigns: seconds each
+#   realtime     on the wall clock (paced loops, solver threads): run alone, never under the sanitizers
+#   cli          the command line end to end
+#   install      the installed package used by a separate project
+# scara_test(name tier [libraries...]) builds name.cc into name and adds its tests to ctest, as in Ceres.
+function(scara_test name tier)
   add_executable(${name} ${name}.cc)
   target_link_libraries(${name} PRIVATE scara GTest::gtest GTest::gtest_main ${ARGN})
   target_compile_definitions(${name} PRIVATE SCARA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              SCARA_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  set(properties LABELS ${tier})
+  if(tier STREQUAL "realtime")
+    list(APPEND properties RUN_SERIAL TRUE)  # one at a time, even when ctest runs others in parallel
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
 endfunction()
 
-scara_test(params_test)
-scara_test(arm_kinematics_test)
-scara_test(arm_dynamics_test)
-scara_test(pendulum_test)
-scara_test(coupled_model_test)
-scara_test(second_order_jet_test)
-scara_test(friction_model_test)
-scara_test(plant_test)
-scara_test(csv_test)
-scara_test(kkt_ldlt_test)
+scara_test(params_test unit)
+scara_test(arm_kinematics_test unit)
+scara_test(arm_dynamics_test unit)
+scara_test(pendulum_test unit)
+scara_test(coupled_model_test unit)
+scara_test(second_order_jet_test unit)
+scara_test(friction_model_test unit)
+scara_test(plant_test unit)
+scara_test(csv_test unit)
+scara_test(kkt_ldlt_test unit)
 if(MUJOCO_LIBRARY AND MUJOCO_INCLUDE_DIR)
-  scara_test(mujoco_crosscheck_test ${MUJOCO_LIBRARY})
+  scara_test(mujoco_crosscheck_test unit ${MUJOCO_LIBRARY})
   target_include_directories(mujoco_crosscheck_test PRIVATE ${MUJOCO_INCLUDE_DIR})
 else()
   message(WARNING "MuJoCo (libmujoco-dev) not found: the independent physics cross-check is not built")
+endif()
+scara_test(riccati_test unit)
+scara_test(estimator_test unit)
+scara_test(dynamic_compensation_test unit)
+scara_test(polygon_fit_test unit)
+scara_test(optimal_control_problem_test unit)
+scara_test(nmpc_solver_test unit)
+scara_test(plan_feedback_test unit)
+scara_test(report_test unit)
+
+scara_test(closed_loop_test integration)
+scara_test(friction_identification_test integration)
+scara_test(inertia_identification_test integration)
+scara_test(mpc_controller_test integration)
+
+if(NOT SCARA_SANITIZE)
+  scara_test(mpc_threaded_test realtime)
 endif()
 
 # The command line, end to end.
@@ -43,15 +70,3 @@ if(NOT SCARA_SANITIZE)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
   set_tests_properties(install_consumer_test PROPERTIES LABELS install)
 endif()
-
-scara_test(riccati_test)
-scara_test(estimator_test)
-scara_test(dynamic_compensation_test)
-scara_test(closed_loop_test)
-scara_test(polygon_fit_test)
-scara_test(friction_identification_test)
-scara_test(inertia_identification_test)
-scara_test(optimal_control_problem_test)
-scara_test(nmpc_solver_test)
-scara_test(plan_feedback_test)
-scara_test(mpc_controller_test)

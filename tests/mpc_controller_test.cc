@@ -11,24 +11,15 @@
 #include "scara/control/mpc_controller.h"
 #include "scara/params/scenario.h"
 #include "scara/runtime/closed_loop.h"
+#include "json_fixture.h"
+#include "mpc_test_util.h"
 #include "test_util.h"
 
 namespace scara {
 namespace {
 
-RobotFile Robot() {
-  RobotFile robot = testing::DefaultRobot();
-  robot.control.mpc.max_solve_time = 5.0;
-  return robot;
-}
-
-Scenario Tilted(const RobotFile& robot, double duration) {
-  Scenario s = DefaultScenario(robot);
-  s.initial[2] = 0.05;
-  s.initial[3] = -0.04;
-  s.duration = duration;
-  return s;
-}
+using testing::Robot;
+using testing::Tilted;
 
 TEST(MpcController, BalancesTheFullPlantFromATilt) {
   const RobotFile robot = Robot();
@@ -54,7 +45,7 @@ TEST(MpcController, FallsBackToTheLqrWhenASolveFailsOrIsLateAndTakesOverAgain) {
   ASSERT_EQ(mpc.records().size(), 16u);
   for (int k = 0; k < 16; ++k) {
     EXPECT_EQ(mpc.records()[k].applied, k >= 3) << "sample " << k;
-    EXPECT_STREQ(r.log[k].law, k >= 3 ? "mpc" : "lqr") << "sample " << k;  // logged per sample
+    EXPECT_EQ(r.log[k].law, k >= 3 ? ControlLaw::kMpc : ControlLaw::kLqr) << "sample " << k;  // logged per sample
   }
   EXPECT_EQ(mpc.fallbacks(), 3);
   // The fallback sample got the LQR's torque: the same as an LQR run would have applied.
@@ -85,9 +76,27 @@ TEST(MpcController, AsynchronousModeAppliesTheNewestPlanWithLocalFeedback) {
   // (one solver period) the LQR's command was applied.
   EXPECT_EQ(mpc.records().size(), (r.log.size() + 4) / 5);
   EXPECT_EQ(mpc.fallbacks(), 5);
-  for (int k = 0; k < 10; ++k) EXPECT_STREQ(r.log[k].law, k < 5 ? "lqr" : "plan") << "sample " << k;
+  for (int k = 0; k < 10; ++k) EXPECT_EQ(r.log[k].law, k < 5 ? ControlLaw::kLqr : ControlLaw::kPlan) << "sample " << k;
   // Between solves the torque changes every sample (the plan at the current time plus local feedback).
   EXPECT_GT((r.log[101].tau - r.log[102].tau).norm(), 1e-9);
+}
+
+// summary.json of an asynchronous run keeps every field and value of the file the hand-written writer made
+// for `run --controller mpc --mpc-mode asynchronous --scenario experiments/scenarios/tilt_recovery.yaml
+// --duration 1` (tests/data/, json_fixture.h): the solves' counts, iterations and plan ages are those of
+// simulated time, the solve times are wall clock and not compared.
+TEST(MpcController, AsynchronousSummaryKeepsTheFieldsAndValuesOfTheFixture) {
+  RobotFile robot = testing::DefaultRobot();
+  robot.control.mpc.mode = MpcParams::Mode::kAsynchronous;
+  MpcController mpc(robot);
+  const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
+  Scenario s = LoadScenario(SCARA_SOURCE_DIR "/experiments/scenarios/tilt_recovery.yaml", robot);
+  s.name = "experiments/scenarios/tilt_recovery.yaml";
+  s.duration = 1;
+  std::ostringstream out;
+  WriteJson(out, ToJson(RunClosedLoop(robot, robot.plant, s, mpc, fc).summary));
+  testing::ExpectSameFields(testing::ReadFixture("summary_mpc_asynchronous.json"), Json::parse(out.str()),
+                            "summary");
 }
 
 // The edge scenario (a set point 4 cm inside x_max, the pendulum leaning toward it) with a solve every 4 ms:
@@ -129,87 +138,6 @@ TEST(MpcController, FollowsEachPlanWithItsOwnGainsAtTheWorkspaceEdge) {
   EXPECT_GT(equilibrium.rms_torque, 1.5 * plan.rms_torque)
       << "plan " << plan.rms_torque << " N m, " << plan.worst_pivot_error << " m; equilibrium "
       << equilibrium.rms_torque << " N m, " << equilibrium.worst_pivot_error << " m";
-}
-
-// The threaded mode runs on the wall clock: these two tests take their duration in real time.
-TEST(MpcController, ThreadedModeSolvesBesideThePacedLoopAndBalances) {
-  RobotFile robot = Robot();
-  robot.control.mpc.mode = MpcParams::Mode::kThreaded;
-  robot.control.mpc.solver_period = robot.control.sample_period;  // back to back
-  robot.control.mpc.max_plan_age = 0.3;  // room for slow solves (sanitizer builds, a busy machine)
-  MpcController mpc(robot);
-  ASSERT_TRUE(mpc.RequiresRealTime());
-  const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
-  const ClosedLoopResult r = RunClosedLoop(robot, robot.plant, Tilted(robot, 4.0), mpc, fc);
-  EXPECT_TRUE(r.summary.real_time);
-  EXPECT_EQ(r.log.size(), 2001u);  // every sample
-  // Upright over the last second. (How soon the pivot settles depends on how fast this build solves: under
-  // the sanitizers it had not within 4 s, so that is not asserted here; docs/control.md has the full runs.)
-  EXPECT_FALSE(r.summary.fell);
-  for (std::size_t k = r.log.size() - 500; k < r.log.size(); ++k) {
-    ASSERT_LT(r.log[k].x_true.segment<2>(2).cwiseAbs().maxCoeff(), 0.03) << "t = " << r.log[k].t;
-  }
-  EXPECT_LT(r.summary.final_pivot_error, 0.05);
-  // Many solves, each on the newest estimate, and never one per sample (a solve takes longer than 2 ms).
-  // (Counts, not times: a sanitizer build beside another test solves several times slower.)
-  const std::size_t solves = mpc.records().size();
-  EXPECT_GT(solves, 20u);
-  EXPECT_LT(solves, r.log.size());
-  long applied = 0;
-  for (const MpcSolveRecord& rec : mpc.records()) applied += rec.applied;
-  EXPECT_GE(applied, 0.9 * static_cast<double>(solves));
-  // The LQR served only until the first plan came (well under a second of solving), the plans the rest.
-  EXPECT_LT(mpc.fallbacks(), 500);
-  EXPECT_EQ(mpc.plan_ages().size() + mpc.fallbacks(), r.log.size());
-  // The log says which served each sample.
-  const auto served_by = [&r](const char* law) {
-    return std::count_if(r.log.begin(), r.log.end(),
-                         [law](const LogRow& row) { return row.law == std::string(law); });
-  };
-  EXPECT_EQ(served_by("lqr"), mpc.fallbacks());
-  EXPECT_EQ(served_by("plan"), static_cast<long>(mpc.plan_ages().size()));
-  for (double age : mpc.plan_ages()) ASSERT_LT(age, mpc.ocp().horizon() * mpc.ocp().interval());
-}
-
-TEST(MpcController, ThreadedModeKeepsSamplingWhileItsSolverStalls) {
-  RobotFile robot = Robot();
-  robot.control.mpc.mode = MpcParams::Mode::kThreaded;
-  // A 0.03 s stall plus the solve fits; a 0.2 s one does not.
-  robot.control.mpc.max_plan_age = 0.15;
-  const double max_age = robot.control.mpc.max_plan_age;
-  const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
-  {
-    // The first three solves each take 0.03 s more: the loop does not wait; it serves the LQR's command
-    // until a plan exists, then the newest plan at the current time, 0.03 s old and more.
-    MpcController mpc(robot);
-    mpc.solver().InjectFault(InjectedFault::kStall, 3, 0.03);
-    const ClosedLoopResult r = RunClosedLoop(robot, robot.plant, Tilted(robot, 2.0), mpc, fc);
-    EXPECT_EQ(r.log.size(), 1001u);
-    EXPECT_FALSE(r.summary.fell);
-    EXPECT_GE(mpc.fallbacks(), 14);  // the first solve's 0.03 s at 2 ms: the loop kept sampling
-    ASSERT_GE(mpc.records().size(), 4u);
-    for (int i = 0; i < 3; ++i) EXPECT_GE(mpc.records()[i].solve_time, 0.03);
-    double oldest = 0;
-    for (double age : mpc.plan_ages()) oldest = std::max(oldest, age);
-    EXPECT_GE(oldest, 0.03);
-    EXPECT_LE(oldest, max_age + 1e-9);
-  }
-  {
-    // Stalls past max_plan_age: those solves are late (their plans would be too old), the LQR holds the
-    // pendulum meanwhile, and the MPC takes over after them.
-    MpcController mpc(robot);
-    mpc.solver().InjectFault(InjectedFault::kStall, 3, 0.2);  // > max_age
-    const ClosedLoopResult r = RunClosedLoop(robot, robot.plant, Tilted(robot, 2.0), mpc, fc);
-    EXPECT_EQ(r.log.size(), 1001u);
-    EXPECT_FALSE(r.summary.fell);
-    ASSERT_GE(mpc.records().size(), 4u);
-    for (int i = 0; i < 3; ++i) EXPECT_EQ(mpc.records()[i].status, SolveStatus::kDeadline);
-    EXPECT_TRUE(std::any_of(mpc.records().begin() + 3, mpc.records().end(),
-                            [](const MpcSolveRecord& rec) { return rec.applied; }));
-    EXPECT_GE(mpc.fallbacks(), 290);  // three stalls of 0.2 s
-    EXPECT_LT(mpc.fallbacks(), 1001);
-    for (double age : mpc.plan_ages()) ASSERT_LE(age, max_age + 1e-9);
-  }
 }
 
 }  // namespace
