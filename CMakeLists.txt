@@ -39,6 +39,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
 # Ipopt 3.11 (coinor-libipopt-dev, MUMPS inside) ships no CMake package: its header folder and library.
 find_path(IPOPT_INCLUDE_DIR coin/IpIpoptApplication.hpp REQUIRED)
 find_library(IPOPT_LIBRARY ipopt REQUIRED)
@@ -78,19 +79,22 @@ add_library(scara
   src/ident/polygon_fit.cc
   src/ident/inertia_identification.cc
   src/ident/friction_measurement.cc
+  src/ident/friction_identification.cc
   src/ocp/optimal_control_problem.cc
   src/ocp/ipopt_adapter.cc
   src/ocp/kkt_ldlt.cc
   src/ocp/nmpc_solver.cc
   src/ocp/plan_feedback.cc
   src/control/mpc_controller.cc
+  src/report/json.cc
 )
 add_library(scara::scara ALIAS scara)
 target_include_directories(scara PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# ceres::Jet (header-only) appears in the public model headers as an explicitly instantiated scalar.
-target_link_libraries(scara PUBLIC Eigen3::Eigen Ceres::ceres PRIVATE yaml-cpp ${IPOPT_LIBRARY}
+# ceres::Jet (header-only) appears in the public model headers as an explicitly instantiated scalar;
+# nlohmann::ordered_json in report/json.h, the results' serialisation.
+target_link_libraries(scara PUBLIC Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json PRIVATE yaml-cpp ${IPOPT_LIBRARY}
   ${LDL_LIBRARY} ${CAMD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
 # Ipopt's headers stay private (src/ocp/); HAVE_CSTDDEF is what its pkg-config file asks for.
 target_include_directories(scara PRIVATE ${IPOPT_INCLUDE_DIR}/coin)
@@ -99,7 +103,7 @@ target_compile_definitions(scara PRIVATE HAVE_CSTDDEF)
 # --- command line ------------------------------------------------------------------------------------
 add_executable(scara-balance src/cli/main.cc src/cli/simulate_command.cc src/cli/run_command.cc
   src/cli/experiment_command.cc
-  src/cli/identify_command.cc src/cli/plots.cc)
+  src/cli/identify_command.cc src/cli/options.cc src/cli/plots.cc)
 target_link_libraries(scara-balance PRIVATE scara CLI11::CLI11)
 # Where --plots finds the plotting scripts (the installed copy is under share/scara/scripts).
 target_compile_definitions(scara-balance PRIVATE

@@ -18,6 +18,7 @@
 #include "scara/common/statistics.h"
 #include "scara/control/mpc_controller.h"
 #include "scara/params/scenario.h"
+#include "scara/report/json.h"
 #include "scara/runtime/closed_loop.h"
 
 namespace {
@@ -92,9 +93,9 @@ int main(int argc, char** argv) {
   const double T = robot.control.sample_period;
   const scara::FrictionCompensation friction(
       scara::MakeFrictionCompensationModel(robot.control.friction_compensation));
-  std::ofstream json(out_dir + "/mpc_timing.json");
+  std::ofstream json_file(out_dir + "/mpc_timing.json");
   std::ofstream raw(out_dir + "/mpc_solve_times.csv");
-  if (!json || !raw) {
+  if (!json_file || !raw) {
     std::cerr << "mpc_timing: cannot write to " << out_dir << " (does it exist?)\n";
     return 1;
   }
@@ -107,11 +108,13 @@ int main(int argc, char** argv) {
       (m.hessian == scara::MpcParams::Hessian::kGaussNewton ? ", Gauss-Newton Hessian"
        : m.hessian == scara::MpcParams::Hessian::kExact     ? ", exact Hessian"
                                                             : ", L-BFGS");
-  json << std::setprecision(6) << "{\n  \"machine\": {\"cpu\": \"" << CpuModel()
-       << "\", \"hardware_threads\": " << std::thread::hardware_concurrency()
-       << "},\n  \"solver\": \"" << solver << "\",\n  \"horizon\": "
-       << m.horizon << ", \"interval\": " << m.interval << ", \"sample_period\": " << T
-       << ",\n  \"runs\": [\n";
+  scara::Json json{{"machine", {{"cpu", CpuModel()}, {"hardware_threads", std::thread::hardware_concurrency()}}},
+                   {"solver", solver},
+                   {"horizon", m.horizon},
+                   {"interval", m.interval},
+                   {"sample_period", T},
+                   {"runs", scara::Json::array()},
+                   {"threaded", scara::Json::array()}};
   std::cout << "NMPC closed-loop solve times, N = " << m.horizon << " x " << m.interval
             << " s, sample period " << T * 1e3 << " ms, " << solver << ", " << CpuModel() << "\n\n"
             << std::left << std::setw(14) << "scenario" << std::setw(6) << "start" << std::right
@@ -120,7 +123,6 @@ int main(int argc, char** argv) {
             << std::setw(8) << "> T" << std::setw(7) << "iter" << std::setw(8) << "it.p99" << std::setw(8)
             << "cb %" << std::setw(7) << "LQR" << std::setw(10) << "balanced"
             << "\n";
-  bool first = true;
   for (const std::string name : {"tilt_recovery", "push", "edge_setpoint"}) {
     if (!only.empty() && only != name) continue;
     scara::Scenario scenario =
@@ -147,14 +149,14 @@ int main(int argc, char** argv) {
                 << s.iterations_median << std::setw(8) << s.iterations_p99 << std::setw(8)
                 << 100 * s.callback_share_median << std::setw(7) << s.fallbacks << std::setw(10)
                 << (result.summary.balanced ? "yes" : "no") << "\n";
-      json << (first ? "" : ",\n") << "    {\"scenario\": \"" << name << "\", \"start\": \""
-           << (warm ? "warm" : "cold") << "\", \"duration\": " << scenario.duration
-           << ", \"balanced\": " << (result.summary.balanced ? "true" : "false")
-           << ", \"solves_over_sample_period\": " << over << ", \"statistics\": " << scara::ToJson(s, T) << "}";
-      first = false;
+      json["runs"].push_back({{"scenario", name},
+                              {"start", warm ? "warm" : "cold"},
+                              {"duration", scenario.duration},
+                              {"balanced", result.summary.balanced},
+                              {"solves_over_sample_period", over},
+                              {"statistics", scara::ToJson(s, T)}});
     }
   }
-  json << "\n  ],\n  \"threaded\": [\n";
   // The threaded mode: wall-clock paced, so it takes the scenario's duration in real time.
   std::cout << "\nthreaded mode (solver thread, loop paced to the wall clock; plan age: controller time from the state a "
                "plan was solved from to the sample it served)\n"
@@ -163,7 +165,6 @@ int main(int argc, char** argv) {
             << "age med" << std::setw(9) << "age p99" << std::setw(9) << "age max" << std::setw(10) << "loop p99"
             << std::setw(10) << "loop max" << std::setw(7) << "late" << std::setw(10) << "LQR smp" << std::setw(10)
             << "balanced" << "\n";
-  first = true;
   for (const std::string name : {"tilt_recovery"}) {
     if (!threaded || (!only.empty() && only != name)) continue;
     scara::Scenario scenario =
@@ -189,15 +190,18 @@ int main(int argc, char** argv) {
               << age99 * 1e3 << std::setw(9) << age_max * 1e3 << std::setprecision(3) << std::setw(10)
               << rs.compute_p99 * 1e3 << std::setw(10) << rs.compute_max * 1e3 << std::setw(7) << rs.overruns
               << std::setw(10) << mpc.fallbacks() << std::setw(10) << (rs.balanced ? "yes" : "no") << "\n";
-    json << (first ? "" : ",\n") << "    {\"scenario\": \"" << name << "\", \"duration\": " << scenario.duration
-         << ", \"balanced\": " << (rs.balanced ? "true" : "false") << ", \"lqr_samples\": " << mpc.fallbacks()
-         << ", \"plan_age_s\": {\"median\": " << age50 << ", \"p99\": " << age99 << ", \"max\": " << age_max
-         << "}, \"loop_compute_s\": {\"median\": " << rs.compute_median << ", \"p99\": " << rs.compute_p99
-         << ", \"max\": " << rs.compute_max << "}, \"overruns\": " << rs.overruns
-         << ", \"max_lateness_s\": " << rs.max_lateness << ", \"statistics\": " << scara::ToJson(s, T) << "}";
-    first = false;
+    json["threaded"].push_back(
+        {{"scenario", name},
+         {"duration", scenario.duration},
+         {"balanced", rs.balanced},
+         {"lqr_samples", mpc.fallbacks()},
+         {"plan_age_s", {{"median", age50}, {"p99", age99}, {"max", age_max}}},
+         {"loop_compute_s", {{"median", rs.compute_median}, {"p99", rs.compute_p99}, {"max", rs.compute_max}}},
+         {"overruns", rs.overruns},
+         {"max_lateness_s", rs.max_lateness},
+         {"statistics", scara::ToJson(s, T)}});
   }
-  json << "\n  ]\n}\n";
+  scara::WriteJson(json_file, json);
   std::cout << "\n(ms; \"> T\": solves longer than the sample period; cb %: median share of a solve in our "
                "callbacks, the rest is Ipopt and its linear solver; LQR: unusable solves, replaced by the "
                "LQR's command; loop: estimation + controller + compensation per sample; "

@@ -8,6 +8,9 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fail=0
 pass=0
+json() {  # json FILE EXPR: the Python expression EXPR of the file's parsed JSON `j` (fails on invalid JSON)
+  python3 -c 'import json, sys; j = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$1" "$2"
+}
 check() {  # check NAME CONDITION...
   local name=$1; shift
   if "$@"; then pass=$((pass + 1)); else echo "FAIL: $name"; fail=$((fail + 1)); fi
@@ -87,10 +90,11 @@ done
 "$bin" run --controller lqr --params "$src/config/scara.yaml" --initial alpha=0.05,beta=-0.04 --duration 6 \
   --output-dir "$work/run" > "$work/stdout" 2> "$work/stderr"
 check "run exits 0" test $? -eq 0
-for key in balanced fell max_tilt rms_tilt final_pivot_error max_workspace_violation max_torque events compute_time_s; do
-  check "summary.json has $key" grep -q "\"$key\"" "$work/run/summary.json"
+for key in balanced fell max_tilt rms_tilt final_pivot_error max_workspace_violation max_torque events compute_time_s \
+  balance_criterion; do
+  check "summary.json has $key" test "$(json "$work/run/summary.json" "'$key' in j")" = True
 done
-check "run balanced" grep -q '"balanced": true' "$work/run/summary.json"
+check "run balanced" test "$(json "$work/run/summary.json" 'j["balanced"]')" = True
 check "log.csv has 3001 rows" test "$(($(wc -l < "$work/run/log.csv") - 1))" -eq 3001
 if /usr/bin/python3 -c "import matplotlib" 2> /dev/null; then  # the run's plot reads every column it knows
   /usr/bin/python3 "$src/scripts/plot_run.py" "$work/run/log.csv" "$work/run.png" "cli_test" > /dev/null 2>&1
@@ -98,8 +102,14 @@ if /usr/bin/python3 -c "import matplotlib" 2> /dev/null; then  # the run's plot 
 fi
 check "log.csv names the law of every sample (lqr)" \
   test "$(awk -F, 'NR == 1 { ok = $NF == "law" } NR > 1 && $NF != "lqr" { ok = 0 } END { print ok }' "$work/run/log.csv")" -eq 1
-"$bin" lqr --params "$src/config/scara.yaml" --json > "$work/lqr.json"
-check "lqr --json prints K for both planes" test "$(grep -c '"K"' "$work/lqr.json")" -eq 2
+"$bin" lqr --params "$src/config/scara.yaml" > "$work/lqr.json"
+check "lqr prints K for both planes" test "$(json "$work/lqr.json" 'sum(len(p["K"][0]) for p in j["planes"])')" -eq 8
+# A scenario path with a quote and a backslash is written into summary.json as a valid JSON string.
+cp "$src/experiments/scenarios/push.yaml" "$work/we\"ird\\name.yaml"
+"$bin" run --params "$src/config/scara.yaml" --scenario "$work/we\"ird\\name.yaml" --duration 0.1 \
+  --output-dir "$work/weird" > /dev/null 2>&1
+check "a quoted path is escaped in summary.json" \
+  test "$(json "$work/weird/summary.json" 'j["scenario"]')" = "$work/we\"ird\\name.yaml"
 # Bad scenario: named, non-zero exit, no output folder contents.
 printf 'duration: 5\ninitial: {pivot: [2.0, 0.0], elbow: positive, dq: [0, 0], tilt: [0, 0], tilt_rate: [0, 0]}\nsetpoint: [0.45, 0.3]\ndisturbances: []\nsensors: nominal\n' > "$work/bad_scenario.yaml"
 "$bin" run --params "$src/config/scara.yaml" --scenario "$work/bad_scenario.yaml" --output-dir "$work/badrun" > /dev/null 2> "$work/stderr"
@@ -112,9 +122,10 @@ check "unknown controller: named" grep -q "unknown controller 'pid'" "$work/stde
 "$bin" run --controller mpc --mpc-mode threaded --params "$src/config/scara.yaml" --initial alpha=0.02 \
   --duration 0.5 --output-dir "$work/threaded" > /dev/null 2> "$work/stderr"
 check "run --mpc-mode threaded exits 0" test $? -eq 0
-check "threaded run is paced" grep -q '"real_time": true' "$work/threaded/summary.json"
-check "threaded run reports plan ages" grep -q '"mode": "threaded".*"plan_age_s"' "$work/threaded/summary.json"
-check "threaded run did not fall" grep -q '"fell": false' "$work/threaded/summary.json"
+check "threaded run is paced" test "$(json "$work/threaded/summary.json" 'j["real_time"]')" = True
+check "threaded run reports plan ages" test "$(json "$work/threaded/summary.json" \
+  'j["controller_statistics"]["mode"] == "threaded" and "plan_age_s" in j["controller_statistics"]')" = True
+check "threaded run did not fall" test "$(json "$work/threaded/summary.json" 'j["fell"]')" = False
 "$bin" run --controller mpc --mpc-mode parallel --params "$src/config/scara.yaml" --output-dir "$work/badrun" \
   > /dev/null 2> "$work/stderr"
 check "unknown --mpc-mode: non-zero exit" test $? -ne 0
@@ -126,6 +137,8 @@ check "unknown --mpc-mode: named" grep -q -- "--mpc-mode" "$work/stderr"
 check "identify friction exits 0" test $? -eq 0
 check "friction file has both joints" test "$(grep -c 'joint[12]: {velocity' "$work/friction.yaml")" -eq 2
 check "identify writes its data" test -s "$work/fid/measurements.csv" -a -s "$work/fid/polygon.csv" -a -s "$work/fid/summary.json"
+check "identify's summary names its source and both joints" \
+  test "$(json "$work/fid/summary.json" '(j["source"], len(j["joints"]), j["polygon"])')" = "('$src/config/scara.yaml', 2, 'anchored')"
 if /usr/bin/python3 -c "import matplotlib" 2> /dev/null; then
   check "identify --plots draws the figure" test -s "$work/fid/friction_identification.png"
 fi
@@ -163,6 +176,8 @@ SCARA_PYTHON=/bin/false "$bin" experiment compensation --params "$src/config/sca
 check "experiment compensation exits 0" test $? -eq 0
 check "experiment compensation writes its data" test -s "$work/comp/compensation.csv" -a -s "$work/comp/summary.json"
 check "experiment compensation reports three cases" test "$(grep -c 'mean relative deviation' "$work/stdout")" -eq 3
+check "experiment compensation's summary has the three cases" \
+  test "$(json "$work/comp/summary.json" '[c["friction"] for c in j["cases"]]')" = "['none', 'polygon', 'true_law']"
 "$bin" experiment compensation --params "$src/config/scara.yaml" --amplitude 3.0,0.4 --plots "$work/comp2" > /dev/null 2> "$work/stderr"
 check "compensation beyond the joint range: named" grep -q "joint 1 reference .* leaves the joint range" "$work/stderr"
 check "compensation beyond the joint range: no output" test ! -e "$work/comp2/summary.json"
@@ -175,6 +190,8 @@ SCARA_PYTHON=/bin/false "$bin" identify inertia --params "$src/config/scara.yaml
 check "identify inertia exits 0" test $? -eq 0
 check "identify inertia writes the base parameters" grep -q "base_parameters: {theta: \[" "$work/inertia.yaml"
 check "identify inertia writes the sweep" test "$(wc -l < "$work/inertia/noise_sweep.csv")" -eq 3
+check "identify inertia's summary has the sweep" \
+  test "$(json "$work/inertia/summary.json" '[c["sensing"] for c in j["noise_sweep"]]')" = "['exact', 'encoder']"
 "$bin" identify inertia --params "$src/config/scara.yaml" --noise 1e-3,abc --output "$work/i2.yaml" > /dev/null 2> "$work/stderr"
 check "identify inertia bad noise: named" grep -q -- "--noise: expected comma-separated values" "$work/stderr"
 check "identify inertia bad noise: no file" test ! -e "$work/i2.yaml"

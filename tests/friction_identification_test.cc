@@ -65,9 +65,17 @@ double TrueBreakaway(const PlantParams& plant, int joint, int repeats) {
   return sum / repeats;
 }
 
+
+// accuracy are the same, the repeats only average over runs; `identify friction --repeats 3` is the product.
+FrictionMeasurementPlan TestPlan(const RobotFile& robot, int joint) {
+  FrictionMeasurementPlan plan = DefaultFrictionMeasurementPlan(robot, joint);
+  plan.repeats = 3;
+  return plan;
+}
+
 void CheckIdentification(const RobotFile& robot, const std::string& name) {
   for (int joint = 0; joint < 2; ++joint) {
-    const FrictionMeasurementPlan plan = DefaultFrictionMeasurementPlan(robot, joint);
+    const FrictionMeasurementPlan plan = TestPlan(robot, joint);
     const std::vector<FrictionPoint> points = MeasureFriction(robot.plant, joint, plan);
     const std::vector<FrictionSample> samples = MeanSamples(points, joint);
     ASSERT_GE(samples.size(), 16u) << "joint " << joint + 1;
@@ -130,7 +138,7 @@ TEST(FrictionIdentification, TheIdentifiedPolygonCompensatesAndTheLqrBalancesWit
   FrictionPolygonParams identified, paper;
   identified.enabled = paper.enabled = true;
   for (int j = 0; j < 2; ++j) {
-    const FrictionMeasurementPlan plan = DefaultFrictionMeasurementPlan(robot, j);
+    const FrictionMeasurementPlan plan = TestPlan(robot, j);
     const std::vector<FrictionSample> means = MeanSamples(MeasureFriction(robot.plant, j, plan), j);
     const BreakawayTorque b = MeanBreakaway(MeasureBreakaway(robot.plant, j, plan), j);
     const PolygonFit a = FitFrictionPolygon(means, b, PolygonFitOptions{}, "anchored");

@@ -2,12 +2,11 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
-
-#include <memory>
 
 #include "scara/control/controller.h"
 #include "scara/model/scalar.h"
@@ -33,7 +32,12 @@ std::function<int()> AddIdentifyCommand(CLI::App& app);
 // when it cannot draw it says so on stderr and returns false, and the data stay.
 bool DrawPlots(const std::string& script, const std::vector<std::string>& args);
 
-// The controller called `name` (lqr), or scara::Error naming --controller.
+// A comma-separated list of finite numbers, each in [min, max_exclusive) `unit`; scara::Error naming
+// `option` and the bad entry otherwise, or when the list is empty.
+std::vector<double> ParseNumberList(const std::string& text, const std::string& option, double min,
+                                    double max_exclusive, const std::string& unit);
+
+// The controller called `name` (lqr or mpc), or scara::Error naming --controller.
 std::unique_ptr<Controller> MakeController(const std::string& name, const RobotFile& robot);
 
 // Parses "q1=..,q2=..,dq1=..,dq2=..,alpha=..,beta=..,dalpha=..,dbeta=.." (rad, rad/s; omitted values 0).

@@ -1,4 +1,3 @@
-#include <Eigen/Eigenvalues>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -11,6 +10,7 @@
 #include "scara/io/csv.h"
 #include "scara/params/params.h"
 #include "scara/params/scenario.h"
+#include "scara/report/json.h"
 #include "scara/runtime/closed_loop.h"
 
 namespace scara::cli {
@@ -42,7 +42,7 @@ std::function<int()> AddRunCommand(CLI::App& app) {
                   "Override control.mpc.mode: synchronous (a solve every sample), asynchronous (a solve every "
                   "control.mpc.solver_period in simulated time, the newest plan applied with local feedback) or "
                   "threaded (the solver in its own thread, the loop paced to the wall clock)")
-      ->check(CLI::IsMember({"synchronous", "asynchronous", "threaded"}));
+      ->check(CLI::IsMember(EnumNameList<MpcParams::Mode>()));
   cmd->add_option("--params", o->params, "Robot parameter file (YAML)")->capture_default_str();
   cmd->add_option("--scenario", o->scenario,
                   "Scenario file (YAML: initial state, set point, disturbances, sensors, duration); default: "
@@ -61,11 +61,7 @@ std::function<int()> AddRunCommand(CLI::App& app) {
   return [o]() {
     RobotFile robot = LoadRobotFile(o->params);
     if (!o->friction.empty()) robot.control.friction_compensation = LoadFrictionPolygonFile(o->friction);
-    if (!o->mpc_mode.empty()) {
-      robot.control.mpc.mode = o->mpc_mode == "asynchronous" ? MpcParams::Mode::kAsynchronous
-                               : o->mpc_mode == "threaded"   ? MpcParams::Mode::kThreaded
-                                                             : MpcParams::Mode::kSynchronous;
-    }
+    if (!o->mpc_mode.empty()) robot.control.mpc.mode = *ParseEnum<MpcParams::Mode>(o->mpc_mode);
     Scenario scenario = o->scenario.empty() ? DefaultScenario(robot) : LoadScenario(o->scenario, robot);
     if (!o->initial.empty()) {
       const State<double> given = ParseInitialState(o->initial, "--initial", /*defaults=*/scenario.initial);
@@ -84,7 +80,7 @@ std::function<int()> AddRunCommand(CLI::App& app) {
     AtomicFileWriter log(o->output_dir + "/log.csv");
     WriteLogCsv(result.log, log.stream());
     AtomicFileWriter summary(o->output_dir + "/summary.json");
-    WriteSummaryJson(result.summary, summary.stream());
+    WriteJson(summary.stream(), ToJson(result.summary));
     log.Commit();
     summary.Commit();
     const RunSummary& s = result.summary;
@@ -98,47 +94,14 @@ std::function<int()> AddRunCommand(CLI::App& app) {
 }
 
 std::function<int()> AddLqrCommand(CLI::App& app) {
-  struct Options {
-    std::string params = "config/scara.yaml";
-    bool json = false;
-  };
-  auto o = std::make_shared<Options>();
-  CLI::App* cmd =
-      app.add_subcommand("lqr", "Print the per-plane LQR design: A, B, Q, R, sample period, gain K");
-  cmd->add_option("--params", o->params, "Robot parameter file (YAML)")->capture_default_str();
-  cmd->add_flag("--json", o->json, "Print JSON (the only format for now)");
-  return [o]() {
-    const RobotFile robot = LoadRobotFile(o->params);
+  auto params = std::make_shared<std::string>("config/scara.yaml");
+  CLI::App* cmd = app.add_subcommand(
+      "lqr", "Print the per-plane LQR design as JSON: A, B, Q, R, sample period, gain K, closed-loop poles");
+  cmd->add_option("--params", *params, "Robot parameter file (YAML)")->capture_default_str();
+  return [params]() {
+    const RobotFile robot = LoadRobotFile(*params);
     const LqrController lqr(robot.model, robot.control.lqr, robot.control.sample_period);
-    auto matrix = [](const Eigen::MatrixXd& m) {
-      std::ostringstream os;
-      os << std::setprecision(12) << "[";
-      for (int r = 0; r < m.rows(); ++r) {
-        os << (r ? ", " : "") << "[";
-        for (int c = 0; c < m.cols(); ++c) os << (c ? ", " : "") << m(r, c);
-        os << "]";
-      }
-      return os.str() + "]";
-    };
-    const Eigen::MatrixXd poles =
-        (lqr.discrete_model().Phi - lqr.discrete_model().Gamma * lqr.lqr().K).eigenvalues().cwiseAbs();
-    std::cout << std::setprecision(12) << "{\n  \"sample_period\": " << lqr.sample_period()
-              << ",\n  \"input\": \"pivot acceleration along the plane's axis, m/s^2; u = K (X0 - X)\",\n"
-              << "  \"planes\": [\n";
-    const char* names[2] = {"yz", "xz"};
-    const char* states[2] = {"[\"alpha\", \"dalpha\", \"y\", \"dy\"]",
-                             "[\"beta\", \"dbeta\", \"x\", \"dx\"]"};
-    for (int i = 0; i < 2; ++i) {
-      std::cout << "    {\"plane\": \"" << names[i] << "\", \"states\": " << states[i]
-                << ",\n     \"A\": " << matrix(lqr.plane_model().A)
-                << ",\n     \"B\": " << matrix(lqr.plane_model().B)
-                << ",\n     \"Q\": " << matrix(lqr.weights().q.asDiagonal().toDenseMatrix())
-                << ",\n     \"R\": [[" << lqr.weights().r << "]],\n     \"K\": " << matrix(lqr.gain())
-                << ",\n     \"closed_loop_pole_moduli\": " << matrix(poles.transpose()) << "}"
-                << (i == 0 ? "," : "") << "\n";
-    }
-    std::cout << "  ]\n}\n";
-    (void)o->json;
+    WriteJson(std::cout, ToJson(lqr.Design()));
     return 0;
   };
 }

@@ -14,6 +14,18 @@ LqrController::LqrController(const ModelParams& nominal, const LqrParams& weight
                             Eigen::MatrixXd::Constant(1, 1, weights.r))),
       compensation_(nominal) {}
 
+LqrDesign LqrController::Design() const {
+  LqrDesign d;
+  d.sample_period = sample_period_;
+  d.A = plane_.A;
+  d.B = plane_.B;
+  d.q = weights_.q;
+  d.r = weights_.r;
+  d.K = gain();
+  d.closed_loop_pole_moduli = lqr_.closed_loop_pole_moduli;
+  return d;
+}
+
 Eigen::Vector2d LqrController::PivotAcceleration(const StateEstimate& e, const Setpoint& sp) const {
   const Eigen::RowVector4d K = gain();
   const Eigen::Vector4d x_yz(e.theta_W[0], e.dtheta_W[0], e.p_pivot_W.y() - sp.p_pivot_W.y(),
@@ -28,7 +40,7 @@ ControlOutput LqrController::Compute(const StateEstimate& e, const Setpoint& sp)
   out.pivot_acceleration_W = PivotAcceleration(e, sp);
   out.ddq_desired = InverseAccelerationKinematics<double>(nominal_.arm, e.q, e.dq, out.pivot_acceleration_W);
   out.tau_rigid_body = compensation_.Torque(e.AsState(), out.ddq_desired);
-  out.law = "lqr";
+  out.law = ControlLaw::kLqr;
   return out;
 }
 

@@ -6,10 +6,8 @@
 #include <cmath>
 #include <condition_variable>
 #include <exception>
-#include <iomanip>
 #include <limits>
 #include <mutex>
-#include <sstream>
 #include <thread>
 
 #include "scara/common/error.h"
@@ -213,7 +211,7 @@ MpcSolveRecord MpcSolveRecord::Of(const NmpcSolution& s) {
 }
 
 ControlOutput MpcController::FromTorque(const State<double>& x, const Eigen::Vector2d& tau,
-                                        const char* law) const {
+                                        ControlLaw law) const {
   ControlOutput out;
   out.law = law;
   out.tau_rigid_body = tau;
@@ -237,7 +235,7 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
     ++fallbacks_;
     return fallback_.Compute(estimate, setpoint);
   }
-  return FromTorque(x, s.u0(), "mpc");
+  return FromTorque(x, s.u0(), ControlLaw::kMpc);
 }
 
 std::vector<ControlGain> MpcController::LocalGains(const NmpcSolver& solver, const NmpcSolution& s,
@@ -380,7 +378,7 @@ ControlOutput MpcController::FollowPlan(double now, const StateEstimate& estimat
     return fallback_.Compute(estimate, setpoint);
   }
   plan_ages_.push_back(now - active_.t_state);
-  return FromTorque(x, tau, "plan");
+  return FromTorque(x, tau, ControlLaw::kPlan);
 }
 
 MpcStatistics Summarize(const std::vector<MpcSolveRecord>& records) {
@@ -409,35 +407,14 @@ MpcStatistics Summarize(const std::vector<MpcSolveRecord>& records) {
   return s;
 }
 
-std::string ToJson(const MpcStatistics& s, double T) {
-  std::ostringstream o;
-  o << std::setprecision(6) << "{\"solves\": " << s.solves << ", \"applied\": " << s.applied
-    << ", \"fallbacks\": " << s.fallbacks << ", \"warm_started\": " << s.warm
-    << ", \"deadline_misses\": " << s.deadline_misses << ", \"failures\": " << s.failures
-    << ", \"solve_time_s\": {\"median\": " << s.time_median << ", \"p90\": " << s.time_p90
-    << ", \"p99\": " << s.time_p99 << ", \"p99.9\": " << s.time_p999 << ", \"max\": " << s.time_max
-    << "}, \"solve_time_over_sample_period\": {\"median\": " << s.time_median / T << ", \"p99\": "
-    << s.time_p99 / T << ", \"max\": " << s.time_max / T << "}, \"iterations\": {\"median\": "
-    << s.iterations_median << ", \"p99\": " << s.iterations_p99 << ", \"max\": " << s.iterations_max
-    << "}, \"callback_share_median\": " << s.callback_share_median << "}";
-  return o.str();
-}
-
-std::string MpcController::StatisticsJson() const {
-  std::string json = ToJson(Summarize(records_), robot_.control.sample_period);
-  const MpcParams::Mode mode = robot_.control.mpc.mode;
-  std::ostringstream extra;
-  extra << std::setprecision(6) << ", \"mode\": \""
-        << (mode == MpcParams::Mode::kAsynchronous ? "asynchronous"
-                                                   : mode == MpcParams::Mode::kThreaded ? "threaded" : "synchronous")
-        << "\", \"fallback_samples\": " << fallbacks_;
-  // Samples that got the LQR's command: in the plan-following modes not the same as the unusable solves.
-  if (mode != MpcParams::Mode::kSynchronous) {
-    extra << ", \"plan_age_s\": {\"median\": " << Quantile(plan_ages_, 0.5) << ", \"p99\": "
-          << Quantile(plan_ages_, 0.99) << ", \"max\": " << Quantile(plan_ages_, 1.0) << "}";
-  }
-  json.insert(json.size() - 1, extra.str());
-  return json;
+std::optional<MpcRunStatistics> MpcController::SolverStatistics() const {
+  MpcRunStatistics s;
+  s.mode = robot_.control.mpc.mode;
+  s.sample_period = robot_.control.sample_period;
+  s.solves = Summarize(records_);
+  s.fallback_samples = fallbacks_;
+  s.plan_age = {Quantile(plan_ages_, 0.5), Quantile(plan_ages_, 0.99), Quantile(plan_ages_, 1.0)};
+  return s;
 }
 
 }  // namespace scara

@@ -74,10 +74,10 @@ DiscreteLqr SolveDiscreteLqr(const DiscreteSystem& sys, const Eigen::MatrixXd& Q
   SCARA_THROW_UNLESS(out.residual < 1e-8,
                      "SolveDiscreteLqr: no stabilising solution found (relative residual "
                          << out.residual << " after " << out.iterations << " doublings)");
-  const Eigen::VectorXcd poles = (sys.Phi - sys.Gamma * out.K).eigenvalues();
-  SCARA_THROW_UNLESS(poles.cwiseAbs().maxCoeff() < 1.0,
+  out.closed_loop_pole_moduli = (sys.Phi - sys.Gamma * out.K).eigenvalues().cwiseAbs();
+  SCARA_THROW_UNLESS(out.closed_loop_pole_moduli.maxCoeff() < 1.0,
                      "SolveDiscreteLqr: the closed loop is not stable (largest pole modulus "
-                         << poles.cwiseAbs().maxCoeff() << ")");
+                         << out.closed_loop_pole_moduli.maxCoeff() << ")");
   return out;
 }
 

@@ -1,6 +1,7 @@
 #include "scara/ident/inertia_identification.h"
 
 #include <cmath>
+#include <iomanip>
 #include <numbers>
 #include <random>
 
@@ -301,6 +302,76 @@ InertiaFit FitBaseParameters(const ExcitationRecord& rec, const ArmParams& geome
     fit.theta_std = (s2 * Ctt.diagonal()).cwiseMax(0.0).cwiseSqrt();
   }
   return fit;
+}
+
+double InertiaIdentification::SweepCase::WorstRelativeError(const Eigen::Vector4d& truth) const {
+  return (fit.theta - truth).cwiseQuotient(truth).cwiseAbs().maxCoeff();
+}
+
+InertiaIdentification IdentifyInertia(const RobotFile& robot, const ExcitationOptions& excitation,
+                                      const InertiaFitOptions& fit_options, bool sweep_noise,
+                                      const std::vector<double>& noise_levels) {
+  SCARA_THROW_UNLESS(std::isfinite(excitation.duration) && excitation.duration >= 5 && excitation.duration <= 600,
+                     "--duration: must lie in [5, 600] s, got " << excitation.duration);
+  for (double n : noise_levels) {
+    SCARA_THROW_UNLESS(std::isfinite(n) && n >= 0 && n < 0.1,
+                       "--noise: expected values in [0, 0.1) rad, got " << n);
+  }
+  InertiaIdentification id;
+  id.source = robot.path;
+  id.duration = excitation.duration;
+  id.true_theta = ArmBaseParameters(robot.plant.model.arm);
+  id.nominal_theta = ArmBaseParameters(robot.model.arm);
+  auto identify = [&](const AngleSensing& sensing) {
+    return FitBaseParameters(RecordExcitation(robot, robot.plant, excitation, sensing), robot.model.arm,
+                             fit_options, robot.path + " excitation");
+  };
+  id.fit = identify(AngleSensing{});
+  if (sweep_noise) {
+    AngleSensing exact;
+    exact.quantized = false;
+    id.noise_sweep.push_back({"exact", 0.0, identify(exact)});
+    for (double n : noise_levels) {
+      AngleSensing s;
+      s.angle_noise_std = n;
+      id.noise_sweep.push_back({"encoder", n, identify(s)});
+    }
+  }
+  return id;
+}
+
+namespace {
+void List(std::ostream& out, const Eigen::Ref<const Eigen::VectorXd>& v) {
+  for (Eigen::Index k = 0; k < v.size(); ++k) out << (k ? ", " : "") << v[k];
+}
+}  // namespace
+
+void WriteInertiaFile(std::ostream& y, const InertiaIdentification& id) {
+  y << std::setprecision(8)
+    << "# Base inertial parameters identified by `scara-balance identify inertia` on the plant of " << id.source
+    << "\n# (kg m^2): theta = (I1 + m1 lc1^2 + m2 l1^2 + n1^2 Jr1, I2 + m2 lc2^2, m2 l1 lc2, n2^2 Jr2).\n"
+    << "base_parameters: {theta: [";
+  List(y, id.fit.theta);
+  y << "], theta_std: [";
+  List(y, id.fit.theta_std);
+  y << "]}   # kg m^2, 1 sigma\nfriction: {coulomb: [";
+  List(y, id.fit.coulomb);
+  y << "], viscous: [";
+  List(y, id.fit.viscous);
+  y << "]}   # N m, N m s/rad, fitted with them\nplant_true_theta: [";
+  List(y, id.true_theta);
+  y << "]   # kg m^2, for comparison\n";
+}
+
+void WriteNoiseSweepCsv(std::ostream& c, const InertiaIdentification& id) {
+  c << "sensing,noise,theta1,theta2,theta3,theta4,std1,std2,std3,std4,err1,err2,err3,err4\n";
+  for (const InertiaIdentification::SweepCase& k : id.noise_sweep) {
+    c << k.sensing << "," << k.noise;
+    for (int i = 0; i < 4; ++i) c << "," << k.fit.theta[i];
+    for (int i = 0; i < 4; ++i) c << "," << k.fit.theta_std[i];
+    for (int i = 0; i < 4; ++i) c << "," << (k.fit.theta[i] - id.true_theta[i]) / id.true_theta[i];
+    c << "\n";
+  }
 }
 
 }  // namespace scara

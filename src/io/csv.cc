@@ -123,6 +123,15 @@ AtomicFileWriter::~AtomicFileWriter() {
   }
 }
 
+std::ostream& OutputFiles::Add(const std::string& path) {
+  files_.push_back(std::make_unique<AtomicFileWriter>(path));
+  return files_.back()->stream();
+}
+
+void OutputFiles::Commit() {
+  for (auto& f : files_) f->Commit();
+}
+
 void AtomicFileWriter::Commit() {
   out_.flush();
   SCARA_THROW_UNLESS(out_.good(), path_ << ": writing the output failed");

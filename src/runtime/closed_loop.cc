@@ -5,6 +5,7 @@
 #include <cmath>
 #include <iomanip>
 #include <ostream>
+#include <sstream>
 #include <thread>
 
 #include "scara/common/statistics.h"
@@ -15,22 +16,17 @@
 
 namespace scara {
 
-namespace {
-
-std::string JsonString(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
+std::string BalanceCriterion::Describe() const {
+  std::ostringstream out;
+  out << "upright within " << max_tilt << " rad, pivot within " << max_pivot_error << " m of x0 over the last "
+      << window << " s";
+  return out.str();
 }
-
-}  // namespace
 
 ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_params,
                                const Scenario& scenario, Controller& controller,
-                               const FrictionCompensation& friction_compensation) {
+                               const FrictionCompensation& friction_compensation,
+                               const BalanceCriterion& criterion) {
   const PlantParams pp = ScenarioPlant(scenario, plant_params);
   Plant plant(pp);
   plant.Reset(scenario.initial);
@@ -45,6 +41,7 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
   RunSummary& s = result.summary;
   s.controller = controller.Name();
   s.scenario = scenario.name;
+  s.criterion = criterion;
   const long n = static_cast<long>(std::llround(scenario.duration / c.sample_period));
   result.log.reserve(n + 1);
   Eigen::Vector2d last_pivot_acceleration = Eigen::Vector2d::Zero();
@@ -105,14 +102,14 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
     }
     compute_times.push_back(compute);
     s.max_tilt = std::max(s.max_tilt, row.x_true.segment<2>(2).cwiseAbs().maxCoeff());
-    if (t >= 1.0) {
+    if (t >= criterion.transient) {
       tilt_sq_sum += row.x_true.segment<2>(2).squaredNorm();
       torque_sq_sum += tau.cwiseProduct(tau);
       ++tilt_samples;
     }
     s.max_workspace_violation = std::max(s.max_workspace_violation, row.workspace_violation);
     s.max_torque = std::max(s.max_torque, tau.cwiseAbs().maxCoeff());
-    if (row.pivot_error > 0.01)
+    if (row.pivot_error > criterion.max_pivot_error)
       s.pivot_settling_time = -1;
     else if (s.pivot_settling_time < 0)
       s.pivot_settling_time = t;
@@ -128,14 +125,15 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
   s.compute_median = Quantile(compute_times, 0.5);
   s.compute_p99 = Quantile(compute_times, 0.99);
   s.compute_max = compute_times.empty() ? 0 : *std::max_element(compute_times.begin(), compute_times.end());
-  // Balanced: not fallen, and over the last second upright (|tilt| < 0.02 rad) with the pivot within 1 cm.
   bool settled = !s.fell && s.duration >= scenario.duration - 1e-9;
-  for (auto it = result.log.rbegin(); settled && it != result.log.rend() && it->t >= s.duration - 1.0; ++it) {
-    settled = it->x_true.segment<2>(2).cwiseAbs().maxCoeff() < 0.02 && it->pivot_error < 0.01;
+  for (auto it = result.log.rbegin(); settled && it != result.log.rend() && it->t >= s.duration - criterion.window;
+       ++it) {
+    settled = it->x_true.segment<2>(2).cwiseAbs().maxCoeff() < criterion.max_tilt &&
+              it->pivot_error < criterion.max_pivot_error;
   }
   s.balanced = settled;
   controller.Finish();
-  s.controller_statistics_json = controller.StatisticsJson();
+  s.solver_statistics = controller.SolverStatistics();
   return result;
 }
 
@@ -153,48 +151,8 @@ void WriteLogCsv(const std::vector<LogRow>& log, std::ostream& out) {
     out << "," << r.pivot_acceleration_W.x() << "," << r.pivot_acceleration_W.y() << ","
         << r.tau_rigid_body[0] << "," << r.tau_rigid_body[1] << "," << r.tau[0] << "," << r.tau[1] << ","
         << r.p_pivot_W.x() << "," << r.p_pivot_W.y() << "," << r.pivot_error << "," << r.workspace_violation
-        << "," << r.compute_time << "," << r.events << "," << r.law << "\n";
+        << "," << r.compute_time << "," << r.events << "," << ToString(r.law) << "\n";
   }
-}
-
-void WriteSummaryJson(const RunSummary& s, std::ostream& out) {
-  out << std::setprecision(10) << "{\n";
-  out << "  \"controller\": " << JsonString(s.controller) << ",\n";
-  out << "  \"scenario\": " << JsonString(s.scenario) << ",\n";
-  out << "  \"duration\": " << s.duration << ",\n";
-  out << "  \"balanced\": " << (s.balanced ? "true" : "false") << ",\n";
-  out << "  \"fell\": " << (s.fell ? "true" : "false") << ",\n";
-  out << "  \"max_tilt\": " << s.max_tilt << ",\n";
-  out << "  \"rms_tilt\": " << s.rms_tilt << ",\n";
-  out << "  \"final_pivot_error\": " << s.final_pivot_error << ",\n";
-  out << "  \"pivot_settling_time\": ";
-  if (s.pivot_settling_time >= 0)
-    out << s.pivot_settling_time;
-  else
-    out << "null";
-  out << ",\n";
-  out << "  \"max_workspace_violation\": " << s.max_workspace_violation << ",\n";
-  out << "  \"max_torque\": " << s.max_torque << ",\n";
-  out << "  \"rms_torque\": [" << s.rms_torque[0] << ", " << s.rms_torque[1] << "],\n";
-  out << "  \"saturated_samples\": " << s.saturated_samples << ",\n";
-  out << "  \"compute_time_s\": {\"median\": " << s.compute_median << ", \"p99\": " << s.compute_p99
-      << ", \"max\": " << s.compute_max << "},\n";
-  out << "  \"real_time\": " << (s.real_time ? "true" : "false") << ",\n";
-  if (s.real_time) {
-    out << "  \"overruns\": " << s.overruns << ",\n";
-    out << "  \"max_lateness\": " << s.max_lateness << ",\n";
-  }
-  if (!s.controller_statistics_json.empty()) {
-    out << "  \"controller_statistics\": " << s.controller_statistics_json << ",\n";
-  }
-  out << "  \"events\": [";
-  for (std::size_t i = 0; i < s.events.size(); ++i) {
-    const Event& e = s.events[i];
-    out << (i ? ", " : "") << "{\"t\": " << e.t << ", \"type\": " << JsonString(ToString(e.type));
-    for (const auto& [k, v] : e.values) out << ", " << JsonString(k) << ": " << v;
-    out << "}";
-  }
-  out << "]\n}\n";
 }
 
 }  // namespace scara

@@ -1,6 +1,7 @@
 #include "scara/runtime/compensation_experiment.h"
 
 #include <cmath>
+#include <memory>
 #include <numbers>
 
 #include "scara/common/error.h"
@@ -96,6 +97,44 @@ CompensationResult RunCompensationExperiment(const RobotFile& robot, const Plant
   r.mean_relative_deviation = abs_dev.cwiseQuotient(abs_des);
   r.rms_deviation = (sq_dev / counted).cwiseSqrt();
   return r;
+}
+
+CompensationComparison CompareFrictionCompensations(const RobotFile& robot, const std::string& friction_file,
+                                                    const CompensationExperimentOptions& options) {
+  SCARA_THROW_UNLESS(robot.control.friction_compensation.enabled,
+                     (friction_file.empty() ? robot.path + ": key 'control.friction_compensation'" : friction_file)
+                         << " is 'none': the polygon case needs a polygon");
+  SCARA_THROW_UNLESS(std::isfinite(options.duration) && options.duration > 2 && options.duration <= 600,
+                     "--duration: must lie in (2, 600] s, got " << options.duration);
+  CompensationComparison c;
+  c.params = robot.path;
+  c.friction_file = friction_file;
+  c.options = options;
+  const NoFriction none;
+  const std::shared_ptr<const FrictionModel> polygon =
+      MakeFrictionCompensationModel(robot.control.friction_compensation);
+  // The law this run of the plant drew (same seed as the experiment's plant).
+  const SteadyStateFriction truth = Plant(robot.plant.WithoutPendulum()).friction_law();
+  const std::vector<std::pair<std::string, const FrictionModel*>> cases = {
+      {"none", &none}, {"polygon", polygon.get()}, {"true_law", &truth}};
+  for (const auto& [name, model] : cases) {
+    c.names.push_back(name);
+    c.cases.push_back(RunCompensationExperiment(robot, robot.plant, *model, options));
+  }
+  return c;
+}
+
+void WriteCompensationCsv(std::ostream& out, const CompensationComparison& c) {
+  out << "t";
+  for (const std::string& n : c.names) out << ",ddq_s1_" << n << ",ddq_s2_" << n << ",ddq1_" << n << ",ddq2_" << n;
+  out << "\n";
+  for (std::size_t i = 0; i < c.cases[0].t.size(); ++i) {
+    out << c.cases[0].t[i];
+    for (const CompensationResult& r : c.cases) {
+      out << "," << r.ddq_desired[i][0] << "," << r.ddq_desired[i][1] << "," << r.ddq[i][0] << "," << r.ddq[i][1];
+    }
+    out << "\n";
+  }
 }
 
 }  // namespace scara

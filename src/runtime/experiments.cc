@@ -3,15 +3,17 @@
 #include <algorithm>
 #include <cmath>
 
+#include "scara/common/error.h"
 #include "scara/control/dynamic_compensation.h"
 
 namespace scara {
 
 namespace {
-ClosedLoopResult RunWith(const RobotFile& robot, const ControllerFactory& make, const Scenario& s) {
+ClosedLoopResult RunWith(const RobotFile& robot, const ControllerFactory& make, const Scenario& s,
+                         const BalanceCriterion& criterion = {}) {
   std::unique_ptr<Controller> c = make(robot);
   const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
-  return RunClosedLoop(robot, robot.plant, s, *c, fc);
+  return RunClosedLoop(robot, robot.plant, s, *c, fc, criterion);
 }
 }  // namespace
 
@@ -55,28 +57,50 @@ std::vector<LimitCycle> MeasureLimitCycles(const RobotFile& robot, const Control
   return out;
 }
 
-std::vector<TiltRecovery> MeasureLargestTilt(const RobotFile& robot, const ControllerFactory& make,
-                                             const std::vector<double>& directions, double duration,
-                                             double resolution) {
-  std::vector<TiltRecovery> out;
+void WriteLimitCycleCsv(std::ostream& out, const std::vector<LimitCycle>& cycles) {
+  out << "quantization,alpha_amplitude,dalpha_amplitude,beta_amplitude,pivot_rms_error,balanced\n";
+  for (const LimitCycle& c : cycles) {
+    out << c.quantization << "," << c.alpha_amplitude << "," << c.dalpha_amplitude << "," << c.beta_amplitude
+        << "," << c.pivot_rms_error << "," << (c.balanced ? 1 : 0) << "\n";
+  }
+}
+
+void WritePhasePlaneCsv(std::ostream& out, const std::vector<LimitCycle>& cycles) {
+  out << "quantization,t,alpha,dalpha\n";
+  for (const LimitCycle& c : cycles) {
+    for (std::size_t i = 0; i < c.t.size(); ++i) {
+      out << c.quantization << "," << c.t[i] << "," << c.alpha[i] << "," << c.dalpha[i] << "\n";
+    }
+  }
+}
+
+LargestTilt MeasureLargestTilt(const RobotFile& robot, const ControllerFactory& make,
+                               const std::vector<double>& directions, double duration, double resolution,
+                               const BalanceCriterion& criterion) {
+  SCARA_THROW_UNLESS(std::isfinite(resolution) && resolution > 0,
+                     "--resolution: must be > 0 rad, got " << resolution);
+  LargestTilt out;
+  out.controller = make(robot)->Name();
+  out.duration = duration;
+  out.criterion = criterion;
   for (double phi : directions) {
     auto recovers = [&](double tilt) {
       Scenario s = DefaultScenario(robot);
       s.duration = duration;
       s.initial[2] = tilt * std::cos(phi);
       s.initial[3] = tilt * std::sin(phi);
-      return RunWith(robot, make, s).summary.balanced;
+      return RunWith(robot, make, s, criterion).summary.balanced;
     };
     double lo = 0.0, hi = std::min(0.45, robot.plant.fall_tilt * 0.9);
     if (recovers(hi)) {
-      out.push_back({phi, hi, hi});
+      out.directions.push_back({phi, hi, hi});
       continue;
     }
     while (hi - lo > resolution) {
       const double mid = 0.5 * (lo + hi);
       (recovers(mid) ? lo : hi) = mid;
     }
-    out.push_back({phi, lo, hi});
+    out.directions.push_back({phi, lo, hi});
   }
   return out;
 }

@@ -3,10 +3,13 @@
 // torques it wants; the friction compensation and the supervisor, shared by all controllers, come after it.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include <Eigen/Core>
 
+#include "scara/common/enum_names.h"
+#include "scara/control/solver_statistics.h"
 #include "scara/estimation/estimator.h"
 
 namespace scara {
@@ -15,14 +18,21 @@ struct Setpoint {
   Eigen::Vector2d p_pivot_W = Eigen::Vector2d::Zero();  // m, x0: where the pivot should come to rest
 };
 
+// Which law made a command: the LQR (the LQR controller, and the NMPC's fallback), the NMPC's solve of this
+// sample, or a plan followed with its local feedback (the NMPC's asynchronous and threaded modes).
+enum class ControlLaw { kUnset, kLqr, kMpc, kPlan };
+template <>
+struct EnumNames<ControlLaw> {
+  static constexpr std::array<std::pair<ControlLaw, const char*>, 4> kNames{
+      {{ControlLaw::kUnset, "unset"}, {ControlLaw::kLqr, "lqr"}, {ControlLaw::kMpc, "mpc"}, {ControlLaw::kPlan, "plan"}}};
+};
+
 struct ControlOutput {
   Eigen::Vector2d tau_rigid_body = Eigen::Vector2d::Zero();  // N m, joint side, before friction comp.
   Eigen::Vector2d pivot_acceleration_W =
       Eigen::Vector2d::Zero();                            // m/s^2, what the controller asks of the pivot
   Eigen::Vector2d ddq_desired = Eigen::Vector2d::Zero();  // rad/s^2
-  // Which law made this command, logged per sample (log.csv "law"): "lqr"; the NMPC's "mpc" (this sample's
-  // solve), "plan" (a plan followed with its local feedback) or "lqr" (its fallback).
-  const char* law = "";
+  ControlLaw law = ControlLaw::kUnset;  // which law made this command, logged per sample (log.csv "law")
 };
 
 class Controller {
@@ -36,9 +46,8 @@ class Controller {
   // True when the controller has work running on the wall clock beside Compute (a solver thread): the loop
   // must then be paced so that a sample period of controller time is one of wall clock.
   virtual bool RequiresRealTime() const { return false; }
-  // What the controller has to say about the run so far, as a JSON object (the NMPC: solve statistics);
-  // empty when nothing.
-  virtual std::string StatisticsJson() const { return {}; }
+  // The solver's account of the run so far (the NMPC's solves); nullopt for a controller without a solver.
+  virtual std::optional<MpcRunStatistics> SolverStatistics() const { return std::nullopt; }
 };
 
 }  // namespace scara

@@ -15,6 +15,18 @@
 
 namespace scara {
 
+// The design of one plane (`scara-balance lqr`; both planes have the same model, weights and gain):
+// X' = A X + B u, J = sum X^T diag(q) X + r u^2 at the sample period, u = K (X0 - X).
+struct LqrDesign {
+  double sample_period = 0;  // s
+  Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
+  Eigen::Vector4d B = Eigen::Vector4d::Zero();
+  Eigen::Vector4d q = Eigen::Vector4d::Zero();
+  double r = 0;
+  Eigen::RowVector4d K = Eigen::RowVector4d::Zero();
+  Eigen::Vector4d closed_loop_pole_moduli = Eigen::Vector4d::Zero();  // |eig(Phi - Gamma K)|
+};
+
 class LqrController final : public Controller {
  public:
   LqrController(const ModelParams& nominal, const LqrParams& weights, double sample_period);
@@ -32,6 +44,7 @@ class LqrController final : public Controller {
   Eigen::RowVector4d gain() const { return lqr_.K.row(0); }
   const LqrParams& weights() const { return weights_; }
   double sample_period() const { return sample_period_; }
+  LqrDesign Design() const;
 
  private:
   ModelParams nominal_;

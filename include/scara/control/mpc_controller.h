@@ -22,6 +22,7 @@
 
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,15 +45,7 @@ struct MpcSolveRecord {
 };
 
 // The distribution of a run's solves (benchmarks/ and the run summary).
-struct MpcStatistics {
-  long solves = 0, applied = 0, fallbacks = 0, warm = 0;
-  long deadline_misses = 0, failures = 0;  // kDeadline; every other unusable status
-  double time_median = 0, time_p90 = 0, time_p99 = 0, time_p999 = 0, time_max = 0;  // s, wall clock
-  double iterations_median = 0, iterations_p99 = 0, iterations_max = 0;
-  double callback_share_median = 0;  // of a solve's time spent in our callbacks (the rest: Ipopt + MUMPS)
-};
 MpcStatistics Summarize(const std::vector<MpcSolveRecord>& records);
-std::string ToJson(const MpcStatistics& s, double sample_period);
 
 class MpcController final : public Controller {
  public:
@@ -64,7 +57,7 @@ class MpcController final : public Controller {
   ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) override;
   void Finish() override;
   bool RequiresRealTime() const override { return robot_.control.mpc.mode == MpcParams::Mode::kThreaded; }
-  std::string StatisticsJson() const override;
+  std::optional<MpcRunStatistics> SolverStatistics() const override;
 
   // The solves so far (threaded mode: those the solver thread finished before Finish()).
   const std::vector<MpcSolveRecord>& records() const { return records_; }
@@ -95,7 +88,7 @@ class MpcController final : public Controller {
   };
   class SolverThread;  // the threaded mode's solver thread (mpc_controller.cc)
 
-  ControlOutput FromTorque(const State<double>& x, const Eigen::Vector2d& tau, const char* law) const;
+  ControlOutput FromTorque(const State<double>& x, const Eigen::Vector2d& tau, ControlLaw law) const;
   ControlOutput ComputeAsynchronous(const StateEstimate& estimate, const Setpoint& setpoint);
   ControlOutput ComputeThreaded(const StateEstimate& estimate, const Setpoint& setpoint);
   // The active plan at controller time `now` with local feedback, or the LQR when none covers it.

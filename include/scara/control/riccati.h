@@ -22,6 +22,7 @@ struct DiscreteLqr {
   Eigen::MatrixXd K;  // u = -K x
   int iterations = 0;
   double residual = 0;  // max |DARE(P)| / max(1, |P|)
+  Eigen::VectorXd closed_loop_pole_moduli;  // |eig(Phi - Gamma K)|, each < 1
 };
 
 // Throws scara::Error when the sizes do not fit, Q is not symmetric positive semidefinite, R is not positive

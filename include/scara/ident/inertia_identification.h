@@ -17,6 +17,7 @@
 #pragma once
 
 #include <cstdint>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -88,5 +89,34 @@ struct InertiaFit {
 // regressor that does not excite all parameters, or a solver failure.
 InertiaFit FitBaseParameters(const ExcitationRecord& record, const ArmParams& geometry,
                              const InertiaFitOptions& options, const std::string& what);
+
+// `scara-balance identify inertia` as a library call: the fit from the encoders as they are, the plant's
+// true and the nominal base parameters for comparison, and optionally the fit's error against angle noise.
+struct InertiaIdentification {
+  std::string source;  // the robot file whose plant was driven
+  double duration = 0;  // s, of the exciting trajectory
+  Eigen::Vector4d true_theta = Eigen::Vector4d::Zero();     // kg m^2, the plant's
+  Eigen::Vector4d nominal_theta = Eigen::Vector4d::Zero();  // kg m^2, the controllers' model's
+  InertiaFit fit;                                           // from the encoders as they are
+  struct SweepCase {
+    std::string sensing;  // "exact" (noise-free angles) or "encoder" (quantised, plus the noise)
+    double noise = 0;     // rad, std of the added angle noise
+    InertiaFit fit;
+    double WorstRelativeError(const Eigen::Vector4d& truth) const;
+  };
+  std::vector<SweepCase> noise_sweep;  // empty unless asked for
+};
+
+// Drives the plant of `robot` along the exciting trajectory and fits; with `sweep_noise`, also once on the
+// exact angles and once per level of `noise_levels` (rad, each in [0, 0.1)). Throws scara::Error as
+// RecordExcitation and FitBaseParameters do, and for a duration outside [5, 600] s or a bad noise level.
+InertiaIdentification IdentifyInertia(const RobotFile& robot, const ExcitationOptions& excitation,
+                                      const InertiaFitOptions& fit, bool sweep_noise,
+                                      const std::vector<double>& noise_levels);
+
+// The identified parameter file (YAML: base_parameters {theta, theta_std}, friction, plant_true_theta).
+void WriteInertiaFile(std::ostream& out, const InertiaIdentification& id);
+// CSV `sensing,noise,theta1..4,std1..4,err1..4` (err: relative to the plant's true theta), one row per case.
+void WriteNoiseSweepCsv(std::ostream& out, const InertiaIdentification& id);
 
 }  // namespace scara

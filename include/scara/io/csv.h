@@ -2,6 +2,7 @@
 #pragma once
 
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,17 @@ class AtomicFileWriter {
   std::string temp_path_;
   std::ofstream out_;
   bool committed_ = false;
+};
+
+// The outputs of one command: each Add() opens an AtomicFileWriter, and Commit() renames them all into place
+// once everything is written; destroyed without Commit() (an exception), it leaves none behind.
+class OutputFiles {
+ public:
+  std::ostream& Add(const std::string& path);
+  void Commit();
+
+ private:
+  std::vector<std::unique_ptr<AtomicFileWriter>> files_;
 };
 
 }  // namespace scara

@@ -5,6 +5,7 @@
 // starts at its slot, start + k T of wall clock.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,29 +29,42 @@ struct LogRow {
   double workspace_violation = 0;        // m, > 0 outside
   double compute_time = 0;               // s, estimation + controller + compensation
   std::string events;                    // events of this sample, ';'-separated
-  const char* law = "";                  // the controller's law this sample (ControlOutput::law)
+  ControlLaw law = ControlLaw::kUnset;   // the controller's law this sample (ControlOutput::law)
+};
+
+// When a run counts as balanced: it did not fall, ran its whole duration, and over its last `window` s the
+// tilt stayed below `max_tilt` and the pivot within `max_pivot_error` of the set point. The pivot's settling
+// time uses the same band; the rms tilt and torque leave out the first `transient` s.
+struct BalanceCriterion {
+  double window = 1.0;            // s
+  double max_tilt = 0.02;         // rad, max(|alpha|, |beta|)
+  double max_pivot_error = 0.01;  // m
+  double transient = 1.0;         // s
+  // "upright within 0.02 rad, pivot within 0.01 m of x0 over the last 1 s": the criterion in words.
+  std::string Describe() const;
 };
 
 struct RunSummary {
   std::string controller;
   std::string scenario;
   double duration = 0;                 // s simulated
+  BalanceCriterion criterion;          // what `balanced`, the settling time and the rms values mean
   bool balanced = false;               // upright, pivot settled at x0 at the end, not fallen
   bool fell = false;                   // the pendulum fell or jumped out of its notch
   double max_tilt = 0;                 // rad, max over the run of max(|alpha|, |beta|)
-  double rms_tilt = 0;                 // rad, sqrt(mean(alpha^2 + beta^2)) after the first second
+  double rms_tilt = 0;                 // rad, sqrt(mean(alpha^2 + beta^2)) after criterion.transient
   double final_pivot_error = 0;        // m
-  double pivot_settling_time = -1;     // s, from when on the pivot stays within 0.01 m of x0 (-1: never)
+  double pivot_settling_time = -1;  // s, from when on the pivot stays within max_pivot_error of x0 (-1: never)
   double max_workspace_violation = 0;  // m
   double max_torque = 0;               // N m, max |tau| written
-  Eigen::Vector2d rms_torque = Eigen::Vector2d::Zero();  // N m, per joint, after the first second
+  Eigen::Vector2d rms_torque = Eigen::Vector2d::Zero();  // N m, per joint, after criterion.transient
   long saturated_samples = 0;
   std::vector<Event> events;
   double compute_median = 0, compute_p99 = 0, compute_max = 0;  // s per sample
   bool real_time = false;                                       // paced to the wall clock
   long overruns = 0;        // real time: samples that started after their slot had ended (> T late)
   double max_lateness = 0;  // s, real time: the latest start of a sample after its slot began
-  std::string controller_statistics_json;  // Controller::StatisticsJson() at the end of the run
+  std::optional<MpcRunStatistics> solver_statistics;  // Controller::SolverStatistics() at the end of the run
 };
 
 struct ClosedLoopResult {
@@ -59,12 +73,13 @@ struct ClosedLoopResult {
 };
 
 // Runs `scenario` with `controller`; the plant is built from robot.plant (with the scenario's sensor
-// override) and the controller side from robot.model / robot.control.
+// override) and the controller side from robot.model / robot.control; `criterion` judges the run.
 ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_params,
                                const Scenario& scenario, Controller& controller,
-                               const FrictionCompensation& friction_compensation);
+                               const FrictionCompensation& friction_compensation,
+                               const BalanceCriterion& criterion = {});
 
+// log.csv: one row per sample (docs/control.md "Logs"). The summary's JSON is report/json.h's.
 void WriteLogCsv(const std::vector<LogRow>& log, std::ostream& out);
-void WriteSummaryJson(const RunSummary& s, std::ostream& out);
 
 }  // namespace scara

@@ -10,6 +10,7 @@
 // F~ is evaluated at dq + ddq_s * control.friction_lookahead as in every controller.
 #pragma once
 
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -48,5 +49,21 @@ struct CompensationResult {
 CompensationResult RunCompensationExperiment(const RobotFile& robot, const PlantParams& plant,
                                              const FrictionModel& friction,
                                              const CompensationExperimentOptions& options);
+
+// `scara-balance experiment compensation`: the experiment three times on robot.plant, without friction
+// compensation ("none"), with the polygon robot.control.friction_compensation ("polygon"), and with the
+// plant's true steady-state law of this seed ("true_law"). Throws scara::Error when the robot file has no
+// polygon, for a duration outside (2, 600] s, and as RunCompensationExperiment.
+struct CompensationComparison {
+  std::string params;         // the robot file
+  std::string friction_file;  // the polygon's file ("" when it is the robot file's)
+  CompensationExperimentOptions options;
+  std::vector<std::string> names;         // "none", "polygon", "true_law"
+  std::vector<CompensationResult> cases;  // in the order of `names`
+};
+CompensationComparison CompareFrictionCompensations(const RobotFile& robot, const std::string& friction_file,
+                                                    const CompensationExperimentOptions& options);
+// CSV `t,ddq_s1_<name>,ddq_s2_<name>,ddq1_<name>,ddq2_<name>,...` for every case, one row per sample.
+void WriteCompensationCsv(std::ostream& out, const CompensationComparison& c);
 
 }  // namespace scara

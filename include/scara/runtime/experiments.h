@@ -4,6 +4,7 @@
 
 #include <functional>
 #include <memory>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,10 @@ struct LimitCycle {
 std::vector<LimitCycle> MeasureLimitCycles(const RobotFile& robot, const ControllerFactory& make,
                                            const std::vector<double>& quantizations, double duration,
                                            double settle);
+// CSV `quantization,alpha_amplitude,dalpha_amplitude,beta_amplitude,pivot_rms_error,balanced` (balanced 0/1).
+void WriteLimitCycleCsv(std::ostream& out, const std::vector<LimitCycle>& cycles);
+// CSV `quantization,t,alpha,dalpha`: every cycle's phase-plane trace.
+void WritePhasePlaneCsv(std::ostream& out, const std::vector<LimitCycle>& cycles);
 
 struct TiltRecovery {
   double direction = 0;      // rad: initial tilt (alpha, beta) = tilt * (cos, sin)(direction)
@@ -38,10 +43,18 @@ struct TiltRecovery {
   double first_failure = 0;  // rad, the smallest tilt found to fail
 };
 
-// Bisection on the initial tilt magnitude in each direction; "recovered" means RunSummary::balanced at the
-// end of a `duration` s run of the tilt-recovery scenario.
-std::vector<TiltRecovery> MeasureLargestTilt(const RobotFile& robot, const ControllerFactory& make,
-                                             const std::vector<double>& directions, double duration,
-                                             double resolution);
+struct LargestTilt {
+  std::string controller;      // Controller::Name()
+  double duration = 0;         // s, of each run
+  BalanceCriterion criterion;  // what "recovered" means
+  std::vector<TiltRecovery> directions;
+};
+
+// Bisection on the initial tilt magnitude in each direction; "recovered" means RunSummary::balanced (by
+// `criterion`) at the end of a `duration` s run from rest at the default set point. Throws scara::Error
+// for a resolution that is not > 0.
+LargestTilt MeasureLargestTilt(const RobotFile& robot, const ControllerFactory& make,
+                               const std::vector<double>& directions, double duration, double resolution,
+                               const BalanceCriterion& criterion = {});
 
 }  // namespace scara

@@ -1,0 +1,208 @@
+#include "scara/report/json.h"
+
+#include <sstream>
+#include <string>
+
+namespace scara {
+
+Json MatrixJson(const Eigen::Ref<const Eigen::MatrixXd>& m) {
+  Json rows = Json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    Json row = Json::array();
+    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+Json VectorJson(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  Json out = Json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(v[i]);
+  return out;
+}
+
+namespace {
+template <std::size_t N>
+Json ArrayJson(const std::array<double, N>& a) {
+  Json out = Json::array();
+  for (double x : a) out.push_back(x);
+  return out;
+}
+Json Quantiles(double median, double p99, double max) {
+  return Json{{"median", median}, {"p99", p99}, {"max", max}};
+}
+}  // namespace
+
+Json ToJson(const BalanceCriterion& c) {
+  return Json{{"window_s", c.window},
+              {"max_tilt", c.max_tilt},
+              {"max_pivot_error", c.max_pivot_error},
+              {"transient_s", c.transient}};
+}
+
+Json ToJson(const RunSummary& s) {
+  Json j;
+  j["controller"] = s.controller;
+  j["scenario"] = s.scenario;
+  j["duration"] = s.duration;
+  j["balanced"] = s.balanced;
+  j["fell"] = s.fell;
+  j["max_tilt"] = s.max_tilt;
+  j["rms_tilt"] = s.rms_tilt;
+  j["final_pivot_error"] = s.final_pivot_error;
+  j["pivot_settling_time"] = s.pivot_settling_time >= 0 ? Json(s.pivot_settling_time) : Json(nullptr);
+  j["max_workspace_violation"] = s.max_workspace_violation;
+  j["max_torque"] = s.max_torque;
+  j["rms_torque"] = VectorJson(s.rms_torque);
+  j["saturated_samples"] = s.saturated_samples;
+  j["compute_time_s"] = Quantiles(s.compute_median, s.compute_p99, s.compute_max);
+  j["real_time"] = s.real_time;
+  if (s.real_time) {
+    j["overruns"] = s.overruns;
+    j["max_lateness"] = s.max_lateness;
+  }
+  if (s.solver_statistics) j["controller_statistics"] = ToJson(*s.solver_statistics);
+  j["balance_criterion"] = ToJson(s.criterion);
+  Json events = Json::array();
+  for (const Event& e : s.events) {
+    Json ej{{"t", e.t}, {"type", ToString(e.type)}};
+    for (const auto& [k, v] : e.values) ej[k] = v;
+    events.push_back(std::move(ej));
+  }
+  j["events"] = std::move(events);
+  return j;
+}
+
+Json ToJson(const MpcStatistics& s, double T) {
+  Json j;
+  j["solves"] = s.solves;
+  j["applied"] = s.applied;
+  j["fallbacks"] = s.fallbacks;
+  j["warm_started"] = s.warm;
+  j["deadline_misses"] = s.deadline_misses;
+  j["failures"] = s.failures;
+  j["solve_time_s"] = Json{{"median", s.time_median},
+                           {"p90", s.time_p90},
+                           {"p99", s.time_p99},
+                           {"p99.9", s.time_p999},
+                           {"max", s.time_max}};
+  j["solve_time_over_sample_period"] = Quantiles(s.time_median / T, s.time_p99 / T, s.time_max / T);
+  j["iterations"] = Quantiles(s.iterations_median, s.iterations_p99, s.iterations_max);
+  j["callback_share_median"] = s.callback_share_median;
+  return j;
+}
+
+Json ToJson(const MpcRunStatistics& s) {
+  Json j = ToJson(s.solves, s.sample_period);
+  j["mode"] = ToString(s.mode);
+  j["fallback_samples"] = s.fallback_samples;
+  if (s.mode != MpcParams::Mode::kSynchronous) {
+    j["plan_age_s"] = Quantiles(s.plan_age.median, s.plan_age.p99, s.plan_age.max);
+  }
+  return j;
+}
+
+Json ToJson(const LqrDesign& d) {
+  Json planes = Json::array();
+  const char* names[2] = {"yz", "xz"};
+  const Json states[2] = {Json{"alpha", "dalpha", "y", "dy"}, Json{"beta", "dbeta", "x", "dx"}};
+  for (int i = 0; i < 2; ++i) {
+    planes.push_back(Json{{"plane", names[i]},
+                          {"states", states[i]},
+                          {"A", MatrixJson(d.A)},
+                          {"B", MatrixJson(d.B)},
+                          {"Q", MatrixJson(d.q.asDiagonal().toDenseMatrix())},
+                          {"R", MatrixJson(Eigen::MatrixXd::Constant(1, 1, d.r))},
+                          {"K", MatrixJson(d.K)},
+                          {"closed_loop_pole_moduli", MatrixJson(d.closed_loop_pole_moduli.transpose())}});
+  }
+  return Json{{"sample_period", d.sample_period},
+              {"input", "pivot acceleration along the plane's axis, m/s^2; u = K (X0 - X)"},
+              {"planes", std::move(planes)}};
+}
+
+Json ToJson(const FrictionIdentification& id) {
+  Json joints = Json::array();
+  for (int j = 0; j < 2; ++j) {
+    int runs = 0, steady = 0;
+    for (const FrictionPoint& p : id.data.steady) {
+      runs += p.joint == j;
+      steady += p.joint == j && p.steady;
+    }
+    const PolygonFit& f = id.fits[j];
+    const BreakawayTorque& b = id.breakaway[j];
+    joints.push_back(Json{{"joint", j + 1},
+                          {"runs", runs},
+                          {"steady_runs", steady},
+                          {"levels_fitted", id.means[j].size()},
+                          {"rms_residual", f.rms_residual},
+                          {"max_abs_residual", f.max_abs_residual},
+                          {"iterations", f.iterations},
+                          {"breakaway",
+                           {{"negative", b.negative},
+                            {"positive", b.positive},
+                            {"negative_std", b.negative_std},
+                            {"positive_std", b.positive_std},
+                            {"runs_moved", b.negative_count + b.positive_count}}},
+                          {"velocity", ArrayJson(f.polygon.velocity)},
+                          {"torque", ArrayJson(f.polygon.torque)},
+                          {"torque_std", ArrayJson(f.torque_std)}});
+  }
+  return Json{{"source", id.source}, {"polygon", ToString(id.polygon)}, {"joints", std::move(joints)}};
+}
+
+Json ToJson(const InertiaIdentification& id) {
+  Json sweep = Json::array();
+  for (const InertiaIdentification::SweepCase& k : id.noise_sweep) {
+    sweep.push_back(Json{{"sensing", k.sensing},
+                         {"noise", k.noise},
+                         {"worst_relative_error", k.WorstRelativeError(id.true_theta)}});
+  }
+  return Json{{"params", id.source},
+              {"duration", id.duration},
+              {"true_theta", VectorJson(id.true_theta)},
+              {"nominal_theta", VectorJson(id.nominal_theta)},
+              {"identified_theta", VectorJson(id.fit.theta)},
+              {"identified_theta_std", VectorJson(id.fit.theta_std)},
+              {"condition_number", id.fit.condition_number},
+              {"rms_residual", id.fit.rms_residual},
+              {"samples_used", id.fit.samples_used},
+              {"noise_sweep", std::move(sweep)}};
+}
+
+Json ToJson(const CompensationComparison& c) {
+  Json cases = Json::array();
+  for (std::size_t i = 0; i < c.cases.size(); ++i) {
+    const CompensationResult& r = c.cases[i];
+    cases.push_back(Json{{"friction", c.names[i]},
+                         {"mean_relative_deviation", VectorJson(r.mean_relative_deviation)},
+                         {"rms_deviation", VectorJson(r.rms_deviation)},
+                         {"max_tracking_error", VectorJson(r.max_tracking_error)}});
+  }
+  std::ostringstream metric;
+  metric << "mean |ddq - ddq_s| / mean |ddq_s| per joint, after " << c.options.settle_time << " s";
+  return Json{{"params", c.params},
+              {"friction_file", c.friction_file},
+              {"duration", c.options.duration},
+              {"metric", metric.str()},
+              {"cases", std::move(cases)}};
+}
+
+Json ToJson(const LargestTilt& t) {
+  Json directions = Json::array();
+  for (const TiltRecovery& r : t.directions) {
+    directions.push_back(Json{{"direction", r.direction},
+                              {"largest_recovered_tilt", r.largest_tilt},
+                              {"smallest_failed_tilt", r.first_failure}});
+  }
+  std::ostringstream criterion;
+  criterion << "balanced after " << t.duration << " s (" << t.criterion.Describe() << ")";
+  return Json{{"controller", t.controller},
+              {"criterion", criterion.str()},
+              {"balance_criterion", ToJson(t.criterion)},
+              {"directions", std::move(directions)}};
+}
+
+void WriteJson(std::ostream& out, const Json& j) { out << j.dump(2) << "\n"; }
+
+}  // namespace scara
