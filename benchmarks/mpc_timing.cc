@@ -1,4 +1,4 @@
-// Closed-loop timing of the NMPC (issue 5): the reference scenarios on the full plant (tilt_recovery, push,
+// Closed-loop timing of the NMPC: the reference scenarios on the full plant (tilt_recovery, push,
 // and edge_setpoint, where the workspace constraint is active), warm-started (the
 // default) and cold, every solve timed by the wall clock; then the threaded mode (the solver in its own
 // thread, the loop paced to the wall clock) on tilt_recovery, with the age of the plans the loop applied and

@@ -144,7 +144,7 @@ TEST(MpcController, ThreadedModeSolvesBesideThePacedLoopAndBalances) {
   EXPECT_TRUE(r.summary.real_time);
   EXPECT_EQ(r.log.size(), 2001u);  // every sample
   // Upright over the last second. (How soon the pivot settles depends on how fast this build solves: under
-  // the sanitizers it had not within 4 s, so that is not asserted here; docs/control.md has the full runs.)
+  // the sanitizers it does not within 4 s, so that is not asserted here; docs/control.md has the full runs.)
   EXPECT_FALSE(r.summary.fell);
   for (std::size_t k = r.log.size() - 500; k < r.log.size(); ++k) {
     ASSERT_LT(r.log[k].x_true.segment<2>(2).cwiseAbs().maxCoeff(), 0.03) << "t = " << r.log[k].t;

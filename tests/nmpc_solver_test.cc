@@ -79,7 +79,7 @@ TEST(NmpcSolver, RecoversATiltAndWarmStartsNeedFewerIterations) {
   NmpcSolver fresh(ocp);
   const NmpcSolution cold1 = fresh.Solve(x1, p0, 0.0);
   EXPECT_FALSE(cold1.warm_started);
-  // (The 3x fewer iterations of issue 5 are judged over whole runs in benchmarks/, not on one solve.)
+  // (The required 3x fewer warm iterations are judged over whole runs in benchmarks/, not on one solve.)
   EXPECT_LE(warm.iterations, cold1.iterations) << "warm " << warm.iterations << ", cold " << cold1.iterations;
   // A shift of more than one interval (60 ms: two nodes and a part) warm-starts and converges too.
   const NmpcSolution later = solver.Solve(ocp.Integrate(x1, cold.u0(), 0.0), p0, 0.06);

@@ -122,7 +122,7 @@ TEST(PlanFeedback, WithTheWorkspaceLimitActiveTheBarrierCurvatureMakesItTheConst
 
 TEST(PlanFeedback, WithTheSoftWorkspaceItsSlackCombinesWithTheConstraint) {
   MpcParams soft = Tight();
-  soft.workspace_penalty = 5.0;  // per m: low enough that the plan uses slack (an independent review: 1.6 mm)
+  soft.workspace_penalty = 5.0;  // per m: low enough that the plan uses slack (measured: 1.6 mm)
   const Solved edge(soft, EdgeSetPoint(), LeaningToTheEdge());
   ASSERT_TRUE(Usable(edge.s.status)) << edge.s.ipopt_status;
   ASSERT_GT(edge.s.workspace_slack, 1e-4);  // m: the slack is in use

@@ -67,8 +67,8 @@ struct NmpcSolver::Impl {
       o.SetNumericValue("ma27_liw_init_factor", 1.0);
     } else {
       o.SetStringValue("linear_solver", "mumps");
-      // Measured by the prototype of issue 5 and again here (docs/performance.md): MUMPS' default 1000 %
-      // memory reserve makes a large allocation at every factorisation; scaling buys nothing on this problem.
+      // MUMPS' default 1000 % memory reserve makes a large allocation at every factorisation; scaling buys
+      // nothing on this problem (docs/control.md "Solver").
       o.SetIntegerValue("mumps_mem_percent", 5);
       o.SetIntegerValue("mumps_scaling", 0);
       o.SetIntegerValue("mumps_permuting_scaling", 0);
@@ -94,8 +94,8 @@ struct NmpcSolver::Impl {
   void SetWarm(bool warm) {
     Ipopt::OptionsList& o = *app->Options();
     o.SetStringValue("warm_start_init_point", warm ? "yes" : "no");
-    // A warm start pays off only with the barrier and the pushes small (the issue's prototype: 32
-    // iterations at p99 with the defaults or the primal alone).
+    // A warm start pays off only with the barrier and the pushes small (with Ipopt's defaults, or with the
+    // primal point alone, warm solves take 32 iterations at p99).
     o.SetNumericValue("mu_init", warm ? warm_mu_init : 0.1);
     for (const auto& [name, value] : overrides) Set(name, value);
   }

@@ -1,4 +1,4 @@
-// The one interface every controller implements (the LQR now, the NMPC next), so that `--controller NAME`
+// The one interface every controller implements (the LQR and the NMPC), so that `--controller NAME`
 // swaps them with nothing else changed. A controller turns a state estimate into the rigid-body joint
 // torques it wants; the friction compensation and the supervisor, shared by all controllers, come after it.
 #pragma once

@@ -1,4 +1,4 @@
-// The NMPC in place of the LQR (issue 5). Three modes (control.mpc.mode):
+// The NMPC in place of the LQR. Three modes (control.mpc.mode):
 //  - synchronous: every sample it solves the OptimalControlProblem on the full coupled model from the current
 //    estimate, warm-started from its previous solution, and applies the first planned torque;
 //  - asynchronous (simulated time, deterministic): a solve starts every solver_period and its plan becomes

@@ -1,4 +1,4 @@
-// Identification of the arm's base inertial parameters (issue 4, beyond the paper; docs/identification.md).
+// Identification of the arm's base inertial parameters (beyond the paper; docs/identification.md).
 //
 // The arm alone moves in the horizontal plane, so gravity does no work and its dynamics (arm_dynamics.h) are
 // linear in four base parameters, kg m^2:

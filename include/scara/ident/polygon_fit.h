@@ -1,5 +1,5 @@
 // Fitting the paper's 5-segment friction polygon (Fig. 5) to steady-state (velocity, torque) measurements
-// with Ceres (issue 4, docs/identification.md).
+// with Ceres (docs/identification.md).
 //
 // The polygon is continuous and piecewise linear with breakpoints v_0 < ... < v_5. Constant torques can only
 // hold steady speeds on the rising part of the friction curve, so the measurements leave a gap around zero

@@ -1,4 +1,4 @@
-// The NMPC's optimal control problem as data (issue 5, docs/control.md "NMPC"): the full coupled
+// The NMPC's optimal control problem as data (docs/control.md "NMPC"): the full coupled
 // arm + pendulum model (the same CoupledModel the plant integrates), its multiple-shooting transcription with
 // RK4, the costs, the constraints and the horizon. The solver (nmpc_solver.h) takes it by const reference;
 // nothing in here knows about Ipopt.

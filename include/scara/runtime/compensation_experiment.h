@@ -1,4 +1,4 @@
-// The accuracy of the dynamic compensation (paper Fig. 7, issue 4): with the pendulum taken off, the arm
+// The accuracy of the dynamic compensation (paper Fig. 7): with the pendulum taken off, the arm
 // follows a demanded joint acceleration ddq_s through eq. 13, tau = M~ ddq_s + V~ + F~, on the plant (its own
 // friction, elasticity and encoders); how closely the joints' real acceleration ddq follows ddq_s shows how
 // good the model and the friction compensation F~ are.
