@@ -14,6 +14,13 @@ option(SCARA_BUILD_TESTS "Build the unit and integration tests" ON)
 option(SCARA_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
 option(SCARA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SCARA_WERROR "Treat warnings as errors" OFF)
+option(SCARA_CCACHE "Compile through ccache when it is installed (scripts/build shares its cache across clones)" ON)
+if(SCARA_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(CCACHE_PROGRAM ccache)
+  if(CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  endif()
+endif()
 
 add_compile_options(-Wall -Wextra)
 # libm functions without errno side effects can be merged and fused (sin + cos -> sincos); nothing here
@@ -105,6 +112,9 @@ add_executable(scara-balance src/cli/main.cc src/cli/simulate_command.cc src/cli
   src/cli/experiment_command.cc
   src/cli/identify_command.cc src/cli/options.cc src/cli/plots.cc)
 target_link_libraries(scara-balance PRIVATE scara CLI11::CLI11)
+# The command line parses options and calls the library; CLI11 2.1 is header-only and compiles to about 5 s
+# of code per translation unit at -O3 and 15 s under the sanitizers at -O2, 3.7 and 5 s at -O1 and -O0.
+target_compile_options(scara-balance PRIVATE $<IF:$<BOOL:${SCARA_SANITIZE}>,-O0,-O1>)
 # Where --plots finds the plotting scripts (the installed copy is under share/scara/scripts).
 target_compile_definitions(scara-balance PRIVATE
   SCARA_SCRIPTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scripts")

@@ -76,6 +76,7 @@ void RunPlantSecond(benchmark::State& st, const scara::PlantParams& params) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   State<double> x0 = State<double>::Zero();
   x0 << 0.0, 1.5, 0.01, -0.01, 0, 0, 0, 0;
+  if (!params.pendulum_mounted) x0.segment<2>(2).setZero();
   for (auto _ : st) {
     plant.Reset(x0);
     for (int k = 0; k < 500; ++k) {
@@ -93,6 +94,10 @@ BENCHMARK(BM_IdealPlantOneSecond)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_FullPlantOneSecond(benchmark::State& st) { RunPlantSecond(st, Robot().plant); }
 BENCHMARK(BM_FullPlantOneSecond)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The identification's plant: the full plant with the pendulum taken off (the arm alone).
+void BM_ArmAlonePlantOneSecond(benchmark::State& st) { RunPlantSecond(st, Robot().plant.WithoutPendulum()); }
+BENCHMARK(BM_ArmAlonePlantOneSecond)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_SensorRead(benchmark::State& st) {
   scara::Plant plant(Robot().plant);

@@ -15,7 +15,8 @@ robot:
 
 pendulum: {mass: 0.12, length: 0.7, com: 0.35, inertia: 0.0196}   # kg, m, m (pivot to COM), kg m^2 about the pivot (transverse)
 
-# Limits of the pivot in the world frame (monitored, later constraints of the NMPC).
+# Limits of the pivot in the world frame: monitored by the plant (workspace_limit events) and constraints of
+# the NMPC (control.mpc.workspace_penalty: hard or exact L1).
 workspace:
   reach: [0.25, 0.75]                  # m, annulus around joint 1: reach[0] <= |p| <= reach[1]
   box: {x: [0.0, 0.70], y: [-0.50, 0.60]}   # m

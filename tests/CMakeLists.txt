@@ -11,17 +11,29 @@ include(GoogleTest)
 #   realtime     on the wall clock (paced loops, solver threads): run alone, never under the sanitizers
 #   cli          the command line end to end
 #   install      the installed package used by a separate project
-# scara_test(name tier [libraries...]) builds name.cc into name and adds its tests to ctest, as in Ceres.
+# scara_test(name tier [ONE_PROCESS] [COST seconds] [LIBRARIES lib...]) builds name.cc into name and adds
+# its tests to ctest, as in Ceres: each test its own ctest test, or with ONE_PROCESS the whole executable as
+# one (its tests share what they compute once, e.g. a measurement campaign). COST, about the test's seconds
+# under the sanitizers, lets ctest start the longest tests first.
 function(scara_test name tier)
+  cmake_parse_arguments(arg "ONE_PROCESS" "COST" "LIBRARIES" ${ARGN})
   add_executable(${name} ${name}.cc)
-  target_link_libraries(${name} PRIVATE scara GTest::gtest GTest::gtest_main ${ARGN})
+  target_link_libraries(${name} PRIVATE scara GTest::gtest GTest::gtest_main ${arg_LIBRARIES})
   target_compile_definitions(${name} PRIVATE SCARA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              SCARA_BINARY_DIR="${PROJECT_BINARY_DIR}")
   set(properties LABELS ${tier})
   if(tier STREQUAL "realtime")
     list(APPEND properties RUN_SERIAL TRUE)  # one at a time, even when ctest runs others in parallel
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
+  if(arg_COST)
+    list(APPEND properties COST ${arg_COST})
+  endif()
+  if(arg_ONE_PROCESS)
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES ${properties})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
+  endif()
 endfunction()
 
 scara_test(params_test unit)
@@ -35,7 +47,7 @@ scara_test(plant_test unit)
 scara_test(csv_test unit)
 scara_test(kkt_ldlt_test unit)
 if(MUJOCO_LIBRARY AND MUJOCO_INCLUDE_DIR)
-  scara_test(mujoco_crosscheck_test unit ${MUJOCO_LIBRARY})
+  scara_test(mujoco_crosscheck_test unit LIBRARIES ${MUJOCO_LIBRARY})
   target_include_directories(mujoco_crosscheck_test PRIVATE ${MUJOCO_INCLUDE_DIR})
 else()
   message(WARNING "MuJoCo (libmujoco-dev) not found: the independent physics cross-check is not built")
@@ -49,10 +61,10 @@ scara_test(nmpc_solver_test unit)
 scara_test(plan_feedback_test unit)
 scara_test(report_test unit)
 
-scara_test(closed_loop_test integration)
-scara_test(friction_identification_test integration)
-scara_test(inertia_identification_test integration)
-scara_test(mpc_controller_test integration)
+scara_test(closed_loop_test integration COST 5)
+scara_test(friction_identification_test integration ONE_PROCESS COST 150)
+scara_test(inertia_identification_test integration COST 8)
+scara_test(mpc_controller_test integration COST 60)
 
 if(NOT SCARA_SANITIZE)
   scara_test(mpc_threaded_test realtime)

@@ -8,8 +8,10 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fail=0
 pass=0
+py=/usr/bin/python3  # Debian's: starts in 30 ms where a pyenv shim takes 300
+[[ -x $py ]] || py=python3
 json() {  # json FILE EXPR: the Python expression EXPR of the file's parsed JSON `j` (fails on invalid JSON)
-  python3 -c 'import json, sys; j = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$1" "$2"
+  "$py" -c 'import json, sys; j = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$1" "$2"
 }
 check() {  # check NAME CONDITION...
   local name=$1; shift
@@ -159,7 +161,7 @@ check "run --friction uses the identified file" test $? -eq 0
 printf 'friction_compensation:\n  joint1: {velocity: [1, 2, 3], torque: [1, 2, 3]}\n' > "$work/badfriction.yaml"
 "$bin" run --params "$src/config/scara.yaml" --friction "$work/badfriction.yaml" --output-dir "$work/runbad" > /dev/null 2> "$work/stderr"
 check "bad friction file: named" grep -q "friction_compensation.joint1.velocity" "$work/stderr"
-python3 - "$src/config/scara.yaml" "$work/nofriction.yaml" <<'PY'
+"$py" - "$src/config/scara.yaml" "$work/nofriction.yaml" <<'PY'
 import re, sys
 s = open(sys.argv[1]).read()
 s = re.sub(r"  friction:  .*\n(    .*\n)+?  elasticity", "  friction: none\n  elasticity", s)

@@ -6,10 +6,10 @@
 // averages over it.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
-#include <iostream>
-
 #include <fstream>
+#include <iostream>
 
 #include "scara/common/error.h"
 #include "scara/control/lqr_controller.h"
@@ -65,26 +65,45 @@ double TrueBreakaway(const PlantParams& plant, int joint, int repeats) {
   return sum / repeats;
 }
 
+// The default measurement of one joint: every steady run, the per-level means and the breakaway torques.
+struct JointCampaign {
+  FrictionMeasurementPlan plan;
+  std::vector<FrictionPoint> points;
+  std::vector<FrictionSample> means;
+  BreakawayTorque breakaway;
+};
 
-// accuracy are the same, the repeats only average over runs; `identify friction --repeats 3` is the product.
-FrictionMeasurementPlan TestPlan(const RobotFile& robot, int joint) {
-  FrictionMeasurementPlan plan = DefaultFrictionMeasurementPlan(robot, joint);
-  plan.repeats = 3;
-  return plan;
+std::array<JointCampaign, 2> MeasureCampaign(const RobotFile& robot) {
+  std::array<JointCampaign, 2> c;
+  for (int joint = 0; joint < 2; ++joint) {
+    c[joint].plan = DefaultFrictionMeasurementPlan(robot, joint);
+    c[joint].points = MeasureFriction(robot.plant, joint, c[joint].plan);
+    c[joint].means = MeanSamples(c[joint].points, joint);
+    c[joint].breakaway = MeanBreakaway(MeasureBreakaway(robot.plant, joint, c[joint].plan), joint);
+  }
+  return c;
 }
 
-void CheckIdentification(const RobotFile& robot, const std::string& name) {
+// The default plant's campaign, measured once per process (ctest runs this file's tests in one process,
+// tests/CMakeLists.txt) and shared by the tests that start from it.
+const std::array<JointCampaign, 2>& DefaultPlantCampaign() {
+  static const std::array<JointCampaign, 2> campaign = MeasureCampaign(testing::DefaultRobot());
+  return campaign;
+}
+
+void CheckIdentification(const RobotFile& robot, const std::array<JointCampaign, 2>& campaign,
+                         const std::string& name) {
   for (int joint = 0; joint < 2; ++joint) {
-    const FrictionMeasurementPlan plan = TestPlan(robot, joint);
-    const std::vector<FrictionPoint> points = MeasureFriction(robot.plant, joint, plan);
-    const std::vector<FrictionSample> samples = MeanSamples(points, joint);
+    const FrictionMeasurementPlan& plan = campaign[joint].plan;
+    const std::vector<FrictionPoint>& points = campaign[joint].points;
+    const std::vector<FrictionSample>& samples = campaign[joint].means;
     ASSERT_GE(samples.size(), 16u) << "joint " << joint + 1;
     const PolygonFit fit =
         FitFrictionPolygon(samples, PolygonFitOptions{}, "joint " + std::to_string(joint + 1));
     const double error = WorstRelativeError(robot.plant, joint, plan, fit, samples);
     EXPECT_LT(error, 0.05) << "joint " << joint + 1;
     // The breakaway ramps find the static friction, and the anchored polygon fits the steady data as well.
-    const BreakawayTorque b = MeanBreakaway(MeasureBreakaway(robot.plant, joint, plan), joint);
+    const BreakawayTorque& b = campaign[joint].breakaway;
     EXPECT_EQ(b.negative_count, plan.repeats * plan.breakaway_positions);
     EXPECT_EQ(b.positive_count, plan.repeats * plan.breakaway_positions);
     const double truth = TrueBreakaway(robot.plant, joint, plan.repeats);
@@ -106,7 +125,9 @@ void CheckIdentification(const RobotFile& robot, const std::string& name) {
   }
 }
 
-TEST(FrictionIdentification, DefaultPlant) { CheckIdentification(testing::DefaultRobot(), "default plant"); }
+TEST(FrictionIdentification, DefaultPlant) {
+  CheckIdentification(testing::DefaultRobot(), DefaultPlantCampaign(), "default plant");
+}
 
 TEST(FrictionIdentification, AnotherFrictionLaw) {
   RobotFile robot = testing::DefaultRobot();
@@ -116,7 +137,7 @@ TEST(FrictionIdentification, AnotherFrictionLaw) {
   f.stribeck_torque << 0.5, 0.9;
   f.stribeck_velocity << 0.1, 0.03;
   f.ripple_amplitude << 0.2, 0.1;
-  CheckIdentification(robot, "other friction law");
+  CheckIdentification(robot, MeasureCampaign(robot), "other friction law");
 }
 
 TEST(FrictionIdentification, TheMeasurementStaysInsideTheJointRange) {
@@ -130,17 +151,16 @@ TEST(FrictionIdentification, TheMeasurementStaysInsideTheJointRange) {
   EXPECT_FALSE(points[1].steady);
 }
 
-// The whole chain ends in the controller: the dynamic compensation follows ddq_s within 10 % (Fig. 7), and the LQR with the identified (anchored) polygon balances and settles
-// the pivot like the hand-written one; the paper's polygon, fitted to the steady data alone, keeps the
+// The whole chain ends in the controller: the dynamic compensation follows ddq_s within 10 % (Fig. 7), and
+// the LQR with the identified (anchored) polygon balances and settles the pivot like the hand-written one; the paper's polygon, fitted to the steady data alone, keeps the
 // pendulum up but leaves the pivot wandering (docs/identification.md).
 TEST(FrictionIdentification, TheIdentifiedPolygonCompensatesAndTheLqrBalancesWithIt) {
   const RobotFile& robot = testing::DefaultRobot();
   FrictionPolygonParams identified, paper;
   identified.enabled = paper.enabled = true;
   for (int j = 0; j < 2; ++j) {
-    const FrictionMeasurementPlan plan = TestPlan(robot, j);
-    const std::vector<FrictionSample> means = MeanSamples(MeasureFriction(robot.plant, j, plan), j);
-    const BreakawayTorque b = MeanBreakaway(MeasureBreakaway(robot.plant, j, plan), j);
+    const std::vector<FrictionSample>& means = DefaultPlantCampaign()[j].means;
+    const BreakawayTorque& b = DefaultPlantCampaign()[j].breakaway;
     const PolygonFit a = FitFrictionPolygon(means, b, PolygonFitOptions{}, "anchored");
     const PolygonFit p = FitFrictionPolygon(means, PolygonFitOptions{}, "paper");
     identified.velocity[j] = a.polygon.velocity;

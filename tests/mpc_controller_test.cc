@@ -81,7 +81,7 @@ TEST(MpcController, AsynchronousModeAppliesTheNewestPlanWithLocalFeedback) {
   EXPECT_GT((r.log[101].tau - r.log[102].tau).norm(), 1e-9);
 }
 
-// summary.json of an asynchronous run keeps every field and value of the file the hand-written writer made
+// summary.json of an asynchronous run has every field and value of the reference file tests/data/ holds
 // for `run --controller mpc --mpc-mode asynchronous --scenario experiments/scenarios/tilt_recovery.yaml
 // --duration 1` (tests/data/, json_fixture.h): the solves' counts, iterations and plan ages are those of
 // simulated time, the solve times are wall clock and not compared.

@@ -1,11 +1,11 @@
-// The results' JSON (report/json.h), against the fixtures of tests/data/ (json_fixture.h), written by
-// `scara-balance run` and `scara-balance lqr` before the serialisation moved to nlohmann::json:
+// The results' JSON (report/json.h), against reference files in tests/data/ (json_fixture.h) that fix the
+// field names and values of these runs:
 //   run --controller lqr --initial alpha=0.3 --duration 2             -> summary_lqr_fall.json (events)
 //   run --controller lqr --scenario experiments/scenarios/push.yaml --duration 3    -> summary_lqr_push.json
 //   run --controller mpc --mpc-mode asynchronous --scenario experiments/scenarios/tilt_recovery.yaml
 //       --duration 1                                                   -> summary_mpc_asynchronous.json
 //   lqr                                                                -> lqr_design.json
-// (the last in mpc_controller_test.cc).
+// (the asynchronous run in mpc_controller_test.cc).
 #include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 
