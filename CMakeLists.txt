@@ -23,6 +23,11 @@ if(SCARA_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
 endif()
 
 add_compile_options(-Wall -Wextra)
+# LLVM's linker when installed (scripts/setup installs lld): it links a test in 0.8 s where ld.bfd takes 1.8.
+find_program(SCARA_LLD ld.lld)
+if(SCARA_LLD)
+  add_link_options(-fuse-ld=lld)
+endif()
 # libm functions without errno side effects can be merged and fused (sin + cos -> sincos); nothing here
 # reads errno.
 add_compile_options(-fno-math-errno)
@@ -47,6 +52,7 @@ find_package(Ceres 2.1 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(ZLIB REQUIRED)  # crc32 of the robot link's packets
 # Ipopt 3.11 (coinor-libipopt-dev, MUMPS inside) ships no CMake package: its header folder and library.
 find_path(IPOPT_INCLUDE_DIR coin/IpIpoptApplication.hpp REQUIRED)
 find_library(IPOPT_LIBRARY ipopt REQUIRED)
@@ -76,6 +82,7 @@ add_library(scara
   src/io/csv.cc
   src/params/scenario.cc
   src/hw/simulated_robot.cc
+  src/hw/robot_link.cc
   src/estimation/estimator.cc
   src/control/riccati.cc
   src/control/dynamic_compensation.cc
@@ -102,7 +109,7 @@ target_include_directories(scara PUBLIC
 # ceres::Jet (header-only) appears in the public model headers as an explicitly instantiated scalar;
 # nlohmann::ordered_json in report/json.h, the results' serialisation.
 target_link_libraries(scara PUBLIC Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json PRIVATE yaml-cpp ${IPOPT_LIBRARY}
-  ${LDL_LIBRARY} ${CAMD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
+  ${LDL_LIBRARY} ${CAMD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY} ZLIB::ZLIB)
 # Ipopt's headers stay private (src/ocp/); HAVE_CSTDDEF is what its pkg-config file asks for.
 target_include_directories(scara PRIVATE ${IPOPT_INCLUDE_DIR}/coin)
 target_compile_definitions(scara PRIVATE HAVE_CSTDDEF)

@@ -60,6 +60,7 @@ scara_test(optimal_control_problem_test unit)
 scara_test(nmpc_solver_test unit)
 scara_test(plan_feedback_test unit)
 scara_test(report_test unit)
+scara_test(robot_link_test unit)
 
 scara_test(closed_loop_test integration COST 5)
 scara_test(friction_identification_test integration ONE_PROCESS COST 150)

@@ -254,9 +254,12 @@ InertiaFit FitBaseParameters(const ExcitationRecord& rec, const ArmParams& geome
     SCARA_THROW_UNLESS(norms[c] > 0, what << ": the trajectory does not excite parameter " << c + 1);
     A.col(c) /= norms[c];
   }
-  const Eigen::VectorXd sv = Eigen::BDCSVD<Eigen::MatrixXd>(A).singularValues();
+  // The singular values of A are those of the 8 x 8 triangular factor of its QR decomposition.
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
+  const Eigen::Matrix<double, 8, 8> R = qr.matrixQR().topRows<8>().triangularView<Eigen::Upper>();
+  const Eigen::Matrix<double, 8, 1> sv = Eigen::JacobiSVD<Eigen::Matrix<double, 8, 8>>(R).singularValues();
   InertiaFit fit;
-  fit.condition_number = sv[0] / sv[sv.size() - 1];
+  fit.condition_number = sv[0] / sv[7];
   SCARA_THROW_UNLESS(fit.condition_number < 1e6, what << ": the trajectory does not excite all parameters "
                                                          "(condition number "
                                                       << fit.condition_number << ")");
