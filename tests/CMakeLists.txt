@@ -75,6 +75,11 @@ endif()
 add_test(NAME cli_test COMMAND ${CMAKE_COMMAND} -E env SCARA_BIN=$<TARGET_FILE:scara-balance>
          bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_test PROPERTIES LABELS cli)
+if(NOT SCARA_SANITIZE)
+  add_test(NAME cli_realtime_test COMMAND ${CMAKE_COMMAND} -E env SCARA_BIN=$<TARGET_FILE:scara-balance>
+           bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh ${PROJECT_SOURCE_DIR} realtime)
+  set_tests_properties(cli_realtime_test PROPERTIES LABELS realtime RUN_SERIAL TRUE)
+endif()
 
 # The installed CMake package, used by a separate project (not under the sanitizers: the consumer is an
 # ordinary build and cannot link an instrumented library).

@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
-# End-to-end test of `scara-balance simulate`: a good run writes the documented columns; every kind of bad
+# End-to-end test of the command line: good runs write the documented files and columns; every kind of bad
 # input exits non-zero with a message naming the problem and leaves no output file behind.
+# Usage: cli_test.sh SOURCE_DIR [realtime]: with `realtime` only the run paced to the wall clock (the threaded
+# NMPC; ctest label realtime, not under the sanitizers), without it everything else (label cli).
 set -u
 src=$1
+tier=${2:-cli}
 bin=${SCARA_BIN:?}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -17,6 +20,20 @@ check() {  # check NAME CONDITION...
   local name=$1; shift
   if "$@"; then pass=$((pass + 1)); else echo "FAIL: $name"; fail=$((fail + 1)); fi
 }
+
+if [[ $tier == realtime ]]; then
+  # The NMPC with its solver in a thread: the same command, the loop paced to the wall clock (0.5 s).
+  "$bin" run --controller mpc --mpc-mode threaded --params "$src/config/scara.yaml" --initial alpha=0.02 \
+    --duration 0.5 --output-dir "$work/threaded" > /dev/null 2> "$work/stderr"
+  check "run --mpc-mode threaded exits 0" test $? -eq 0
+  check "threaded run is paced" test "$(json "$work/threaded/summary.json" 'j["real_time"]')" = True
+  check "threaded run reports plan ages" test "$(json "$work/threaded/summary.json" \
+    'j["controller_statistics"]["mode"] == "threaded" and "plan_age_s" in j["controller_statistics"]')" = True
+  check "threaded run did not fall" test "$(json "$work/threaded/summary.json" 'j["fell"]')" = False
+  echo "$pass passed, $fail failed"
+  test "$fail" -eq 0
+  exit
+fi
 
 printf 't,tau1,tau2\n0,2.0,0.5\n0.1,-2.0,0.0\n' > "$work/tau.csv"
 
@@ -120,14 +137,6 @@ check "bad scenario: names the key" grep -q "initial.pivot" "$work/stderr"
 check "bad scenario: no log written" test ! -e "$work/badrun/log.csv"
 "$bin" run --controller pid --params "$src/config/scara.yaml" --output-dir "$work/badrun" > /dev/null 2> "$work/stderr"
 check "unknown controller: named" grep -q "unknown controller 'pid'" "$work/stderr"
-# The NMPC with its solver in a thread: the same command, the loop paced to the wall clock (0.5 s).
-"$bin" run --controller mpc --mpc-mode threaded --params "$src/config/scara.yaml" --initial alpha=0.02 \
-  --duration 0.5 --output-dir "$work/threaded" > /dev/null 2> "$work/stderr"
-check "run --mpc-mode threaded exits 0" test $? -eq 0
-check "threaded run is paced" test "$(json "$work/threaded/summary.json" 'j["real_time"]')" = True
-check "threaded run reports plan ages" test "$(json "$work/threaded/summary.json" \
-  'j["controller_statistics"]["mode"] == "threaded" and "plan_age_s" in j["controller_statistics"]')" = True
-check "threaded run did not fall" test "$(json "$work/threaded/summary.json" 'j["fell"]')" = False
 "$bin" run --controller mpc --mpc-mode parallel --params "$src/config/scara.yaml" --output-dir "$work/badrun" \
   > /dev/null 2> "$work/stderr"
 check "unknown --mpc-mode: non-zero exit" test $? -ne 0

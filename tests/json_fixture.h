@@ -17,7 +17,7 @@ namespace scara::testing {
 // Fields whose values are wall-clock timings: present in both, values not compared.
 inline const std::set<std::string> kWallClock = {"compute_time_s", "solve_time_s", "solve_time_over_sample_period",
                                           "callback_share_median"};
-// Fields the new summaries have and the fixtures do not (docs/control.md "Logs and summaries").
+// Fields the summaries have beyond the fixtures' (docs/control.md "Command line").
 inline const std::set<std::string> kAdded = {"balance_criterion"};
 
 inline Json ReadFixture(const std::string& name) {

@@ -116,7 +116,9 @@ std::function<int()> AddIdentifyInertia(CLI::App& cmd) {
       ->capture_default_str();
   in->add_option("--duration", o->duration, "Length of the exciting trajectory, s")->capture_default_str();
   return [o]() {
-    const std::vector<double> noise = ParseNumberList(o->noise, "--noise", 0.0, 0.1, "rad");
+    // An empty list: the sweep on the exact angles alone.
+    const std::vector<double> noise =
+        o->noise.empty() ? std::vector<double>{} : ParseNumberList(o->noise, "--noise", 0.0, 0.1, "rad");
     const RobotFile robot = LoadRobotFile(o->params);
     ExcitationOptions excitation;
     excitation.duration = o->duration;

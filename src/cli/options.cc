@@ -1,3 +1,4 @@
+#include <cmath>
 #include <sstream>
 
 #include "commands.h"
@@ -13,8 +14,14 @@ std::vector<double> ParseNumberList(const std::string& text, const std::string& 
   std::string item;
   while (std::getline(ss, item, ',')) {
     const std::optional<double> v = ParseFiniteNumber(item);
+    std::ostringstream range;
+    if (std::isinf(max_exclusive)) {
+      range << ">= " << min;
+    } else {
+      range << "in [" << min << ", " << max_exclusive << ")";
+    }
     SCARA_THROW_UNLESS(v && *v >= min && *v < max_exclusive,
-                       option << ": expected comma-separated values in [" << min << ", " << max_exclusive << ")"
+                       option << ": expected comma-separated values " << range.str()
                               << (unit.empty() ? "" : " " + unit) << ", got '" << item << "'");
     out.push_back(*v);
   }

@@ -8,9 +8,11 @@ namespace scara {
 
 namespace {
 void CheckOptions(const FrictionIdentificationOptions& o) {
-  SCARA_THROW_UNLESS(o.repeats >= 1 && o.repeats <= 100, "--repeats: must lie in [1, 100], got " << o.repeats);
+  SCARA_THROW_UNLESS(o.repeats >= 1 && o.repeats <= 100,
+                     "friction identification: repeats (--repeats) must lie in [1, 100], got " << o.repeats);
   SCARA_THROW_UNLESS(o.fit.sticking_velocity > 0,
-                     "--sticking-velocity: must be > 0 rad/s, got " << o.fit.sticking_velocity);
+                     "friction identification: the sticking velocity (--sticking-velocity) must be > 0 rad/s, got "
+                         << o.fit.sticking_velocity);
 }
 
 FrictionIdentification Fit(FrictionIdentification id, const FrictionIdentificationOptions& options) {

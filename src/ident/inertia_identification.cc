@@ -315,10 +315,11 @@ InertiaIdentification IdentifyInertia(const RobotFile& robot, const ExcitationOp
                                       const InertiaFitOptions& fit_options, bool sweep_noise,
                                       const std::vector<double>& noise_levels) {
   SCARA_THROW_UNLESS(std::isfinite(excitation.duration) && excitation.duration >= 5 && excitation.duration <= 600,
-                     "--duration: must lie in [5, 600] s, got " << excitation.duration);
+                     "inertia identification: the excitation's duration (--duration) must lie in [5, 600] s, got "
+                         << excitation.duration);
   for (double n : noise_levels) {
     SCARA_THROW_UNLESS(std::isfinite(n) && n >= 0 && n < 0.1,
-                       "--noise: expected values in [0, 0.1) rad, got " << n);
+                       "inertia identification: noise levels (--noise) must lie in [0, 0.1) rad, got " << n);
   }
   InertiaIdentification id;
   id.source = robot.path;

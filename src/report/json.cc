@@ -1,5 +1,6 @@
 #include "scara/report/json.h"
 
+#include <cmath>
 #include <sstream>
 #include <string>
 
@@ -87,7 +88,10 @@ Json ToJson(const MpcStatistics& s, double T) {
                            {"p99.9", s.time_p999},
                            {"max", s.time_max}};
   j["solve_time_over_sample_period"] = Quantiles(s.time_median / T, s.time_p99 / T, s.time_max / T);
-  j["iterations"] = Quantiles(s.iterations_median, s.iterations_p99, s.iterations_max);
+  // Iteration counts are whole numbers (nearest-rank quantiles of counts).
+  j["iterations"] = Json{{"median", std::lround(s.iterations_median)},
+                         {"p99", std::lround(s.iterations_p99)},
+                         {"max", std::lround(s.iterations_max)}};
   j["callback_share_median"] = s.callback_share_median;
   return j;
 }
@@ -203,6 +207,10 @@ Json ToJson(const LargestTilt& t) {
               {"directions", std::move(directions)}};
 }
 
-void WriteJson(std::ostream& out, const Json& j) { out << j.dump(2) << "\n"; }
+void WriteJson(std::ostream& out, const Json& j) {
+  // Strings that are not UTF-8 (a path in another encoding) get U+FFFD where a byte does not decode, instead
+  // of failing the whole file; non-finite numbers are written as null.
+  out << j.dump(2, ' ', false, Json::error_handler_t::replace) << "\n";
+}
 
 }  // namespace scara

@@ -105,7 +105,8 @@ CompensationComparison CompareFrictionCompensations(const RobotFile& robot, cons
                      (friction_file.empty() ? robot.path + ": key 'control.friction_compensation'" : friction_file)
                          << " is 'none': the polygon case needs a polygon");
   SCARA_THROW_UNLESS(std::isfinite(options.duration) && options.duration > 2 && options.duration <= 600,
-                     "--duration: must lie in (2, 600] s, got " << options.duration);
+                     "compensation experiment: the duration (--duration) must lie in (2, 600] s, got "
+                         << options.duration);
   CompensationComparison c;
   c.params = robot.path;
   c.friction_file = friction_file;

@@ -78,7 +78,7 @@ LargestTilt MeasureLargestTilt(const RobotFile& robot, const ControllerFactory& 
                                const std::vector<double>& directions, double duration, double resolution,
                                const BalanceCriterion& criterion) {
   SCARA_THROW_UNLESS(std::isfinite(resolution) && resolution > 0,
-                     "--resolution: must be > 0 rad, got " << resolution);
+                     "largest tilt: the bisection's resolution (--resolution) must be > 0 rad, got " << resolution);
   LargestTilt out;
   out.controller = make(robot)->Name();
   out.duration = duration;

@@ -113,7 +113,7 @@ Reject DecodeCommand(std::span<const std::uint8_t> datagram, Command* out);
 // [min_timeout_us, kMaxTimeoutUs] (min: one sample period), no re-arm together with enable.
 Reject CheckCommandValues(const Command& c, std::uint32_t min_timeout_us);
 
-// Rejected datagrams by cause (a receiver's counters), serialised by report/json.h.
+// Rejected datagrams by cause: a receiver's counters.
 struct RejectCounts {
   std::array<long, kRejectKinds> by_cause{};
   void Count(Reject r) { ++by_cause[static_cast<std::size_t>(r)]; }

@@ -1,6 +1,6 @@
 // Every command's result as JSON, written in one place: the closed-loop run's summary.json, the NMPC's solve
 // statistics, the LQR design, the identification and experiment summaries. nlohmann::ordered_json keeps the
-// fields in the order written here (docs/control.md and docs/identification.md list them).
+// fields in the order written here (docs/control.md "Command line" lists the summary's).
 #pragma once
 
 #include <ostream>
@@ -43,7 +43,7 @@ Json ToJson(const CompensationComparison& c);
 // experiment max-tilt: DIR/max_tilt.json.
 Json ToJson(const LargestTilt& t);
 
-// `j` indented by two spaces, with a final newline.
+// `j` indented by two spaces, with a final newline (bytes that are not UTF-8 replaced by U+FFFD).
 void WriteJson(std::ostream& out, const Json& j);
 
 }  // namespace scara

@@ -79,7 +79,7 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
                                const FrictionCompensation& friction_compensation,
                                const BalanceCriterion& criterion = {});
 
-// log.csv: one row per sample (docs/control.md "Logs"). The summary's JSON is report/json.h's.
+// log.csv: one row per sample (docs/control.md "Command line"). The summary's JSON is report/json.h's.
 void WriteLogCsv(const std::vector<LogRow>& log, std::ostream& out);
 
 }  // namespace scara
