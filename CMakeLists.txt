@@ -35,9 +35,12 @@ if(SCARA_WERROR)
   add_compile_options(-Werror)
 endif()
 if(SCARA_SANITIZE)
-  # GCC 12 reports false -Wmaybe-uninitialized inside libstdc++'s <regex> when sanitizing.
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
-                      -Wno-maybe-uninitialized)
+  # AddressSanitizer everywhere; UBSan on the library and the command line, not on the tests' own code
+  # (targets with SCARA_TEST_CODE set: Eigen expressions and GoogleTest macros, whose compile time UBSan
+  # raises by half again, docs/performance.md "Tests and CI"). GCC 12 reports false -Wmaybe-uninitialized
+  # inside libstdc++'s <regex> when sanitizing.
+  add_compile_options(-fsanitize=address -fno-omit-frame-pointer -Wno-maybe-uninitialized
+                      "$<$<NOT:$<BOOL:$<TARGET_PROPERTY:SCARA_TEST_CODE>>>:-fsanitize=undefined;-fno-sanitize-recover=undefined>")
   # Under ASan Eigen switches to its own aligned malloc (it cannot trust the interceptor), while Ceres'
   # prebuilt library frees with plain free(): Eigen's inline allocation code, merged across the two, then
   # trips a "bad-free" (seen in Ceres' covariance with a manifold). glibc's and ASan's malloc are 16-byte

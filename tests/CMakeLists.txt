@@ -18,6 +18,7 @@ include(GoogleTest)
 function(scara_test name tier)
   cmake_parse_arguments(arg "ONE_PROCESS" "COST" "LIBRARIES" ${ARGN})
   add_executable(${name} ${name}.cc)
+  set_target_properties(${name} PROPERTIES SCARA_TEST_CODE ON)  # ASan without UBSan (CMakeLists.txt)
   target_link_libraries(${name} PRIVATE scara GTest::gtest GTest::gtest_main ${arg_LIBRARIES})
   target_compile_definitions(${name} PRIVATE SCARA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              SCARA_BINARY_DIR="${PROJECT_BINARY_DIR}")
