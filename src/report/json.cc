@@ -23,12 +23,6 @@ Json VectorJson(const Eigen::Ref<const Eigen::VectorXd>& v) {
 }
 
 namespace {
-template <std::size_t N>
-Json ArrayJson(const std::array<double, N>& a) {
-  Json out = Json::array();
-  for (double x : a) out.push_back(x);
-  return out;
-}
 Json Quantiles(double median, double p99, double max) {
   return Json{{"median", median}, {"p99", p99}, {"max", max}};
 }
@@ -148,9 +142,9 @@ Json ToJson(const FrictionIdentification& id) {
                             {"negative_std", b.negative_std},
                             {"positive_std", b.positive_std},
                             {"runs_moved", b.negative_count + b.positive_count}}},
-                          {"velocity", ArrayJson(f.polygon.velocity)},
-                          {"torque", ArrayJson(f.polygon.torque)},
-                          {"torque_std", ArrayJson(f.torque_std)}});
+                          {"velocity", Json(f.polygon.velocity)},
+                          {"torque", Json(f.polygon.torque)},
+                          {"torque_std", Json(f.torque_std)}});
   }
   return Json{{"source", id.source}, {"polygon", ToString(id.polygon)}, {"joints", std::move(joints)}};
 }
