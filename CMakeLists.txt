@@ -86,13 +86,20 @@ add_library(scara
   src/params/scenario.cc
   src/hw/simulated_robot.cc
   src/hw/robot_link.cc
+  src/hw/robot_side.cc
+  src/hw/udp_robot.cc
+  src/hw/udp_socket.cc
   src/estimation/estimator.cc
   src/control/riccati.cc
   src/control/dynamic_compensation.cc
   src/control/lqr_controller.cc
+  src/control/supervisor.cc
   src/runtime/closed_loop.cc
   src/runtime/compensation_experiment.cc
   src/runtime/experiments.cc
+  src/runtime/realtime.cc
+  src/runtime/robot_run.cc
+  src/runtime/robot_server.cc
   src/ident/polygon_fit.cc
   src/ident/inertia_identification.cc
   src/ident/friction_measurement.cc
@@ -120,7 +127,7 @@ target_compile_definitions(scara PRIVATE HAVE_CSTDDEF)
 # --- command line ------------------------------------------------------------------------------------
 add_executable(scara-balance src/cli/main.cc src/cli/simulate_command.cc src/cli/run_command.cc
   src/cli/experiment_command.cc
-  src/cli/identify_command.cc src/cli/options.cc src/cli/plots.cc)
+  src/cli/identify_command.cc src/cli/options.cc src/cli/plots.cc src/cli/robot_command.cc)
 target_link_libraries(scara-balance PRIVATE scara CLI11::CLI11)
 # The command line parses options and calls the library; CLI11 2.1 is header-only and compiles to about 5 s
 # of code per translation unit at -O3 and 15 s under the sanitizers at -O2, 3.7 and 5 s at -O1 and -O0.

@@ -73,6 +73,25 @@ control:
                                        # measures the real times against the 2 ms period (docs/performance.md).
     max_iterations: 100                # Ipopt iterations per solve
     tolerance: 1.0e-4                  # Ipopt tol and constr_viol_tol (1e-6 costs a warm iteration more, docs/performance.md)
+  safe_stop:                           # on a robot (run --robot): a trigger makes the supervisor brake the joints to rest, then
+                                       # ask the drives off and end the run (docs/realtime.md "Safe stop"); each trigger or "off"
+    max_tilt: 0.35                     # rad, |alpha| or |beta| of the estimate beyond this: the pendulum has fallen
+    workspace_margin: 0.03             # m, the estimated pivot this far outside the workspace
+    joint_limit_margin: 0.05           # rad, an encoder angle this close to its joint limit
+    max_joint_step: 0.05               # rad, an encoder angle changing this much in one sample: a sensor fault
+    max_tilt_step: 0.05                # rad, a Hall reading changing this much in one sample: a sensor fault
+    braking_damping: [20.0, 8.0]       # N m s/rad: the braking torque -D dq, within the torque limits
+    rest_velocity: 0.02                # rad/s: both joints slower than this: at rest, drives off
+    max_braking_time: 1.0              # s: drives off after this even when not at rest
+  realtime:                            # the real-time runner on a robot (run --robot; docs/realtime.md)
+    priority: 80                       # SCHED_FIFO priority of the loop thread (1..99), when the user may set it
+    loop_cpu: 1                        # CPU of the loop thread; -1: any
+    solver_cpu: 0                      # CPU of the threaded NMPC's solver thread; -1: any
+    watchdog_samples: 10               # no valid state from the robot for this many samples: drives off, the run ends (exit 3)
+    command_timeout: 0.02              # s, each command's timeout_us: the robot stops when the next command is later
+    mpc_max_solve_time: 0.001          # s, wall clock: the synchronous and asynchronous NMPC's deadline per solve on a robot;
+                                       # Ipopt checks it once per iteration, so a solve past it ends at its next iteration, and
+                                       # the LQR's command replaces it (the rest of the 2 ms cycle is left for the loop)
 
 # The simulated robot.
 plant:

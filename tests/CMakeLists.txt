@@ -62,6 +62,9 @@ scara_test(nmpc_solver_test unit)
 scara_test(plan_feedback_test unit)
 scara_test(report_test unit)
 scara_test(robot_link_test unit)
+scara_test(robot_side_test unit)
+scara_test(udp_socket_test unit)
+scara_test(safe_stop_test unit)
 
 scara_test(closed_loop_test integration COST 5)
 scara_test(friction_identification_test integration ONE_PROCESS COST 150)
@@ -70,6 +73,7 @@ scara_test(mpc_controller_test integration COST 60)
 
 if(NOT SCARA_SANITIZE)
   scara_test(mpc_threaded_test realtime)
+  scara_test(robot_loopback_test realtime)
 endif()
 
 # The command line, end to end.

@@ -30,6 +30,54 @@ if [[ $tier == realtime ]]; then
   check "threaded run reports plan ages" test "$(json "$work/threaded/summary.json" \
     'j["controller_statistics"]["mode"] == "threaded" and "plan_age_s" in j["controller_statistics"]')" = True
   check "threaded run did not fall" test "$(json "$work/threaded/summary.json" 'j["fell"]')" = False
+
+  # The robot link: robot-server and run --robot in two processes (docs/realtime.md).
+  start_server() {  # start_server NAME ARGS...: robot-server on a free port; sets $port and $server_pid
+    local name=$1; shift
+    "$bin" robot-server --params "$src/config/scara.yaml" --bind 127.0.0.1:0 --summary "$work/$name.json" \
+      "$@" 2> "$work/$name.err" &
+    server_pid=$!
+    port=
+    for _ in $(seq 100); do
+      port=$(sed -n 's/.*listening on udp:\/\/127.0.0.1:\([0-9]*\).*/\1/p' "$work/$name.err")
+      [[ -n $port ]] && break
+      sleep 0.05
+    done
+  }
+  start_server server_lqr --scenario "$src/experiments/scenarios/tilt_recovery.yaml" --duration 5
+  "$bin" run --robot "udp://127.0.0.1:$port" --controller lqr --params "$src/config/scara.yaml" \
+    --scenario "$src/experiments/scenarios/tilt_recovery.yaml" --duration 4 --output-dir "$work/robot_lqr" \
+    > /dev/null 2> "$work/stderr"
+  check "run --robot exits 0 after its duration" test $? -eq 0
+  wait "$server_pid"
+  check "robot-server exits 0" test $? -eq 0
+  check "run --robot: the LQR balanced over the link" \
+    test "$(json "$work/robot_lqr/summary.json" 'j["balanced"] and j["stop_reason"] == "duration"')" = True
+  check "run --robot: log.csv has the link's columns" \
+    grep -q "^t,seq,flags,q1_sensor,.*,latency,late,law,phase$" "$work/robot_lqr/log.csv"
+  check "robot-server: no safe torque off while the controller ran" \
+    test "$(json "$work/server_lqr.json" 'j["first_stop_cause"] == "" and j["commands_rejected"]["total"] == 0')" = True
+
+  # kill -9 of the controller: the robot latches safe torque off within the last command's timeout (20 ms)
+  # plus one sample.
+  start_server server_kill --duration 3
+  "$bin" run --robot "udp://127.0.0.1:$port" --controller lqr --params "$src/config/scara.yaml" --duration 10 \
+    --output-dir "$work/robot_killed" > /dev/null 2>&1 &
+  run_pid=$!
+  sleep 1
+  kill -9 "$run_pid"
+  wait "$server_pid"
+  check "robot-server: safe torque off by timeout after kill -9" \
+    test "$(json "$work/server_kill.json" 'j["first_stop_cause"]')" = timeout
+  check "robot-server: stopped within the timeout plus one sample" test "$(json "$work/server_kill.json" \
+    '0.02 - 1e-9 <= j["first_stop_time"] - j["last_command_time"] <= 0.022 + 1e-9')" = True
+  check "the killed controller left no output" test ! -e "$work/robot_killed/summary.json"
+
+  # No robot there: the controller gives up after its connect timeout with exit code 3.
+  "$bin" run --robot udp://127.0.0.1:9 --params "$src/config/scara.yaml" --duration 1 \
+    --output-dir "$work/robot_none" > /dev/null 2> "$work/stderr"
+  check "run --robot without a robot exits 3, got $?" test $? -eq 3
+  check "... saying so" grep -q "no state from the robot at udp://127.0.0.1:9" "$work/stderr"
   echo "$pass passed, $fail failed"
   test "$fail" -eq 0
   exit

@@ -228,6 +228,36 @@ TEST(Params, PendulumEncoderInPlaceOfTheHallSensors) {
   ExpectRejected(overflow, {"plant\\.sensors\\.tilt\\.counts_per_rev", "2\\^30"});
 }
 
+TEST(Params, SafeStopAndRealTimeSections) {
+  const RobotFile f = ParseRobotFile(DefaultRobotText(), "scara.yaml");
+  ASSERT_TRUE(f.control.safe_stop.max_tilt.has_value());
+  EXPECT_DOUBLE_EQ(*f.control.safe_stop.max_tilt, 0.35);
+  EXPECT_EQ(f.control.safe_stop.braking_damping, Eigen::Vector2d(20.0, 8.0));
+  EXPECT_EQ(f.control.realtime.watchdog_samples, 10);
+  EXPECT_DOUBLE_EQ(f.control.realtime.command_timeout, 0.02);
+  // Each trigger can be switched off.
+  const RobotFile off = ParseRobotFile(Edit("max_tilt: 0.35", "max_tilt: off"), "scara.yaml");
+  EXPECT_FALSE(off.control.safe_stop.max_tilt.has_value());
+  EXPECT_FALSE(ParseRobotFile(Edit("workspace_margin: 0.03", "workspace_margin: off"), "scara.yaml")
+                   .control.safe_stop.workspace_margin.has_value());
+  ExpectRejected(Edit("max_tilt: 0.35", "max_tilt: 2.0"), {"control\\.safe_stop\\.max_tilt", "\\(0, 1\\.5\\)"});
+  ExpectRejected(Edit("max_tilt: 0.35", "max_tilt: none"), {"control\\.safe_stop\\.max_tilt", "expected a number"});
+  ExpectRejected(Edit("joint_limit_margin: 0.05", "joint_limit_margin: -0.05"),
+                 {"control\\.safe_stop\\.joint_limit_margin", ">= 0 or 'off'"});
+  ExpectRejected(Edit("braking_damping: [20.0, 8.0]", "braking_damping: [20.0, 0.0]"),
+                 {"control\\.safe_stop\\.braking_damping\\[1\\]", "> 0"});
+  ExpectRejected(Edit("max_braking_time: 1.0", "max_braking_time: 0"), {"control\\.safe_stop\\.max_braking_time"});
+  ExpectRejected(Edit("priority: 80", "priority: 100"), {"control\\.realtime\\.priority", "\\[1, 99\\]"});
+  ExpectRejected(Edit("loop_cpu: 1", "loop_cpu: -2"), {"control\\.realtime\\.loop_cpu"});
+  ExpectRejected(Edit("watchdog_samples: 10", "watchdog_samples: 0"), {"control\\.realtime\\.watchdog_samples"});
+  ExpectRejected(Edit("command_timeout: 0.02", "command_timeout: 0.001"),
+                 {"control\\.realtime\\.command_timeout", "control\\.sample_period"});
+  ExpectRejected(Edit("mpc_max_solve_time: 0.001", "mpc_max_solve_time: 0.002"),
+                 {"control\\.realtime\\.mpc_max_solve_time", "\\(0, control\\.sample_period\\)"});
+  ExpectRejected(Edit("    rest_velocity: 0.02", "    rest_velocity: 0.02\n    rest_speed: 1"),
+                 {"unknown key 'control\\.safe_stop\\.rest_speed'"});
+}
+
 TEST(Params, TheMpcBlockIsCheckedLikeTheRest) {
   const RobotFile f = ParseRobotFile(DefaultRobotText(), "scara.yaml");
   EXPECT_EQ(f.control.mpc.horizon, 25);

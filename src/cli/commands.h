@@ -1,6 +1,7 @@
 // The scara-balance subcommands: each registers its options on the CLI11 app and runs on the library.
 #pragma once
 
+#include <atomic>
 #include <functional>
 #include <memory>
 #include <string>
@@ -20,6 +21,11 @@ std::function<int()> AddSimulateCommand(CLI::App& app);
 // Registers `run` (closed loop) and `lqr` (the LQR design as JSON).
 std::function<int()> AddRunCommand(CLI::App& app);
 std::function<int()> AddLqrCommand(CLI::App& app);
+
+// Registers `robot-server` (the simulated robot behind the robot link).
+std::function<int()> AddRobotServerCommand(CLI::App& app);
+// SIGINT and SIGTERM set the returned flag instead of ending the process (the loops stop, outputs are written).
+const std::atomic<bool>& InstallStopSignals();
 
 // Registers `experiment limit-cycle` and `experiment max-tilt`.
 std::function<int()> AddExperimentCommand(CLI::App& app);

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   std::function<int()> lqr = scara::cli::AddLqrCommand(app);
   std::function<int()> experiment = scara::cli::AddExperimentCommand(app);
   std::function<int()> identify = scara::cli::AddIdentifyCommand(app);
+  std::function<int()> robot_server = scara::cli::AddRobotServerCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -28,6 +29,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("lqr")) return lqr();
     if (app.got_subcommand("experiment")) return experiment();
     if (app.got_subcommand("identify")) return identify();
+    if (app.got_subcommand("robot-server")) return robot_server();
   } catch (const scara::Error& e) {
     std::cerr << "scara-balance: error: " << e.what() << "\n";
     return 1;

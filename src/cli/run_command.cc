@@ -12,6 +12,8 @@
 #include "scara/params/scenario.h"
 #include "scara/report/json.h"
 #include "scara/runtime/closed_loop.h"
+#include "scara/runtime/realtime.h"
+#include "scara/runtime/robot_run.h"
 
 namespace scara::cli {
 
@@ -22,6 +24,59 @@ std::unique_ptr<Controller> MakeController(const std::string& name, const RobotF
   if (name == "mpc") return std::make_unique<MpcController>(robot);
   throw Error("--controller: unknown controller '" + name + "' (expected: lqr or mpc)");
 }
+
+namespace {
+
+// `run --robot`: the real-time runner on the robot at `url`.
+int RunOnRobotCommand(RobotFile robot, const Scenario& scenario, bool has_scenario, const std::string& controller_name,
+                      const std::string& url, bool rearm, bool options_valid, const std::string& output_dir) {
+  SCARA_THROW_UNLESS(options_valid, "--initial and --ideal: not with --robot (the robot is what it is)");
+  const RealTimeParams& rt = robot.control.realtime;
+  // On a robot a solve takes wall-clock time inside the sample: the loop's NMPC modes get the real-time
+  // deadline.
+  if (robot.control.mpc.mode != MpcParams::Mode::kThreaded) {
+    robot.control.mpc.max_solve_time = std::min(robot.control.mpc.max_solve_time, rt.mpc_max_solve_time);
+  }
+  UdpRobotOptions link;
+  link.robot = ParseUdpAddress(url, "--robot");
+  link.sample_period = robot.control.sample_period;
+  link.watchdog_samples = rt.watchdog_samples;
+  link.timeout_us = static_cast<std::uint32_t>(std::llround(rt.command_timeout * 1e6));
+  std::unique_ptr<Controller> controller = MakeController(controller_name, robot);
+  if (auto* mpc = dynamic_cast<MpcController*>(controller.get())) mpc->SetSolverThreadCpu(rt.solver_cpu);
+  const FrictionCompensation friction(MakeFrictionCompensationModel(robot.control.friction_compensation));
+  std::filesystem::create_directories(output_dir);
+  UdpRobot robot_link(link);
+  const RealTimeSetup setup = SetUpRealTime(rt.priority, rt.loop_cpu);
+  for (const std::string& w : setup.warnings) std::cerr << "run: warning: " << w << "\n";
+  const std::atomic<bool>& interrupt = InstallStopSignals();
+  try {
+    robot_link.Connect(rearm);
+  } catch (const RobotLinkLost& e) {
+    std::cerr << "scara-balance: error: " << e.what() << "\n";
+    return ExitCode(StopReason::kLinkLost);
+  }
+  RobotRunOptions options;
+  options.duration = scenario.duration;
+  if (has_scenario) options.setpoint_W = scenario.setpoint_W;
+  options.interrupt = &interrupt;
+  const RobotRunResult result = RunOnRobot(robot, robot_link, *controller, friction, options, setup);
+  OutputFiles out;
+  WriteRobotLogCsv(result.log, out.Add(output_dir + "/log.csv"));
+  WriteJson(out.Add(output_dir + "/summary.json"), ToJson(result.summary));
+  out.Commit();
+  const RobotRunSummary& s = result.summary;
+  const CycleStatistics& c = s.cycle;
+  std::cout << std::setprecision(4) << s.controller << " on " << s.robot << ": " << s.message << "; "
+            << (s.balanced ? "balanced" : "not balanced") << " until " << s.stop_time << " s, max tilt "
+            << s.max_tilt << " rad (estimate); latency median " << c.latency_median * 1e3 << " ms, p99 "
+            << c.latency_p99 * 1e3 << " ms, max " << c.latency_max * 1e3 << " ms; " << c.answered_late
+            << " answered late, " << c.states_missed << " states missed -> " << output_dir << "\n";
+  if (ExitCode(s.stop_reason) != 0) std::cerr << "run: " << s.message << "\n";
+  return ExitCode(s.stop_reason);
+}
+
+}  // namespace
 
 std::function<int()> AddRunCommand(CLI::App& app) {
   struct Options {
@@ -34,6 +89,8 @@ std::function<int()> AddRunCommand(CLI::App& app) {
     bool ideal = false;
     std::string friction;
     std::string mpc_mode;
+    std::string robot;
+    bool rearm = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("run", "Run the closed loop (controller on the plant) and log it");
@@ -58,6 +115,11 @@ std::function<int()> AddRunCommand(CLI::App& app) {
   cmd->add_option("--friction", o->friction,
                   "Friction file (from `identify friction`) to use for the friction compensation instead of "
                   "control.friction_compensation");
+  cmd->add_option("--robot", o->robot,
+                  "Run on a robot over the robot link, udp://HOST:PORT (docs/realtime.md): the robot's states "
+                  "pace the loop, the safe stop is armed; the scenario gives the set point and the duration");
+  cmd->add_flag("--rearm", o->rearm,
+                "With --robot: ask the robot to clear a latched safe torque off before starting");
   return [o]() {
     RobotFile robot = LoadRobotFile(o->params);
     if (!o->friction.empty()) robot.control.friction_compensation = LoadFrictionPolygonFile(o->friction);
@@ -72,6 +134,9 @@ std::function<int()> AddRunCommand(CLI::App& app) {
                          "--duration: must be a time > 0 s, got " << o->duration);
       scenario.duration = o->duration;
     }
+    if (!o->robot.empty()) return RunOnRobotCommand(robot, scenario, !o->scenario.empty(), o->controller, o->robot, o->rearm,
+                                                    o->initial.empty() && !o->ideal, o->output_dir);
+    SCARA_THROW_UNLESS(!o->rearm, "--rearm: only with --robot");
     std::unique_ptr<Controller> controller = MakeController(o->controller, robot);
     const FrictionCompensation friction(MakeFrictionCompensationModel(robot.control.friction_compensation));
     const ClosedLoopResult result =

@@ -34,8 +34,8 @@ MpcParams ProblemParams(const MpcParams& m) {
 // never waits for a solve.
 class MpcController::SolverThread {
  public:
-  SolverThread(NmpcSolver& solver, const MpcParams& params, double sample_period)
-      : solver_(solver), params_(params), T_(sample_period), worker_([this] { Run(); }) {}
+  SolverThread(NmpcSolver& solver, const MpcParams& params, double sample_period, int cpu)
+      : solver_(solver), params_(params), T_(sample_period), cpu_(cpu), worker_([this] { Run(); }) {}
   ~SolverThread() { Stop(); }
 
   void Post(const State<double>& x, double t, const Eigen::Vector2d& p0) {
@@ -82,6 +82,12 @@ class MpcController::SolverThread {
     sched_param batch{};
     batch.sched_priority = 0;
     pthread_setschedparam(pthread_self(), SCHED_BATCH, &batch);
+    if (cpu_ >= 0 && cpu_ < CPU_SETSIZE) {  // a core of its own on a robot (control.realtime.solver_cpu)
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      CPU_SET(cpu_, &set);
+      pthread_setaffinity_np(pthread_self(), sizeof set, &set);  // not permitted / no such CPU: any core
+    }
     double last_start = -std::numeric_limits<double>::infinity();
     double last_usable_t0 = 0;
     bool have_usable = false;
@@ -156,6 +162,7 @@ class MpcController::SolverThread {
   NmpcSolver& solver_;
   const MpcParams params_;
   const double T_;  // s, the loop's sample period
+  const int cpu_;   // -1: any
   std::mutex mutex_;
   std::condition_variable wake_;
   bool stop_ = false;
@@ -320,7 +327,8 @@ ControlOutput MpcController::ComputeThreaded(const StateEstimate& estimate, cons
   const double now = time_;
   time_ += robot_.control.sample_period;
   if (!thread_)
-    thread_ = std::make_unique<SolverThread>(*solver_, robot_.control.mpc, robot_.control.sample_period);
+    thread_ = std::make_unique<SolverThread>(*solver_, robot_.control.mpc, robot_.control.sample_period,
+                                             solver_cpu_);
   // A plan solved from a predicted state waits for its node 0's time (pending_); a newer one replaces it.
   Plan newest;
   if (thread_->Take(&newest)) {

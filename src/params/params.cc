@@ -225,6 +225,40 @@ void CheckControl(const ControlParams& c, const Reporter& r) {
         m.max_iterations);
   Check(std::isfinite(m.tolerance) && m.tolerance > 0 && m.tolerance < 1, r, "control.mpc.tolerance",
         "must lie in (0, 1)", m.tolerance);
+  const SafeStopParams& ss = c.safe_stop;
+  for (const auto& [value, key] : {std::pair{ss.max_tilt, "max_tilt"}, std::pair{ss.workspace_margin, "workspace_margin"},
+                                   std::pair{ss.joint_limit_margin, "joint_limit_margin"},
+                                   std::pair{ss.max_joint_step, "max_joint_step"},
+                                   std::pair{ss.max_tilt_step, "max_tilt_step"}}) {
+    if (value) {
+      Check(std::isfinite(*value) && *value >= 0, r, std::string("control.safe_stop.") + key,
+            "must be >= 0 or 'off'", *value);
+    }
+  }
+  if (ss.max_tilt) {
+    Check(*ss.max_tilt > 0 && *ss.max_tilt < 1.5, r, "control.safe_stop.max_tilt", "must lie in (0, 1.5) rad or be 'off'",
+          *ss.max_tilt);
+  }
+  for (int j = 0; j < 2; ++j) {
+    Check(std::isfinite(ss.braking_damping[j]) && ss.braking_damping[j] > 0, r,
+          "control.safe_stop.braking_damping[" + std::to_string(j) + "]", "must be > 0 N m s/rad",
+          ss.braking_damping[j]);
+  }
+  CheckFinitePositive(ss.rest_velocity, r, "control.safe_stop.rest_velocity");
+  Check(std::isfinite(ss.max_braking_time) && ss.max_braking_time > 0 && ss.max_braking_time <= 10, r,
+        "control.safe_stop.max_braking_time", "must lie in (0, 10] s", ss.max_braking_time);
+  const RealTimeParams& rt = c.realtime;
+  Check(rt.priority >= 1 && rt.priority <= 99, r, "control.realtime.priority", "must lie in [1, 99]", rt.priority);
+  Check(rt.loop_cpu >= -1 && rt.loop_cpu < 1024, r, "control.realtime.loop_cpu", "must be a CPU number or -1",
+        rt.loop_cpu);
+  Check(rt.solver_cpu >= -1 && rt.solver_cpu < 1024, r, "control.realtime.solver_cpu", "must be a CPU number or -1",
+        rt.solver_cpu);
+  Check(rt.watchdog_samples >= 1 && rt.watchdog_samples <= 1000, r, "control.realtime.watchdog_samples",
+        "must lie in [1, 1000]", rt.watchdog_samples);
+  Check(std::isfinite(rt.command_timeout) && rt.command_timeout >= c.sample_period && rt.command_timeout <= 1.0, r,
+        "control.realtime.command_timeout", "must lie in [control.sample_period, 1] s", rt.command_timeout);
+  Check(std::isfinite(rt.mpc_max_solve_time) && rt.mpc_max_solve_time > 0 && rt.mpc_max_solve_time < c.sample_period,
+        r, "control.realtime.mpc_max_solve_time", "must lie in (0, control.sample_period) s", rt.mpc_max_solve_time);
 }
 
 void CheckPolygon(const FrictionPolygonParams& p, const Reporter& r, const std::string& key) {
@@ -424,9 +458,42 @@ MpcParams ReadMpc(const YamlValue& v) {
   return m;
 }
 
+// A number, or the word "off": nullopt.
+std::optional<double> NumberOrOff(const YamlValue& v) {
+  if (v.IsWord("off")) return std::nullopt;
+  return v.Number();
+}
+
+SafeStopParams ReadSafeStop(const YamlValue& v) {
+  v.AllowOnly({"max_tilt", "workspace_margin", "joint_limit_margin", "max_joint_step", "max_tilt_step",
+               "braking_damping", "rest_velocity", "max_braking_time"});
+  SafeStopParams p;
+  p.max_tilt = NumberOrOff(v.At("max_tilt"));
+  p.workspace_margin = NumberOrOff(v.At("workspace_margin"));
+  p.joint_limit_margin = NumberOrOff(v.At("joint_limit_margin"));
+  p.max_joint_step = NumberOrOff(v.At("max_joint_step"));
+  p.max_tilt_step = NumberOrOff(v.At("max_tilt_step"));
+  p.braking_damping = v.At("braking_damping").Vector2();
+  p.rest_velocity = v.At("rest_velocity").Number();
+  p.max_braking_time = v.At("max_braking_time").Number();
+  return p;
+}
+
+RealTimeParams ReadRealTime(const YamlValue& v) {
+  v.AllowOnly({"priority", "loop_cpu", "solver_cpu", "watchdog_samples", "command_timeout", "mpc_max_solve_time"});
+  RealTimeParams p;
+  p.priority = static_cast<int>(v.At("priority").Integer());
+  p.loop_cpu = static_cast<int>(v.At("loop_cpu").Integer());
+  p.solver_cpu = static_cast<int>(v.At("solver_cpu").Integer());
+  p.watchdog_samples = static_cast<int>(v.At("watchdog_samples").Integer());
+  p.command_timeout = v.At("command_timeout").Number();
+  p.mpc_max_solve_time = v.At("mpc_max_solve_time").Number();
+  return p;
+}
+
 ControlParams ReadControl(const YamlValue& v) {
   v.AllowOnly({"sample_period", "computation_delay", "estimation", "lqr", "friction_compensation",
-               "friction_lookahead", "mpc"});
+               "friction_lookahead", "mpc", "safe_stop", "realtime"});
   ControlParams c;
   c.sample_period = v.At("sample_period").Number();
   const std::int64_t delay = v.At("computation_delay").Integer();
@@ -459,6 +526,8 @@ ControlParams ReadControl(const YamlValue& v) {
   c.friction_lookahead = v.At("friction_lookahead").Number();
   c.friction_compensation = ReadFrictionPolygon(v.At("friction_compensation"));
   c.mpc = ReadMpc(v.At("mpc"));
+  c.safe_stop = ReadSafeStop(v.At("safe_stop"));
+  c.realtime = ReadRealTime(v.At("realtime"));
   return c;
 }
 

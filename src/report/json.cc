@@ -35,6 +35,18 @@ Json ToJson(const BalanceCriterion& c) {
               {"transient_s", c.transient}};
 }
 
+namespace {
+Json EventsJson(const std::vector<Event>& events) {
+  Json out = Json::array();
+  for (const Event& e : events) {
+    Json ej{{"t", e.t}, {"type", ToString(e.type)}};
+    for (const auto& [k, v] : e.values) ej[k] = v;
+    out.push_back(std::move(ej));
+  }
+  return out;
+}
+}  // namespace
+
 Json ToJson(const RunSummary& s) {
   Json j;
   j["controller"] = s.controller;
@@ -58,13 +70,95 @@ Json ToJson(const RunSummary& s) {
   }
   if (s.solver_statistics) j["controller_statistics"] = ToJson(*s.solver_statistics);
   j["balance_criterion"] = ToJson(s.criterion);
-  Json events = Json::array();
-  for (const Event& e : s.events) {
-    Json ej{{"t", e.t}, {"type", ToString(e.type)}};
-    for (const auto& [k, v] : e.values) ej[k] = v;
-    events.push_back(std::move(ej));
+  j["events"] = EventsJson(s.events);
+  return j;
+}
+
+Json ToJson(const link::RejectCounts& r) {
+  Json j;
+  for (const auto& [cause, name] : EnumNames<link::Reject>::kNames) {
+    if (cause != link::Reject::kNone) j[name] = r[cause];
   }
-  j["events"] = std::move(events);
+  j["total"] = r.total();
+  return j;
+}
+
+Json ToJson(const RobotRunSummary& s) {
+  Json j;
+  j["controller"] = s.controller;
+  j["robot"] = s.robot;
+  j["sample_period"] = s.sample_period;
+  j["duration"] = s.duration;
+  j["stop_reason"] = ToString(s.stop_reason);
+  j["stop_time"] = s.stop_time;
+  j["message"] = s.message;
+  j["exit_code"] = ExitCode(s.stop_reason);
+  j["balanced"] = s.balanced;
+  j["max_tilt_estimate"] = s.max_tilt;
+  j["final_pivot_error_estimate"] = s.final_pivot_error;
+  j["max_torque"] = s.max_torque;
+  Json laws;
+  for (const auto& [law, name] : EnumNames<ControlLaw>::kNames) {
+    if (law != ControlLaw::kUnset) laws[name] = s.law_samples[static_cast<std::size_t>(law)];
+  }
+  laws["braking"] = s.braking_samples;
+  j["samples_by_law"] = std::move(laws);
+  const CycleStatistics& c = s.cycle;
+  Json cycle;
+  cycle["samples"] = c.samples;
+  cycle["latency_s"] = {{"median", c.latency_median}, {"p99", c.latency_p99}, {"p999", c.latency_p999},
+                        {"max", c.latency_max}};
+  cycle["latency_over_sample_period"] = {{"median", c.latency_median / s.sample_period},
+                                         {"p99", c.latency_p99 / s.sample_period},
+                                         {"p999", c.latency_p999 / s.sample_period},
+                                         {"max", c.latency_max / s.sample_period}};
+  cycle["answered_late"] = c.answered_late;
+  cycle["states_missed"] = c.states_missed;
+  cycle["longest_late_or_missing_run"] = c.longest_late_run;
+  cycle["states_lost"] = c.link.states_missed;
+  cycle["states_superseded"] = c.link.states_superseded;
+  cycle["commands_sent"] = c.link.commands_sent;
+  cycle["send_failures"] = c.link.send_failures;
+  cycle["states_rejected"] = ToJson(c.link.rejects);
+  j["cycle"] = std::move(cycle);
+  j["realtime"] = {{"memory_locked", s.realtime.memory_locked}, {"sched_fifo", s.realtime.fifo},
+                   {"priority", s.realtime.priority}, {"cpu", s.realtime.cpu},
+                   {"warnings", s.realtime.warnings}};
+  if (s.solver_statistics) j["controller_statistics"] = ToJson(*s.solver_statistics);
+  j["balance_criterion"] = ToJson(s.criterion);
+  return j;
+}
+
+Json ToJson(const RobotServerSummary& s) {
+  Json j;
+  j["scenario"] = s.scenario;
+  j["sample_period"] = s.sample_period;
+  j["samples"] = s.samples;
+  j["late_samples"] = s.late_samples;
+  j["max_lateness"] = s.max_lateness;
+  j["commands_accepted"] = s.commands_accepted;
+  j["commands_rejected"] = ToJson(s.rejects);
+  j["safe_torque_off_trips"] = {{"timeout", s.timeout_trips}, {"missed_samples", s.missed_sample_trips},
+                                {"limit", s.limit_trips}};
+  j["first_stop_time"] = s.first_stop_time >= 0 ? Json(s.first_stop_time) : Json(nullptr);
+  j["first_stop_cause"] = s.first_stop_cause;
+  j["last_command_time"] = s.last_command_time >= 0 ? Json(s.last_command_time) : Json(nullptr);
+  j["release_time"] = s.release_time >= 0 ? Json(s.release_time) : Json(nullptr);
+  j["peer_changes"] = s.peer_changes;
+  j["rearms"] = s.rearms;
+  j["rearms_refused"] = s.rearms_refused;
+  j["fell"] = s.fell;
+  j["max_tilt"] = s.max_tilt;
+  j["max_abs_torque"] = s.max_abs_torque;
+  const FrictionLawParams& f = s.friction_law;
+  j["friction_law"] = {{"enabled", f.enabled},
+                       {"coulomb", VectorJson(f.coulomb)},
+                       {"viscous", VectorJson(f.viscous)},
+                       {"stribeck_torque", VectorJson(f.stribeck_torque)},
+                       {"stribeck_velocity", VectorJson(f.stribeck_velocity)},
+                       {"ripple_amplitude", VectorJson(f.ripple_amplitude)},
+                       {"ripple_period", VectorJson(f.ripple_period)}};
+  j["events"] = EventsJson(s.events);
   return j;
 }
 

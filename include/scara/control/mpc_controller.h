@@ -67,6 +67,8 @@ class MpcController final : public Controller {
   // Samples that got the LQR's command (synchronous: a solve not usable; asynchronous: no usable plan
   // covering the sample).
   long fallbacks() const { return fallbacks_; }
+  // Threaded mode: the CPU the solver thread is pinned to (-1, the default: any); set before the run.
+  void SetSolverThreadCpu(int cpu) { solver_cpu_ = cpu; }
   // For options and injected faults before a run (threaded mode: the solver thread owns it during a run).
   NmpcSolver& solver() { return *solver_; }
   const OptimalControlProblem& ocp() const { return *ocp_; }
@@ -130,6 +132,7 @@ class MpcController final : public Controller {
   std::vector<MpcSolveRecord> records_;
   std::vector<double> plan_ages_;
   std::unique_ptr<SolverThread> thread_;
+  int solver_cpu_ = -1;
 };
 
 }  // namespace scara

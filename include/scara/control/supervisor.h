@@ -1,9 +1,17 @@
-// The last stage before the hardware interface: keeps the joint torques inside the torque limits. (Fall,
-// workspace and deadline checks with a fallback controller join it with the NMPC.)
+// The last stage before the hardware interface, for every controller. Supervisor keeps the joint torques
+// inside the torque limits; SafeStop, armed whenever the loop runs on a robot, watches each sample for a
+// reason to stop (the pendulum fallen, the pivot out of the workspace, a joint near its limit, an implausible
+// sensor reading) and then takes over from the controller: it brakes the joints to rest within the torque
+// limits and asks the drives off (a stop category 1: controlled stop, then torque off).
 #pragma once
+
+#include <optional>
 
 #include <Eigen/Core>
 
+#include "scara/common/enum_names.h"
+#include "scara/estimation/estimator.h"
+#include "scara/hw/measurement.h"
 #include "scara/params/params.h"
 
 namespace scara {
@@ -22,6 +30,60 @@ class Supervisor {
  private:
   Eigen::Vector2d limit_;
   long saturated_samples_ = 0;
+};
+
+// Why a run on a robot ended.
+enum class StopReason {
+  kNone,
+  kDuration,         // --duration reached (braked to rest like any stop)
+  kTilt,             // the estimated tilt beyond control.safe_stop.max_tilt: the pendulum has fallen
+  kWorkspace,        // the estimated pivot beyond the workspace by more than workspace_margin
+  kJointLimit,       // an encoder angle within joint_limit_margin of its limit
+  kSensorFault,      // a non-finite estimate, or a reading that jumped more than max_*_step in one sample
+  kRobotStopped,     // the robot reported safe torque off (its watchdog or a limit)
+  kLinkLost,         // no valid state for control.realtime.watchdog_samples samples
+  kInterrupted,      // SIGINT / SIGTERM
+};
+template <>
+struct EnumNames<StopReason> {
+  static constexpr std::array<std::pair<StopReason, const char*>, 9> kNames{
+      {{StopReason::kNone, "none"},
+       {StopReason::kDuration, "duration"},
+       {StopReason::kTilt, "tilt"},
+       {StopReason::kWorkspace, "workspace"},
+       {StopReason::kJointLimit, "joint_limit"},
+       {StopReason::kSensorFault, "sensor_fault"},
+       {StopReason::kRobotStopped, "robot_stopped"},
+       {StopReason::kLinkLost, "link_lost"},
+       {StopReason::kInterrupted, "interrupted"}}};
+};
+
+class SafeStop {
+ public:
+  SafeStop(const SafeStopParams& params, const ArmParams& arm, const WorkspaceParams& workspace);
+
+  // The first trigger that fires on this sample (kNone: none). `m` is the raw measurement the estimate `e`
+  // was made from; the step triggers compare it with the previous sample's.
+  StopReason Check(const Measurement& m, const StateEstimate& e);
+
+  // Starts braking at time t (s) for `reason` (kept from the first call).
+  void Begin(StopReason reason, double t);
+  bool braking() const { return reason_ != StopReason::kNone; }
+  StopReason reason() const { return reason_; }
+  double start_time() const { return start_; }
+  // The braking torque for this sample, -D dq within the torque limits (N m); zero for a non-finite rate.
+  Eigen::Vector2d BrakingTorque(const StateEstimate& e) const;
+  // True once the joints are at rest (|dq| < rest_velocity) or max_braking_time has passed: drives off.
+  bool Done(const StateEstimate& e) const;
+
+ private:
+  SafeStopParams params_;
+  ArmParams arm_;
+  WorkspaceParams workspace_;
+  bool have_last_ = false;
+  Measurement last_;
+  StopReason reason_ = StopReason::kNone;
+  double start_ = 0;
 };
 
 }  // namespace scara

@@ -21,6 +21,9 @@ class RobotInterface {
   virtual Measurement Read() = 0;
   // Joint torques for this sample (N m, joint side); ends the sample.
   virtual void Write(const Eigen::Vector2d& tau_joint) = 0;
+  // Ends the sample with the drives asked off instead of a torque (a robot over a link: enable = 0); for a
+  // robot without drives to switch, zero torque.
+  virtual void TorqueOff() { Write(Eigen::Vector2d::Zero()); }
   // The sample period, s.
   virtual double sample_period() const = 0;
 };

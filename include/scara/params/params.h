@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <cstdint>
 #include <string>
 
@@ -225,6 +226,30 @@ struct EnumNames<MpcParams::LocalFeedback> {
        {MpcParams::LocalFeedback::kNone, "none"}}};
 };
 
+// The supervisor's safe stop (control.safe_stop), armed whenever the loop runs on a robot (run --robot):
+// when a trigger fires, the supervisor brakes the joints to rest (tau = -D dq within the torque limits, a
+// stop category 1), then asks the drives off and ends the run. A trigger set to "off" in the file is nullopt.
+struct SafeStopParams {
+  std::optional<double> max_tilt = 0.35;            // rad, max(|alpha|, |beta|) of the estimate: fallen
+  std::optional<double> workspace_margin = 0.03;    // m, the estimated pivot this far outside the workspace
+  std::optional<double> joint_limit_margin = 0.05;  // rad, an encoder angle this close to its joint limit
+  std::optional<double> max_joint_step = 0.05;      // rad, an encoder angle's change in one sample: sensor fault
+  std::optional<double> max_tilt_step = 0.05;       // rad, a Hall reading's change in one sample: sensor fault
+  Eigen::Vector2d braking_damping = Eigen::Vector2d(20.0, 8.0);  // N m s/rad, D of the braking torque
+  double rest_velocity = 0.02;                      // rad/s: both joints slower: at rest, drives off
+  double max_braking_time = 1.0;                    // s: drives off after this even when not at rest
+};
+
+// The real-time runner on a robot (control.realtime; docs/realtime.md).
+struct RealTimeParams {
+  int priority = 80;            // SCHED_FIFO priority of the loop thread (1..99), when permitted
+  int loop_cpu = 1;             // CPU the loop runs on; -1: any
+  int solver_cpu = 0;           // CPU of the threaded NMPC's solver thread; -1: any
+  int watchdog_samples = 10;    // no valid state from the robot for this many samples: stop, end the run
+  double command_timeout = 0.02;  // s, each command's timeout_us: the robot stops when the next comes later
+  double mpc_max_solve_time = 0.001;   // s, wall clock, the synchronous NMPC's deadline per solve on a robot
+};
+
 struct ControlParams {
   double sample_period = 0.002;  // s
   int computation_delay = 0;     // samples (0 or 1) between a measurement and the torque computed from it
@@ -233,6 +258,8 @@ struct ControlParams {
   FrictionPolygonParams friction_compensation;  // the controllers' friction model F~
   double friction_lookahead = 0;                // s: F~ is evaluated at dq + ddq_desired * friction_lookahead
   MpcParams mpc;
+  SafeStopParams safe_stop;
+  RealTimeParams realtime;
 };
 
 // A whole robot file: the nominal model the controllers use, the workspace, the controllers' settings and

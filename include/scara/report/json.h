@@ -15,6 +15,8 @@
 #include "scara/runtime/closed_loop.h"
 #include "scara/runtime/compensation_experiment.h"
 #include "scara/runtime/experiments.h"
+#include "scara/runtime/robot_run.h"
+#include "scara/runtime/robot_server.h"
 
 namespace scara {
 
@@ -28,6 +30,12 @@ Json VectorJson(const Eigen::Ref<const Eigen::VectorXd>& v);
 Json ToJson(const BalanceCriterion& c);
 // summary.json of `scara-balance run`.
 Json ToJson(const RunSummary& s);
+// The rejected datagrams by cause (every cause, zeros included) and their total.
+Json ToJson(const link::RejectCounts& r);
+// summary.json of `scara-balance run --robot`.
+Json ToJson(const RobotRunSummary& s);
+// summary.json of `scara-balance robot-server`.
+Json ToJson(const RobotServerSummary& s);
 // The solves' distribution; times also as a multiple of the sample period (s).
 Json ToJson(const MpcStatistics& s, double sample_period);
 // The NMPC's statistics of a run: ToJson(MpcStatistics) with its mode, fallback samples and plan ages.

@@ -1,0 +1,85 @@
+// The robot behind the robot link (docs/robot-protocol.md), as a RobotInterface: the controller's side of
+// the link. The robot is the clock: Read() waits for the next state the robot sends, Write() answers it with
+// one command carrying that state's seq. Nothing here allocates after Connect(); every wait has a deadline.
+//
+// The controller's watchdog: when no valid state has arrived for `watchdog_samples` sample periods, Read()
+// sends torque-off commands and throws RobotLinkLost, so that the run ends with the drives asked off.
+#pragma once
+
+#include <cstdint>
+
+#include "scara/common/error.h"
+#include "scara/hw/robot_interface.h"
+#include "scara/hw/robot_link.h"
+#include "scara/hw/udp_socket.h"
+
+namespace scara {
+
+// The link to the robot failed: no valid state within the watchdog (or, at start-up, the connect timeout).
+class RobotLinkLost : public Error {
+ public:
+  using Error::Error;
+};
+
+struct UdpRobotOptions {
+  UdpAddress robot = ParseUdpAddress("127.0.0.1:7700", "robot");
+  double sample_period = 0.002;    // s, the robot's (must match it: checked against the states' clock)
+  int watchdog_samples = 10;       // no valid state for this many sample periods: the link is lost
+  std::uint32_t timeout_us = 20'000;  // each command's timeout_us: the robot stops if the next is this late
+  double connect_timeout = 5;      // s: Connect() gives up without a state by then
+};
+
+// The controller side's account of the link.
+struct LinkStatistics {
+  long states_accepted = 0;
+  long states_missed = 0;        // seq gaps: states the robot sent that never arrived in time to be read
+  long states_superseded = 0;    // arrived, but a newer one was already there when Read() looked
+  long answered_late = 0;        // the next state had already arrived when the answer was sent
+  long commands_sent = 0;
+  long send_failures = 0;        // the kernel refused a command (counted as lost)
+  link::RejectCounts rejects;    // states rejected, by cause
+  std::uint16_t last_flags = 0;  // of the last accepted state
+  std::uint32_t last_seq = 0;
+};
+
+class UdpRobot final : public RobotInterface {
+ public:
+  explicit UdpRobot(const UdpRobotOptions& options);
+
+  // Sends enable = 0 commands (seq 0) every sample period until the first state arrives; RobotLinkLost when
+  // none does within options.connect_timeout. `rearm` asks the robot to clear a latched safe torque off.
+  void Connect(bool rearm = false);
+
+  // The next state newer than the last one read (waits for it; the newest if several are queued).
+  Measurement Read() override;
+  // Answers the state read last: enable = 1 with these torques.
+  void Write(const Eigen::Vector2d& tau_joint) override;
+  // Answers the state read last with enable = 0: zero torque, drives off.
+  void TorqueOff() override;
+  double sample_period() const override { return options_.sample_period; }
+
+  // The flags of the last state read (link::kSafeTorqueOff, ...).
+  std::uint16_t state_flags() const { return stats_.last_flags; }
+  // The torques the robot reports it applied in the last state read, N m.
+  Eigen::Vector2d tau_applied() const { return tau_applied_; }
+  // Monotonic ns when the last state read was received.
+  std::int64_t receive_time_ns() const { return receive_ns_; }
+  const LinkStatistics& statistics() const { return stats_; }
+  const UdpAddress& robot_address() const { return options_.robot; }
+
+ private:
+  // Reads every pending datagram; true when a new valid state was taken (into last_).
+  bool Drain();
+  void Send(std::uint16_t flags, const Eigen::Vector2d& tau);
+
+  UdpRobotOptions options_;
+  UdpSocket socket_;
+  link::State last_{};
+  bool have_state_ = false;
+  std::int64_t last_valid_ns_ = 0;
+  std::int64_t receive_ns_ = 0;
+  Eigen::Vector2d tau_applied_ = Eigen::Vector2d::Zero();
+  LinkStatistics stats_;
+};
+
+}  // namespace scara

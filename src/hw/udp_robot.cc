@@ -1,0 +1,107 @@
+#include "scara/hw/udp_robot.h"
+
+#include <array>
+#include <cmath>
+
+namespace scara {
+
+UdpRobot::UdpRobot(const UdpRobotOptions& options) : options_(options) {
+  SCARA_THROW_UNLESS(std::isfinite(options.sample_period) && options.sample_period > 0,
+                     "UdpRobot: the sample period must be > 0 s, got " << options.sample_period);
+  SCARA_THROW_UNLESS(options.watchdog_samples >= 1,
+                     "UdpRobot: watchdog_samples must be >= 1, got " << options.watchdog_samples);
+  SCARA_THROW_UNLESS(options.timeout_us >= options.sample_period * 1e6 && options.timeout_us <= link::kMaxTimeoutUs,
+                     "UdpRobot: timeout_us must lie in [one sample period, " << link::kMaxTimeoutUs
+                                                                             << "] us, got " << options.timeout_us);
+}
+
+void UdpRobot::Send(std::uint16_t flags, const Eigen::Vector2d& tau) {
+  link::Command c;
+  c.flags = flags;
+  c.seq = have_state_ ? last_.seq : 0;
+  c.timeout_us = options_.timeout_us;
+  c.tau = {tau[0], tau[1]};
+  if (socket_.SendTo(link::Encode(c), options_.robot))
+    ++stats_.commands_sent;
+  else
+    ++stats_.send_failures;
+}
+
+bool UdpRobot::Drain() {
+  std::array<std::uint8_t, 512> buffer{};
+  bool fresh = false;
+  UdpAddress from;
+  long n;
+  while ((n = socket_.Receive(buffer, &from)) >= 0) {
+    const std::size_t size = std::min<std::size_t>(static_cast<std::size_t>(n), buffer.size());
+    link::State s;
+    link::Reject r = from == options_.robot ? link::DecodeState({buffer.data(), size}, &s) : link::Reject::kForeign;
+    if (r == link::Reject::kNone && have_state_ && s.seq <= last_.seq) r = link::Reject::kOldSeq;
+    if (r != link::Reject::kNone) {
+      stats_.rejects.Count(r);
+      continue;
+    }
+    if (fresh) ++stats_.states_superseded;  // the previous fresh one of this drain is never answered
+    if (have_state_ && s.seq > last_.seq + 1) stats_.states_missed += s.seq - last_.seq - 1;
+    last_ = s;
+    have_state_ = true;
+    fresh = true;
+    last_valid_ns_ = receive_ns_ = MonotonicNs();
+  }
+  return fresh;
+}
+
+void UdpRobot::Connect(bool rearm) {
+  const std::int64_t give_up = MonotonicNs() + std::llround(options_.connect_timeout * 1e9);
+  const std::int64_t period_ns = std::llround(options_.sample_period * 1e9);
+  have_state_ = false;
+  while (!have_state_) {
+    const std::int64_t now = MonotonicNs();
+    if (now >= give_up) {
+      throw RobotLinkLost("no state from the robot at udp://" + options_.robot.ToString() + " within " +
+                          std::to_string(options_.connect_timeout) + " s (is robot-server running there?)");
+    }
+    Send(rearm ? link::kRearm : 0, Eigen::Vector2d::Zero());
+    if (socket_.WaitReadable(std::min(give_up, now + period_ns))) Drain();
+  }
+  // The state that answered start-up is not a sample of the run: Read() waits for the next.
+  stats_.states_accepted = 0;
+  stats_.states_missed = 0;
+  stats_.states_superseded = 0;
+}
+
+Measurement UdpRobot::Read() {
+  const std::int64_t period_ns = std::llround(options_.sample_period * 1e9);
+  const std::int64_t lost_at = last_valid_ns_ + options_.watchdog_samples * period_ns;
+  bool fresh = Drain();
+  while (!fresh) {
+    // Checked on every pass: a flood of invalid datagrams must not keep the watchdog from firing.
+    if (MonotonicNs() >= lost_at) {
+      TorqueOff();
+      throw RobotLinkLost("no valid state from the robot at udp://" + options_.robot.ToString() + " for " +
+                          std::to_string(options_.watchdog_samples) + " sample periods (controller watchdog)");
+    }
+    if (socket_.WaitReadable(lost_at)) fresh = Drain();
+  }
+  ++stats_.states_accepted;
+  stats_.last_flags = last_.flags;
+  stats_.last_seq = last_.seq;
+  tau_applied_ = Eigen::Vector2d(last_.tau_applied[0], last_.tau_applied[1]);
+  Measurement m;
+  m.t = static_cast<double>(last_.t_ns) * 1e-9;
+  m.q_encoder = Eigen::Vector2d(last_.q[0], last_.q[1]);
+  m.tilt_E = Eigen::Vector2d(last_.tilt_E[0], last_.tilt_E[1]);
+  return m;
+}
+
+void UdpRobot::Write(const Eigen::Vector2d& tau_joint) {
+  SCARA_THROW_UNLESS(tau_joint.allFinite(), "UdpRobot::Write: the torque is not finite");
+  if (socket_.Readable()) ++stats_.answered_late;  // a newer datagram (most likely the next state) is there
+  Send(link::kEnable, tau_joint);
+}
+
+void UdpRobot::TorqueOff() {
+  Send(0, Eigen::Vector2d::Zero());
+}
+
+}  // namespace scara

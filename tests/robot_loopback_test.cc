@@ -1,0 +1,301 @@
+// The robot link over loopback on the wall clock: the robot stand-in (runtime/robot_server.h) in one thread,
+// the controller's side (hw/udp_robot.h, runtime/robot_run.h) in another, real UDP sockets between them.
+// What is asserted are outcomes a slow machine cannot change: the LQR balances, a second controller is
+// ignored, the robot's and the controller's watchdogs stop within their bounds (counted in samples), and
+// fuzzed datagrams to either side are rejected and counted without moving the robot. Label realtime.
+#include <atomic>
+#include <random>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "scara/control/lqr_controller.h"
+#include "scara/hw/robot_side.h"
+#include "scara/hw/udp_robot.h"
+#include "scara/params/scenario.h"
+#include "scara/runtime/robot_run.h"
+#include "scara/runtime/robot_server.h"
+
+namespace scara {
+namespace {
+
+RobotFile Robot() { return LoadRobotFile(std::string(SCARA_SOURCE_DIR) + "/config/scara.yaml"); }
+
+// robot-server in a thread on a kernel-chosen loopback port.
+class ServerThread {
+ public:
+  ServerThread(const RobotFile& robot, double duration) {
+    RobotServerOptions options;
+    options.bind = Loopback(0);
+    options.duration = duration;
+    options.wait_for_controller = 10;
+    options.link.sample_period = robot.control.sample_period;
+    options.link.torque_limit = robot.plant.model.arm.torque_limit;
+    options.on_listening = [this](const UdpAddress& a) {
+      address_ = a;
+      listening_.store(true);
+    };
+    const Scenario scenario = DefaultScenario(robot);
+    thread_ = std::thread([this, robot, scenario, options] {
+      try {
+        result_ = RunRobotServer(robot.plant, scenario, options, stop_);
+      } catch (const std::exception& e) {
+        error_ = e.what();
+      }
+      listening_.store(true);
+    });
+    while (!listening_.load()) std::this_thread::yield();
+  }
+  ~ServerThread() { Join(); }
+  const UdpAddress& address() const { return address_; }
+  void Stop() { stop_.store(true); }
+  const RobotServerResult& Join() {
+    if (thread_.joinable()) thread_.join();
+    EXPECT_EQ(error_, "");
+    return result_;
+  }
+
+ private:
+  std::atomic<bool> listening_{false}, stop_{false};
+  UdpAddress address_;
+  RobotServerResult result_;
+  std::string error_;
+  std::thread thread_;
+};
+
+UdpRobotOptions LinkTo(const UdpAddress& a, std::uint32_t timeout_us = 20'000) {
+  UdpRobotOptions o;
+  o.robot = a;
+  o.timeout_us = timeout_us;
+  return o;
+}
+
+TEST(RobotLoopback, LqrBalancesWhileASecondControllerIsIgnored) {
+  const RobotFile robot = Robot();
+  ServerThread server(robot, 3.5);
+  UdpRobot link(LinkTo(server.address()));
+  link.Connect();
+  // The intruder: valid enable commands (right CRC, plausible seq and torques) from another socket.
+  std::atomic<bool> done{false};
+  std::thread intruder([&] {
+    UdpSocket s;
+    for (std::uint32_t k = 1; !done.load(); ++k) {
+      link::Command c;
+      c.flags = link::kEnable;
+      c.seq = k;
+      c.timeout_us = 20'000;
+      c.tau = {30.0, -15.0};
+      s.SendTo(link::Encode(c), server.address());
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  });
+  LqrController lqr(robot.model, robot.control.lqr, robot.control.sample_period);
+  const FrictionCompensation friction(MakeFrictionCompensationModel(robot.control.friction_compensation));
+  RobotRunOptions options;
+  options.duration = 3.0;
+  const RobotRunResult run = RunOnRobot(robot, link, lqr, friction, options, RealTimeSetup{});
+  done.store(true);
+  intruder.join();
+  server.Stop();
+  const RobotServerResult& srv = server.Join();
+  EXPECT_EQ(run.summary.stop_reason, StopReason::kDuration) << run.summary.message;
+  EXPECT_TRUE(run.summary.balanced);
+  EXPECT_LT(run.summary.max_tilt, 0.02);
+  EXPECT_GT(srv.summary.rejects[link::Reject::kForeign], 100);
+  EXPECT_EQ(srv.summary.first_stop_cause, "");  // the intruder never tripped or moved the robot
+  EXPECT_FALSE(srv.summary.fell && srv.summary.release_time < 0);
+  EXPECT_LE(srv.summary.max_abs_torque, robot.plant.model.arm.torque_limit.maxCoeff());
+  // Every state read was answered (the count of samples equals the commands that answered them, plus the
+  // start-up and the torque-off commands).
+  EXPECT_EQ(run.summary.cycle.samples + 1, static_cast<long>(run.log.size()));
+}
+
+// Answers `samples` states with a small torque, then falls silent; returns the seq of the last answered.
+std::uint32_t AnswerThenStop(UdpRobot& link, int samples) {
+  link.Connect();
+  for (int k = 0; k < samples; ++k) {
+    link.Read();
+    link.Write(Eigen::Vector2d(0.5, 0.2));
+  }
+  return link.statistics().last_seq;
+}
+
+// The first sample (seq) whose state reports safe torque off.
+std::uint32_t FirstStopSeq(const RobotServerResult& r) {
+  for (const RobotServerLogRow& row : r.log) {
+    if ((row.flags & link::kSafeTorqueOff) != 0) return row.seq;
+  }
+  return 0;
+}
+
+TEST(RobotLoopback, RobotStopsAfterTwentyMissingCommands) {
+  const RobotFile robot = Robot();
+  ServerThread server(robot, 0.4);
+  UdpRobot link(LinkTo(server.address(), /*timeout_us=*/1'000'000));  // only the sample count can fire
+  const std::uint32_t last = AnswerThenStop(link, 50);
+  const RobotServerResult& srv = server.Join();
+  ASSERT_EQ(srv.summary.first_stop_cause, "missed_samples");
+  const std::uint32_t stop = FirstStopSeq(srv);
+  // State `last` was answered; the 20 samples after it had no command; the state that ends the 20th reports it.
+  EXPECT_GT(stop, last);
+  EXPECT_LE(stop - last, 21u);
+}
+
+TEST(RobotLoopback, RobotStopsAtTheLastCommandsTimeout) {
+  const RobotFile robot = Robot();
+  ServerThread server(robot, 0.4);
+  UdpRobot link(LinkTo(server.address(), /*timeout_us=*/6'000));
+  AnswerThenStop(link, 50);
+  const RobotServerResult& srv = server.Join();
+  ASSERT_EQ(srv.summary.first_stop_cause, "timeout");
+  // Latched within the timeout plus one sample of the last command (robot clock; the state reporting it is
+  // the first sent after).
+  EXPECT_LE(srv.summary.first_stop_time - srv.summary.last_command_time, 0.006 + robot.control.sample_period + 1e-9);
+  EXPECT_GE(srv.summary.first_stop_time - srv.summary.last_command_time, 0.006 - 1e-9);
+}
+
+// A fake robot: a bound socket the test drives by hand.
+struct FakeRobot {
+  UdpSocket socket;
+  UdpAddress controller;
+  FakeRobot() { socket.Bind(Loopback(0)); }
+  // Waits for a command; returns it decoded (its source becomes `controller`).
+  link::Command Receive(double timeout_s = 2.0) {
+    std::array<std::uint8_t, 64> b{};
+    link::Command c;
+    const std::int64_t deadline = MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
+    while (socket.WaitReadable(deadline)) {
+      const long n = socket.Receive(b, &controller);
+      if (n >= 0 && link::DecodeCommand({b.data(), static_cast<std::size_t>(n)}, &c) == link::Reject::kNone) return c;
+    }
+    ADD_FAILURE() << "no command from the controller";
+    return c;
+  }
+  void Send(const link::State& s) { socket.SendTo(link::Encode(s), controller); }
+};
+
+link::State StateNumber(std::uint32_t seq) {
+  link::State s;
+  s.seq = seq;
+  s.t_ns = seq * 2'000'000ull;
+  s.q = {0.1, 1.2};
+  return s;
+}
+
+TEST(RobotLoopback, ControllerWatchdogAsksTheDrivesOffAndEndsTheRun) {
+  FakeRobot robot;
+  UdpRobot link(LinkTo(robot.socket.LocalAddress()));
+  std::thread connect([&] { link.Connect(); });
+  EXPECT_EQ(robot.Receive().flags, 0);
+  robot.Send(StateNumber(1));
+  connect.join();
+  robot.Send(StateNumber(2));
+  link.Read();
+  link.Write(Eigen::Vector2d(1.0, 1.0));
+  EXPECT_EQ(robot.Receive().flags, link::kEnable);
+  const std::int64_t silent_from = MonotonicNs();
+  EXPECT_THROW(link.Read(), RobotLinkLost);
+  const double waited = static_cast<double>(MonotonicNs() - silent_from) * 1e-9;
+  EXPECT_GE(waited, 10 * 0.002 - 0.002);  // the watchdog counts from the last state's arrival
+  const link::Command off = robot.Receive();
+  EXPECT_EQ(off.flags, 0);
+  EXPECT_EQ(off.tau[0], 0.0);
+}
+
+// Mutates 1-4 bytes below `protect_from` or at/after `protect_to` (a field kept intact), CRC recomputed in
+// most; or random bytes of a random length.
+std::vector<std::uint8_t> Mutate(std::vector<std::uint8_t> d, std::mt19937_64& rng, std::size_t protect_from,
+                                 std::size_t protect_to) {
+  std::uniform_int_distribution<int> byte(0, 255), pick(0, 9);
+  const int kind = pick(rng);
+  if (kind == 0) {
+    d.resize(static_cast<std::size_t>(byte(rng)) % 100);
+    for (auto& b : d) b = static_cast<std::uint8_t>(byte(rng));
+    return d;
+  }
+  for (int m = 0, n = 1 + pick(rng) % 4; m < n; ++m) {
+    std::size_t at = static_cast<std::size_t>(byte(rng)) % (d.size() - 4);
+    if (at >= protect_from && at < protect_to) at = at % protect_from;
+    d[at] = static_cast<std::uint8_t>(byte(rng));
+  }
+  if (kind > 2) {
+    const std::uint32_t crc = link::Crc32({d.data(), d.size() - 4});
+    for (int i = 0; i < 4; ++i) d[d.size() - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
+  }
+  return d;
+}
+
+TEST(RobotLoopback, FuzzedCommandsToTheRobotMoveNothing) {
+  const RobotFile robot = Robot();
+  ServerThread server(robot, 2.0);
+  UdpSocket fuzzer;
+  // The fuzzer is the robot's peer: its enable = 0 command makes it so, and every mutation reaches the rules.
+  link::Command hello;
+  hello.timeout_us = 20'000;
+  fuzzer.SendTo(link::Encode(hello), server.address());
+  std::mt19937_64 rng(7);
+  // Well-formed enable commands with zero torque: a mutation that stays valid applies zero torque, and one
+  // that makes a torque field non-finite is rejected (the torque bytes 16-31 are only set to NaN or inf).
+  long sent = 0;
+  const std::int64_t give_up = MonotonicNs() + 20'000'000'000;
+  for (int burst = 0; sent < 100'000 && MonotonicNs() < give_up; ++burst) {
+    for (int i = 0; i < 200; ++i, ++sent) {
+      link::Command c;
+      c.flags = link::kEnable;
+      c.seq = static_cast<std::uint32_t>(burst / 2 + i % 5);
+      c.timeout_us = 20'000;
+      const auto bytes = link::Encode(c);
+      std::vector<std::uint8_t> d = Mutate({bytes.begin(), bytes.end()}, rng, 16, 32);
+      if (sent % 7 == 0 && d.size() == link::kCommandSize) {  // a non-finite torque, CRC right
+        const double bad[3] = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+                               -std::numeric_limits<double>::infinity()};
+        const auto b = std::bit_cast<std::array<std::uint8_t, 8>>(bad[sent % 3]);
+        std::copy(b.begin(), b.end(), d.begin() + 16 + 8 * (sent % 2));
+        const std::uint32_t crc = link::Crc32({d.data(), d.size() - 4});
+        for (int k = 0; k < 4; ++k) d[d.size() - 4 + k] = static_cast<std::uint8_t>(crc >> (8 * k));
+      }
+      fuzzer.SendTo(d, server.address());
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+  EXPECT_GE(sent, 100'000);
+  server.Stop();
+  const RobotServerResult& srv = server.Join();
+  EXPECT_EQ(srv.summary.max_abs_torque, 0.0);
+  EXPECT_GT(srv.summary.rejects.total(), 10'000);
+  EXPECT_GT(srv.summary.rejects[link::Reject::kNonFinite], 1000);
+  EXPECT_GT(srv.summary.rejects[link::Reject::kCrc], 1000);
+  EXPECT_GT(srv.summary.samples, 10);  // it kept its clock through the flood
+}
+
+TEST(RobotLoopback, FuzzedStatesToTheControllerAreRejectedOrNewer) {
+  FakeRobot robot;
+  UdpRobot link(LinkTo(robot.socket.LocalAddress()));
+  std::thread connect([&] { link.Connect(); });
+  robot.Receive();
+  robot.Send(StateNumber(1));
+  connect.join();
+  std::mt19937_64 rng(11);
+  std::uint32_t seq = 1, last_read = 1;
+  long reads = 0;
+  for (int i = 0; i < 100'000; ++i) {
+    const auto bytes = link::Encode(StateNumber(seq));
+    // The seq field (bytes 8-11) is kept: a mutation that stays valid is a duplicate, dropped as old.
+    robot.socket.SendTo(Mutate({bytes.begin(), bytes.end()}, rng, 8, 12), robot.controller);
+    if (i % 100 == 99) {
+      robot.Send(StateNumber(++seq));
+      const Measurement m = link.Read();
+      ++reads;
+      ASSERT_TRUE(m.q_encoder.allFinite() && m.tilt_E.allFinite());
+      ASSERT_GT(link.statistics().last_seq, last_read);
+      last_read = link.statistics().last_seq;
+      link.Write(Eigen::Vector2d::Zero());
+    }
+  }
+  EXPECT_EQ(reads, 1000);
+  EXPECT_GT(link.statistics().rejects.total(), 50'000);
+  EXPECT_GT(link.statistics().rejects[link::Reject::kOldSeq], 1000);
+}
+
+}  // namespace
+}  // namespace scara
