@@ -84,8 +84,10 @@ add_library(scara
   src/plant/open_loop.cc
   src/io/csv.cc
   src/params/scenario.cc
+  src/params/faults.cc
   src/hw/simulated_robot.cc
   src/hw/robot_link.cc
+  src/hw/link_faults.cc
   src/hw/robot_side.cc
   src/hw/udp_robot.cc
   src/hw/udp_socket.cc

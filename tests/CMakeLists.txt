@@ -64,6 +64,8 @@ scara_test(report_test unit)
 scara_test(robot_link_test unit)
 scara_test(robot_side_test unit)
 scara_test(udp_socket_test unit)
+scara_test(link_faults_test unit)
+scara_test(udp_robot_test unit)
 scara_test(safe_stop_test unit)
 
 scara_test(closed_loop_test integration COST 5)

@@ -4,6 +4,8 @@
 // ignored, the robot's and the controller's watchdogs stop within their bounds (counted in samples), and
 // fuzzed datagrams to either side are rejected and counted without moving the robot. Label realtime.
 #include <atomic>
+#include <bit>
+#include <limits>
 #include <random>
 #include <thread>
 
@@ -63,17 +65,21 @@ class ServerThread {
   std::thread thread_;
 };
 
-UdpRobotOptions LinkTo(const UdpAddress& a, std::uint32_t timeout_us = 20'000) {
+// The controller's side of the link to `a`. Its watchdog is widened to 50 samples unless a test is about it:
+// this virtual machine stalls a thread for 20 ms now and then, and a test about the robot's watchdogs or a
+// foreign controller must not end early because of that.
+UdpRobotOptions LinkTo(const UdpAddress& a, std::uint32_t timeout_us = 20'000, int watchdog_samples = 50) {
   UdpRobotOptions o;
   o.robot = a;
   o.timeout_us = timeout_us;
+  o.watchdog_samples = watchdog_samples;
   return o;
 }
 
 TEST(RobotLoopback, LqrBalancesWhileASecondControllerIsIgnored) {
   const RobotFile robot = Robot();
   ServerThread server(robot, 3.5);
-  UdpRobot link(LinkTo(server.address()));
+  UdpRobot link(LinkTo(server.address(), /*timeout_us=*/100'000));
   link.Connect();
   // The intruder: valid enable commands (right CRC, plausible seq and torques) from another socket.
   std::atomic<bool> done{false};
@@ -103,21 +109,21 @@ TEST(RobotLoopback, LqrBalancesWhileASecondControllerIsIgnored) {
   EXPECT_LT(run.summary.max_tilt, 0.02);
   EXPECT_GT(srv.summary.rejects[link::Reject::kForeign], 100);
   EXPECT_EQ(srv.summary.first_stop_cause, "");  // the intruder never tripped or moved the robot
-  EXPECT_FALSE(srv.summary.fell && srv.summary.release_time < 0);
+  EXPECT_FALSE(srv.summary.fell);
+  EXPECT_GE(srv.summary.release_time, 0.0);
   EXPECT_LE(srv.summary.max_abs_torque, robot.plant.model.arm.torque_limit.maxCoeff());
   // Every state read was answered (the count of samples equals the commands that answered them, plus the
   // start-up and the torque-off commands).
   EXPECT_EQ(run.summary.cycle.samples + 1, static_cast<long>(run.log.size()));
 }
 
-// Answers `samples` states with a small torque, then falls silent; returns the seq of the last answered.
-std::uint32_t AnswerThenStop(UdpRobot& link, int samples) {
+// Answers `samples` states with a small torque, then falls silent.
+void AnswerThenStop(UdpRobot& link, int samples) {
   link.Connect();
   for (int k = 0; k < samples; ++k) {
     link.Read();
     link.Write(Eigen::Vector2d(0.5, 0.2));
   }
-  return link.statistics().last_seq;
 }
 
 // The first sample (seq) whose state reports safe torque off.
@@ -132,13 +138,17 @@ TEST(RobotLoopback, RobotStopsAfterTwentyMissingCommands) {
   const RobotFile robot = Robot();
   ServerThread server(robot, 0.4);
   UdpRobot link(LinkTo(server.address(), /*timeout_us=*/1'000'000));  // only the sample count can fire
-  const std::uint32_t last = AnswerThenStop(link, 50);
+  AnswerThenStop(link, 50);
   const RobotServerResult& srv = server.Join();
   ASSERT_EQ(srv.summary.first_stop_cause, "missed_samples");
-  const std::uint32_t stop = FirstStopSeq(srv);
-  // State `last` was answered; the 20 samples after it had no command; the state that ends the 20th reports it.
-  EXPECT_GT(stop, last);
-  EXPECT_LE(stop - last, 21u);
+  // The sample in which the last command arrived, by the robot's log (row.commands: commands that arrived
+  // during the sample ending at that row); the 20 samples after it without one latch the stop, reported in
+  // the state that ends the 20th: 21 samples from the last command's, whatever the controller's timing was.
+  std::uint32_t last_command_sample = 0;
+  for (const RobotServerLogRow& row : srv.log) {
+    if (row.commands > 0 && (row.flags & link::kSafeTorqueOff) == 0) last_command_sample = row.seq;
+  }
+  EXPECT_EQ(FirstStopSeq(srv), last_command_sample + 20);
 }
 
 TEST(RobotLoopback, RobotStopsAtTheLastCommandsTimeout) {
@@ -150,7 +160,8 @@ TEST(RobotLoopback, RobotStopsAtTheLastCommandsTimeout) {
   ASSERT_EQ(srv.summary.first_stop_cause, "timeout");
   // Latched within the timeout plus one sample of the last command (robot clock; the state reporting it is
   // the first sent after).
-  EXPECT_LE(srv.summary.first_stop_time - srv.summary.last_command_time, 0.006 + robot.control.sample_period + 1e-9);
+  EXPECT_LE(srv.summary.first_stop_time - srv.summary.last_command_time,
+            0.006 + robot.control.sample_period + 1e-9);
   EXPECT_GE(srv.summary.first_stop_time - srv.summary.last_command_time, 0.006 - 1e-9);
 }
 
@@ -166,7 +177,8 @@ struct FakeRobot {
     const std::int64_t deadline = MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
     while (socket.WaitReadable(deadline)) {
       const long n = socket.Receive(b, &controller);
-      if (n >= 0 && link::DecodeCommand({b.data(), static_cast<std::size_t>(n)}, &c) == link::Reject::kNone) return c;
+      if (n >= 0 && link::DecodeCommand({b.data(), static_cast<std::size_t>(n)}, &c) == link::Reject::kNone)
+        return c;
     }
     ADD_FAILURE() << "no command from the controller";
     return c;
@@ -184,7 +196,7 @@ link::State StateNumber(std::uint32_t seq) {
 
 TEST(RobotLoopback, ControllerWatchdogAsksTheDrivesOffAndEndsTheRun) {
   FakeRobot robot;
-  UdpRobot link(LinkTo(robot.socket.LocalAddress()));
+  UdpRobot link(LinkTo(robot.socket.LocalAddress(), 20'000, /*watchdog_samples=*/10));
   std::thread connect([&] { link.Connect(); });
   EXPECT_EQ(robot.Receive().flags, 0);
   robot.Send(StateNumber(1));
@@ -196,7 +208,9 @@ TEST(RobotLoopback, ControllerWatchdogAsksTheDrivesOffAndEndsTheRun) {
   const std::int64_t silent_from = MonotonicNs();
   EXPECT_THROW(link.Read(), RobotLinkLost);
   const double waited = static_cast<double>(MonotonicNs() - silent_from) * 1e-9;
-  EXPECT_GE(waited, 10 * 0.002 - 0.002);  // the watchdog counts from the last state's arrival
+  // The watchdog counts 10 sample periods from the last state's arrival (which came before silent_from).
+  EXPECT_GE(waited, 10 * 0.002 - 0.002);
+  EXPECT_LT(waited, 10 * 0.002 + 0.05);
   const link::Command off = robot.Receive();
   EXPECT_EQ(off.flags, 0);
   EXPECT_EQ(off.tau[0], 0.0);
@@ -225,47 +239,95 @@ std::vector<std::uint8_t> Mutate(std::vector<std::uint8_t> d, std::mt19937_64& r
   return d;
 }
 
-TEST(RobotLoopback, FuzzedCommandsToTheRobotMoveNothing) {
+// Makes a (mutated) command invalid by one of the rules, chosen by `rule`, after the mutation so that it
+// holds whatever the mutation did; the CRC is recomputed except for the CRC rule itself.
+void Invalidate(std::vector<std::uint8_t>& d, int rule) {
+  if (d.size() != link::kCommandSize) return;  // the size rule already holds
+  d[6] = link::kEnable;                        // an enable command: valid, it would move the robot
+  d[7] = 0;
+  auto put_double = [&](std::size_t at, double v) {
+    const auto b = std::bit_cast<std::array<std::uint8_t, 8>>(v);
+    std::copy(b.begin(), b.end(), d.begin() + static_cast<long>(at));
+  };
+  switch (rule) {
+    case 0:
+      d[0] = 'X';
+      break;  // magic
+    case 1:
+      d[4] = 7;
+      break;  // version
+    case 2:
+      d[6] |= 0x40;
+      break;  // unknown flag bit
+    case 3:
+      d[33] |= 1;
+      break;  // reserved
+    case 4:
+      put_double(16, std::numeric_limits<double>::quiet_NaN());
+      break;  // non-finite torque
+    case 5:
+      put_double(24, -std::numeric_limits<double>::infinity());
+      break;
+    case 6:
+      d[12] = d[13] = d[14] = 0;
+      d[15] = 0;
+      break;  // timeout_us 0
+    case 7:
+      d[6] |= link::kRearm;
+      break;  // re-arm with enable
+    case 8:
+      d[8] = d[9] = d[10] = 0xff;
+      d[11] = 0xff;
+      break;  // answers a state not sent yet
+    default:
+      break;  // the CRC, below
+  }
+  if (rule != 9) {
+    const std::uint32_t crc = link::Crc32({d.data(), d.size() - 4});
+    for (int k = 0; k < 4; ++k) d[d.size() - 4 + k] = static_cast<std::uint8_t>(crc >> (8 * k));
+  } else {
+    d[36] ^= 0x5a;
+  }
+}
+
+TEST(RobotLoopback, FuzzedInvalidCommandsToTheRobotMoveNothing) {
   const RobotFile robot = Robot();
-  ServerThread server(robot, 2.0);
+  ServerThread server(robot, 10.0);
   UdpSocket fuzzer;
-  // The fuzzer is the robot's peer: its enable = 0 command makes it so, and every mutation reaches the rules.
+  // The fuzzer is the robot's peer: its enable = 0 command makes it so, and every datagram reaches the rules.
   link::Command hello;
   hello.timeout_us = 20'000;
   fuzzer.SendTo(link::Encode(hello), server.address());
   std::mt19937_64 rng(7);
-  // Well-formed enable commands with zero torque: a mutation that stays valid applies zero torque, and one
-  // that makes a torque field non-finite is rejected (the torque bytes 16-31 are only set to NaN or inf).
   long sent = 0;
   const std::int64_t give_up = MonotonicNs() + 20'000'000'000;
   for (int burst = 0; sent < 100'000 && MonotonicNs() < give_up; ++burst) {
-    for (int i = 0; i < 200; ++i, ++sent) {
-      link::Command c;
+    for (int i = 0; i < 100; ++i, ++sent) {
+      link::Command c;  // well-formed, a large torque: accepted by mistake, it would show
       c.flags = link::kEnable;
-      c.seq = static_cast<std::uint32_t>(burst / 2 + i % 5);
+      c.seq = static_cast<std::uint32_t>(burst * 2 + i % 5);
       c.timeout_us = 20'000;
+      c.tau = {25.0, -15.0};
       const auto bytes = link::Encode(c);
-      std::vector<std::uint8_t> d = Mutate({bytes.begin(), bytes.end()}, rng, 16, 32);
-      if (sent % 7 == 0 && d.size() == link::kCommandSize) {  // a non-finite torque, CRC right
-        const double bad[3] = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
-                               -std::numeric_limits<double>::infinity()};
-        const auto b = std::bit_cast<std::array<std::uint8_t, 8>>(bad[sent % 3]);
-        std::copy(b.begin(), b.end(), d.begin() + 16 + 8 * (sent % 2));
-        const std::uint32_t crc = link::Crc32({d.data(), d.size() - 4});
-        for (int k = 0; k < 4; ++k) d[d.size() - 4 + k] = static_cast<std::uint8_t>(crc >> (8 * k));
-      }
+      std::vector<std::uint8_t> d = Mutate({bytes.begin(), bytes.end()}, rng, 40, 40);
+      Invalidate(d, static_cast<int>(sent % 10));
       fuzzer.SendTo(d, server.address());
     }
-    std::this_thread::sleep_for(std::chrono::microseconds(500));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   EXPECT_GE(sent, 100'000);
   server.Stop();
   const RobotServerResult& srv = server.Join();
+  EXPECT_EQ(srv.summary.commands_accepted, 1);  // the hello
   EXPECT_EQ(srv.summary.max_abs_torque, 0.0);
-  EXPECT_GT(srv.summary.rejects.total(), 10'000);
-  EXPECT_GT(srv.summary.rejects[link::Reject::kNonFinite], 1000);
-  EXPECT_GT(srv.summary.rejects[link::Reject::kCrc], 1000);
-  EXPECT_GT(srv.summary.samples, 10);  // it kept its clock through the flood
+  EXPECT_GT(srv.summary.rejects.total(), 50'000);  // (the kernel may drop some of a burst)
+  for (link::Reject r : {link::Reject::kSize, link::Reject::kMagic, link::Reject::kVersion,
+                         link::Reject::kCrc, link::Reject::kReservedOrFlags, link::Reject::kNonFinite,
+                         link::Reject::kTimeoutRange, link::Reject::kRearmWithEnable, link::Reject::kStale}) {
+    EXPECT_GT(srv.summary.rejects[r], 100) << ToString(r);
+  }
+  // The flood never held up the robot's clock by more than a few samples.
+  EXPECT_LT(srv.summary.max_lateness, 0.05);
 }
 
 TEST(RobotLoopback, FuzzedStatesToTheControllerAreRejectedOrNewer) {

@@ -82,7 +82,7 @@ TEST(RobotSide, ClampsTorquesToItsLimits) {
   EXPECT_EQ(r.side.torque(), Eigen::Vector2d(40.0, -20.0));
 }
 
-TEST(RobotSide, LatchesSafeTorqueOffAfterTwentyMissedSamples) {
+TEST(RobotSide, TheEarlierWatchdogStopsASilentController) {
   Running r;
   ASSERT_TRUE(r.side.drives_on());
   int samples = 0;
@@ -93,8 +93,10 @@ TEST(RobotSide, LatchesSafeTorqueOffAfterTwentyMissedSamples) {
       EXPECT_EQ(s.flags & (kSafeTorqueOff | kTorqueEnabled), kSafeTorqueOff);
     }
   }
-  // The command's timeout (20 ms = 10 samples) fires first unless it is long: both watchdogs are checked.
-  EXPECT_LE(samples, 21);
+  // The last command came 0.1 ms into a sample with a 20 ms timeout: the sample ending 22 ms later (the 11th)
+  // is the first past it, before the 20 missed samples are up.
+  EXPECT_EQ(samples, 11);
+  EXPECT_EQ(r.side.stop_cause(), StopCause::kTimeout);
   EXPECT_EQ(r.side.torque(), Eigen::Vector2d::Zero());
 }
 
@@ -144,9 +146,9 @@ TEST(RobotSide, NoWatchdogWhileTheDrivesAreOff) {
 
 TEST(RobotSide, RejectsOldStaleAndFutureEnableCommandsButAcceptsAnyDisable) {
   Running r;  // answered state 3
-  EXPECT_EQ(r.side.OnDatagram(Cmd(kEnable, 3), r.peer, r.now + 2, true), Reject::kOldSeq);   // duplicate
-  EXPECT_EQ(r.side.OnDatagram(Cmd(kEnable, 2), r.peer, r.now + 3, true), Reject::kOldSeq);   // older
-  EXPECT_EQ(r.side.OnDatagram(Cmd(kEnable, 4), r.peer, r.now + 4, true), Reject::kStale);    // not sent yet
+  EXPECT_EQ(r.side.OnDatagram(Cmd(kEnable, 3), r.peer, r.now + 2, true), Reject::kOldSeq);  // duplicate
+  EXPECT_EQ(r.side.OnDatagram(Cmd(kEnable, 2), r.peer, r.now + 3, true), Reject::kOldSeq);  // older
+  EXPECT_EQ(r.side.OnDatagram(Cmd(kEnable, 4), r.peer, r.now + 4, true), Reject::kStale);   // not sent yet
   for (int k = 0; k < 4; ++k) r.Step(false);  // states 4 to 7 sent, none answered
   EXPECT_EQ(r.side.OnDatagram(Cmd(kEnable, 4), r.peer, r.now + 5, true), Reject::kStale);  // 7 - 4 > 2
   EXPECT_EQ(r.side.OnDatagram(Cmd(kEnable, 5), r.peer, r.now + 6, true), Reject::kNone);   // 7 - 5 = 2
@@ -186,6 +188,17 @@ TEST(RobotSide, AcceptsANewPeerOnlyWithTheDrivesOffAndTheOldPeerSilentForOneSeco
   EXPECT_EQ(r.side.OnDatagram(Cmd(0, 0), r.peer, last + 1'000'000'002, true), Reject::kForeign);
 }
 
+TEST(RobotSide, ANewSourceCannotTakeOverWhileTheDrivesAreOnEvenAfterOneSecond) {
+  Running r;
+  // The peer's last enable command carried a 1 s timeout and no sample has ended since: the drives are on.
+  r.Step(false);
+  ASSERT_EQ(r.side.OnDatagram(Cmd(kEnable, r.seq, 1, 1, 1'000'000), r.peer, r.now + 1, true), Reject::kNone);
+  const UdpAddress next = Address("127.0.0.1:40001");
+  EXPECT_EQ(r.side.OnDatagram(Cmd(0, 0), next, r.now + 1'100'000'000, true), Reject::kForeign);
+  EXPECT_TRUE(r.side.drives_on());
+  EXPECT_TRUE(r.peer == r.side.peer());
+}
+
 TEST(RobotSide, SilentPeerWithDrivesOnKeepsTheRobotUntilSafeTorqueOff) {
   Running r;
   const UdpAddress next = Address("127.0.0.1:40001");
@@ -202,8 +215,10 @@ TEST(RobotSide, RearmClearsTheStopOnlyWithinTheJointLimitsAndNeverWithEnable) {
   r.side.LatchLimit();
   State s = r.Step(false);
   EXPECT_EQ(s.flags, kSafeTorqueOff | kLimitHit);
-  EXPECT_EQ(r.side.OnDatagram(Cmd(kEnable | kRearm, s.seq), r.peer, r.now + 1, true), Reject::kRearmWithEnable);
-  EXPECT_EQ(r.side.OnDatagram(Cmd(kRearm, s.seq), r.peer, r.now + 2, /*joints_within_limits=*/false), Reject::kNone);
+  EXPECT_EQ(r.side.OnDatagram(Cmd(kEnable | kRearm, s.seq), r.peer, r.now + 1, true),
+            Reject::kRearmWithEnable);
+  EXPECT_EQ(r.side.OnDatagram(Cmd(kRearm, s.seq), r.peer, r.now + 2, /*joints_within_limits=*/false),
+            Reject::kNone);
   EXPECT_TRUE(r.side.safe_torque_off());
   EXPECT_EQ(r.side.rearms_refused(), 1);
   EXPECT_EQ(r.side.OnDatagram(Cmd(kRearm, s.seq), r.peer, r.now + 3, true), Reject::kNone);
@@ -275,15 +290,17 @@ TEST(RobotSide, FuzzedCommandsNeverMoveTheRobotUnlessAccepted) {
   long accepted = 0;
   for (int i = 0; i < 100'000; ++i) {
     if (i % 50 == 0) r.Step(false);
-    std::array<std::uint8_t, kCommandSize> d = Cmd(kEnable, r.seq - static_cast<std::uint32_t>(i % 4),
-                                                   std::uniform_real_distribution<double>(-100, 100)(rng), 0.5);
+    std::array<std::uint8_t, kCommandSize> d =
+        Cmd(kEnable, r.seq - static_cast<std::uint32_t>(i % 4),
+            std::uniform_real_distribution<double>(-100, 100)(rng), 0.5);
     const int kind = pick(rng);
     std::vector<std::uint8_t> datagram;
     if (kind == 0) {  // random bytes of a random length
       datagram.resize(static_cast<std::size_t>(byte(rng)) % 80);
       for (auto& b : datagram) b = static_cast<std::uint8_t>(byte(rng));
     } else {  // 1-4 mutated bytes of a well-formed command, the CRC recomputed in most
-      for (int m = 0, n = 1 + pick(rng) % 4; m < n; ++m) d[static_cast<std::size_t>(byte(rng)) % 36] = static_cast<std::uint8_t>(byte(rng));
+      for (int m = 0, n = 1 + pick(rng) % 4; m < n; ++m)
+        d[static_cast<std::size_t>(byte(rng)) % 36] = static_cast<std::uint8_t>(byte(rng));
       if (kind > 2) FixCrc(d);
       datagram.assign(d.begin(), d.end());
     }

@@ -45,9 +45,11 @@ TEST(SafeStop, TiltTriggerAndItsOff) {
   RobotFile robot = Robot();
   Sample s = At(robot, Inside(robot));
   s.e.theta_W = Eigen::Vector2d(0.0, -0.36);
-  EXPECT_EQ(SafeStop(robot.control.safe_stop, robot.model.arm, robot.workspace).Check(s.m, s.e), StopReason::kTilt);
+  EXPECT_EQ(SafeStop(robot.control.safe_stop, robot.model.arm, robot.workspace).Check(s.m, s.e),
+            StopReason::kTilt);
   robot.control.safe_stop.max_tilt.reset();
-  EXPECT_EQ(SafeStop(robot.control.safe_stop, robot.model.arm, robot.workspace).Check(s.m, s.e), StopReason::kNone);
+  EXPECT_EQ(SafeStop(robot.control.safe_stop, robot.model.arm, robot.workspace).Check(s.m, s.e),
+            StopReason::kNone);
 }
 
 TEST(SafeStop, SensorFaultOnJumpsAndNonFiniteValues) {
@@ -96,7 +98,8 @@ TEST(SafeStop, WorkspaceMargin) {
   robot.control.safe_stop.max_joint_step.reset();
   SafeStop stop(robot.control.safe_stop, robot.model.arm, robot.workspace);
   Sample s = At(robot, Inside(robot));
-  s.e.p_pivot_W = Eigen::Vector2d(robot.workspace.x_max + 0.029, 0.5 * (robot.workspace.y_min + robot.workspace.y_max));
+  s.e.p_pivot_W =
+      Eigen::Vector2d(robot.workspace.x_max + 0.029, 0.5 * (robot.workspace.y_min + robot.workspace.y_max));
   double violation = 0;
   InWorkspace(robot.workspace, s.e.p_pivot_W, &violation);
   ASSERT_NEAR(violation, 0.029, 1e-9);  // outside the box, inside the annulus

@@ -72,7 +72,8 @@ TEST(UdpSocket, BindingATakenPortIsAnErrorNamingIt) {
     b.Bind(taken);
     ADD_FAILURE() << "bound a taken port";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("cannot bind udp://" + taken.ToString()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cannot bind udp://" + taken.ToString()), std::string::npos)
+        << e.what();
   }
 }
 

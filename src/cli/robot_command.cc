@@ -39,6 +39,7 @@ std::function<int()> AddRobotServerCommand(CLI::App& app) {
     double wait = 60;
     std::string log;
     std::string summary;
+    std::string faults;
     bool ideal = false;
     int priority = 0;
     int cpu = -1;
@@ -50,9 +51,10 @@ std::function<int()> AddRobotServerCommand(CLI::App& app) {
       "stand-in for `run --robot`");
   cmd->add_option("--params", o->params, "Robot parameter file (YAML): the plant section is the robot")
       ->capture_default_str();
-  cmd->add_option("--scenario", o->scenario,
-                  "Scenario file: the initial state (the pendulum held there until the first enable), pushes, "
-                  "sensors; default: at rest upright at the pivot (0.45, 0.30) m");
+  cmd->add_option(
+      "--scenario", o->scenario,
+      "Scenario file: the initial state (the pendulum held there until the first enable), pushes, "
+      "sensors; default: at rest upright at the pivot (0.45, 0.30) m");
   cmd->add_option("--bind", o->bind,
                   "Address to listen on, HOST:PORT (loopback unless given; port 0: any free one, printed)")
       ->capture_default_str();
@@ -61,10 +63,14 @@ std::function<int()> AddRobotServerCommand(CLI::App& app) {
   cmd->add_option("--duration", o->duration, "Seconds to run after the first command")->capture_default_str();
   cmd->add_option("--wait", o->wait, "Seconds to wait for the first command before giving up")
       ->capture_default_str();
+  cmd->add_option("--faults", o->faults,
+                  "Fault file (YAML): link faults in both directions and sensor faults to inject "
+                  "(docs/realtime.md \"Fault injection\")");
   cmd->add_option("--log", o->log, "Write one CSV row per sample here");
   cmd->add_option("--summary", o->summary, "Write the summary JSON here (default: standard output)");
   cmd->add_flag("--ideal", o->ideal, "The ideal plant (no friction, elasticity or sensor effects)");
-  cmd->add_option("--priority", o->priority, "SCHED_FIFO priority of the robot's loop (0: ordinary scheduler)")
+  cmd->add_option("--priority", o->priority,
+                  "SCHED_FIFO priority of the robot's loop (0: ordinary scheduler)")
       ->check(CLI::Range(0, 99))
       ->capture_default_str();
   cmd->add_option("--cpu", o->cpu, "CPU to pin the robot's loop to (-1: any)")->capture_default_str();
@@ -79,6 +85,7 @@ std::function<int()> AddRobotServerCommand(CLI::App& app) {
                                    /*port_zero_allowed=*/true);
     options.duration = o->duration;
     options.wait_for_controller = o->wait;
+    if (!o->faults.empty()) options.faults = LoadFaultFile(o->faults);
     options.link.sample_period = robot.control.sample_period;
     const PlantParams plant = ScenarioPlant(scenario, o->ideal ? robot.plant.Ideal() : robot.plant);
     options.link.torque_limit = plant.model.arm.torque_limit;
@@ -96,9 +103,9 @@ std::function<int()> AddRobotServerCommand(CLI::App& app) {
     if (o->summary.empty()) WriteJson(std::cout, ToJson(result.summary));
     const RobotServerSummary& s = result.summary;
     std::cerr << "robot-server: " << s.samples << " samples, " << s.commands_accepted << " commands, "
-              << s.rejects.total() << " rejected, safe torque off: "
-              << (s.first_stop_cause.empty() ? "never" : s.first_stop_cause) << (s.fell ? ", pendulum fell" : "")
-              << "\n";
+              << s.rejects.total()
+              << " rejected, safe torque off: " << (s.first_stop_cause.empty() ? "never" : s.first_stop_cause)
+              << (s.fell ? ", pendulum fell" : "") << "\n";
     return 0;
   };
 }

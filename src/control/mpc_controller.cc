@@ -82,6 +82,10 @@ class MpcController::SolverThread {
     sched_param batch{};
     batch.sched_priority = 0;
     pthread_setschedparam(pthread_self(), SCHED_BATCH, &batch);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      records_.reserve(kReservedRecords);
+    }
     if (cpu_ >= 0 && cpu_ < CPU_SETSIZE) {  // a core of its own on a robot (control.realtime.solver_cpu)
       cpu_set_t set;
       CPU_ZERO(&set);
@@ -130,15 +134,18 @@ class MpcController::SolverThread {
         Plan plan;
         const bool usable =
             Usable(s.status) && MakePlan(solver_, s, t0, r.t, r.p0, params_, T_, &cache, &plan, &record);
+        if (usable) {  // the thread's own copies first: the copy allocates, and the loop must not wait for it
+          previous = std::move(last);
+          last = plan;
+          last_usable_t0 = t0;
+          have_usable = true;
+        }
+        // Under the lock only moves and a push into reserved room: the loop takes this mutex every sample.
         std::lock_guard<std::mutex> lock(mutex_);
         records_.push_back(record);
         if (usable) {  // published, and the next warm start shifts from it
-          previous = std::move(last);
-          last = plan;
           newest_ = std::move(plan);
           fresh_ = true;
-          last_usable_t0 = t0;
-          have_usable = true;
         }
       } catch (...) {
         std::lock_guard<std::mutex> lock(mutex_);
@@ -152,6 +159,7 @@ class MpcController::SolverThread {
   // of max_plan_age (whole samples too); 0 before any solve. (A high quantile is dominated by the few solves
   // that ride a constraint for tens of iterations: predicting that far makes every plan wait, measured.)
   static constexpr std::size_t kLatencyWindow = 20;
+  static constexpr std::size_t kReservedRecords = 1 << 16;  // solves: 10 min at 100 solves/s before it grows
   double Latency(const std::vector<double>& latencies) const {
     if (latencies.empty()) return 0.0;
     const double samples = std::ceil(Quantile(latencies, 0.5) / T_ - 1e-9);
@@ -198,10 +206,19 @@ void MpcController::Reset() {
   fallbacks_ = 0;
   records_.clear();
   plan_ages_.clear();
+  // Room for a run of 2 min at 500 Hz, so that the loop does not allocate for its statistics.
+  records_.reserve(1 << 16);
+  plan_ages_.reserve(1 << 16);
   time_ = 0;
   next_solve_ = 0;
   active_ = Plan{};
   pending_ = Plan{};
+  // The threaded mode's solver thread starts here rather than in the first sample: creating a thread (under
+  // mlockall every page of its stack is faulted in) costs about a sample period.
+  if (robot_.control.mpc.mode == MpcParams::Mode::kThreaded) {
+    thread_ = std::make_unique<SolverThread>(*solver_, robot_.control.mpc, robot_.control.sample_period,
+                                             solver_cpu_);
+  }
 }
 
 void MpcController::Finish() { StopThread(); }

@@ -12,15 +12,16 @@ SafeStop::SafeStop(const SafeStopParams& params, const ArmParams& arm, const Wor
 StopReason SafeStop::Check(const Measurement& m, const StateEstimate& e) {
   const SafeStopParams& p = params_;
   StopReason r = StopReason::kNone;
-  const bool finite = e.q.allFinite() && e.dq.allFinite() && e.theta_W.allFinite() && e.dtheta_W.allFinite() &&
-                      e.p_pivot_W.allFinite() && e.v_pivot_W.allFinite() && m.q_encoder.allFinite() &&
-                      m.tilt_E.allFinite();
+  const bool finite = e.q.allFinite() && e.dq.allFinite() && e.theta_W.allFinite() &&
+                      e.dtheta_W.allFinite() && e.p_pivot_W.allFinite() && e.v_pivot_W.allFinite() &&
+                      m.q_encoder.allFinite() && m.tilt_E.allFinite();
   if (!finite) {
     r = StopReason::kSensorFault;
   } else if (have_last_ && p.max_joint_step &&
              (m.q_encoder - last_.q_encoder).cwiseAbs().maxCoeff() > *p.max_joint_step) {
     r = StopReason::kSensorFault;
-  } else if (have_last_ && p.max_tilt_step && (m.tilt_E - last_.tilt_E).cwiseAbs().maxCoeff() > *p.max_tilt_step) {
+  } else if (have_last_ && p.max_tilt_step &&
+             (m.tilt_E - last_.tilt_E).cwiseAbs().maxCoeff() > *p.max_tilt_step) {
     r = StopReason::kSensorFault;
   } else if (p.max_tilt && e.theta_W.cwiseAbs().maxCoeff() > *p.max_tilt) {
     r = StopReason::kTilt;

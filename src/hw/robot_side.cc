@@ -27,7 +27,8 @@ Reject RobotSide::OnDatagram(std::span<const std::uint8_t> datagram, const UdpAd
     if (!(drives_off && peer_silent)) r = Reject::kForeign;
   }
   if (r == Reject::kNone) {
-    const std::uint32_t min_timeout_us = static_cast<std::uint32_t>(std::ceil(config_.sample_period * 1e6 - 1e-6));
+    const std::uint32_t min_timeout_us =
+        static_cast<std::uint32_t>(std::ceil(config_.sample_period * 1e6 - 1e-6));
     r = CheckCommandValues(c, min_timeout_us);
   }
   const bool enable = (c.flags & kEnable) != 0;
@@ -89,7 +90,8 @@ State RobotSide::EndSample(std::int64_t now_ns) {
   }
   command_this_sample_ = false;
   State s;
-  s.flags = static_cast<std::uint16_t>((drives_on() ? kTorqueEnabled : 0) | (safe_torque_off() ? kSafeTorqueOff : 0) |
+  s.flags = static_cast<std::uint16_t>((drives_on() ? kTorqueEnabled : 0) |
+                                       (safe_torque_off() ? kSafeTorqueOff : 0) |
                                        (held_ ? kPendulumHeld : 0) | (limit_hit_ ? kLimitHit : 0));
   s.seq = ++sent_seq_;
   s.last_command_seq = applied_seq_;

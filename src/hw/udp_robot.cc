@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <sstream>
 
 namespace scara {
 
@@ -10,9 +11,10 @@ UdpRobot::UdpRobot(const UdpRobotOptions& options) : options_(options) {
                      "UdpRobot: the sample period must be > 0 s, got " << options.sample_period);
   SCARA_THROW_UNLESS(options.watchdog_samples >= 1,
                      "UdpRobot: watchdog_samples must be >= 1, got " << options.watchdog_samples);
-  SCARA_THROW_UNLESS(options.timeout_us >= options.sample_period * 1e6 && options.timeout_us <= link::kMaxTimeoutUs,
-                     "UdpRobot: timeout_us must lie in [one sample period, " << link::kMaxTimeoutUs
-                                                                             << "] us, got " << options.timeout_us);
+  SCARA_THROW_UNLESS(
+      options.timeout_us >= options.sample_period * 1e6 && options.timeout_us <= link::kMaxTimeoutUs,
+      "UdpRobot: timeout_us must lie in [one sample period, " << link::kMaxTimeoutUs << "] us, got "
+                                                              << options.timeout_us);
 }
 
 void UdpRobot::Send(std::uint16_t flags, const Eigen::Vector2d& tau) {
@@ -27,15 +29,17 @@ void UdpRobot::Send(std::uint16_t flags, const Eigen::Vector2d& tau) {
     ++stats_.send_failures;
 }
 
-bool UdpRobot::Drain() {
+bool UdpRobot::Drain(std::int64_t deadline_ns) {
   std::array<std::uint8_t, 512> buffer{};
   bool fresh = false;
   UdpAddress from;
   long n;
-  while ((n = socket_.Receive(buffer, &from)) >= 0) {
+  // Bounded by the deadline: a flood of datagrams must not hold the loop past its watchdog.
+  while (MonotonicNs() < deadline_ns && (n = socket_.Receive(buffer, &from)) >= 0) {
     const std::size_t size = std::min<std::size_t>(static_cast<std::size_t>(n), buffer.size());
     link::State s;
-    link::Reject r = from == options_.robot ? link::DecodeState({buffer.data(), size}, &s) : link::Reject::kForeign;
+    link::Reject r =
+        from == options_.robot ? link::DecodeState({buffer.data(), size}, &s) : link::Reject::kForeign;
     if (r == link::Reject::kNone && have_state_ && s.seq <= last_.seq) r = link::Reject::kOldSeq;
     if (r != link::Reject::kNone) {
       stats_.rejects.Count(r);
@@ -43,6 +47,17 @@ bool UdpRobot::Drain() {
     }
     if (fresh) ++stats_.states_superseded;  // the previous fresh one of this drain is never answered
     if (have_state_ && s.seq > last_.seq + 1) stats_.states_missed += s.seq - last_.seq - 1;
+    if (have_state_ && s.t_ns > last_.t_ns) {
+      // The robot's clock against the configured period: a robot at another rate would feed the estimator
+      // the wrong sample period.
+      const double period =
+          static_cast<double>(s.t_ns - last_.t_ns) * 1e-9 / static_cast<double>(s.seq - last_.seq);
+      if (std::fabs(period / options_.sample_period - 1.0) > 0.2) {
+        ++period_mismatches_;
+      } else {
+        period_mismatches_ = 0;
+      }
+    }
     last_ = s;
     have_state_ = true;
     fresh = true;
@@ -55,14 +70,23 @@ void UdpRobot::Connect(bool rearm) {
   const std::int64_t give_up = MonotonicNs() + std::llround(options_.connect_timeout * 1e9);
   const std::int64_t period_ns = std::llround(options_.sample_period * 1e9);
   have_state_ = false;
+  std::int64_t next_send = MonotonicNs();
   while (!have_state_) {
     const std::int64_t now = MonotonicNs();
     if (now >= give_up) {
-      throw RobotLinkLost("no state from the robot at udp://" + options_.robot.ToString() + " within " +
-                          std::to_string(options_.connect_timeout) + " s (is robot-server running there?)");
+      std::ostringstream what;
+      what << "no state from the robot at udp://" << options_.robot.ToString() << " within "
+           << options_.connect_timeout
+           << " s (no robot-server there, or the robot serves another controller: it takes a new one only "
+              "with "
+              "its drives off after 1 s of silence)";
+      throw RobotLinkLost(what.str());
     }
-    Send(rearm ? link::kRearm : 0, Eigen::Vector2d::Zero());
-    if (socket_.WaitReadable(std::min(give_up, now + period_ns))) Drain();
+    if (now >= next_send) {  // enable = 0 once per sample period, whatever else arrives
+      Send(rearm ? link::kRearm : 0, Eigen::Vector2d::Zero());
+      next_send += period_ns;
+    }
+    if (socket_.WaitReadable(std::min(give_up, next_send))) Drain(give_up);
   }
   // The state that answered start-up is not a sample of the run: Read() waits for the next.
   stats_.states_accepted = 0;
@@ -73,16 +97,21 @@ void UdpRobot::Connect(bool rearm) {
 Measurement UdpRobot::Read() {
   const std::int64_t period_ns = std::llround(options_.sample_period * 1e9);
   const std::int64_t lost_at = last_valid_ns_ + options_.watchdog_samples * period_ns;
-  bool fresh = Drain();
+  bool fresh = Drain(lost_at);
   while (!fresh) {
     // Checked on every pass: a flood of invalid datagrams must not keep the watchdog from firing.
     if (MonotonicNs() >= lost_at) {
       TorqueOff();
       throw RobotLinkLost("no valid state from the robot at udp://" + options_.robot.ToString() + " for " +
-                          std::to_string(options_.watchdog_samples) + " sample periods (controller watchdog)");
+                          std::to_string(options_.watchdog_samples) +
+                          " sample periods (controller watchdog)");
     }
-    if (socket_.WaitReadable(lost_at)) fresh = Drain();
+    if (socket_.WaitReadable(lost_at)) fresh = Drain(lost_at);
   }
+  SCARA_THROW_UNLESS(period_mismatches_ < 3,
+                     "the robot at udp://" << options_.robot.ToString()
+                                           << " runs at another sample period than control.sample_period = "
+                                           << options_.sample_period << " s (its states' clock)");
   ++stats_.states_accepted;
   stats_.last_flags = last_.flags;
   stats_.last_seq = last_.seq;
@@ -100,8 +129,6 @@ void UdpRobot::Write(const Eigen::Vector2d& tau_joint) {
   Send(link::kEnable, tau_joint);
 }
 
-void UdpRobot::TorqueOff() {
-  Send(0, Eigen::Vector2d::Zero());
-}
+void UdpRobot::TorqueOff() { Send(0, Eigen::Vector2d::Zero()); }
 
 }  // namespace scara

@@ -84,8 +84,8 @@ UdpAddress UdpSocket::LocalAddress() const {
 }
 
 bool UdpSocket::SendTo(std::span<const std::uint8_t> bytes, const UdpAddress& to) {
-  const ssize_t n = ::sendto(fd_, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&to.sin),
-                             sizeof to.sin);
+  const ssize_t n =
+      ::sendto(fd_, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&to.sin), sizeof to.sin);
   return n == static_cast<ssize_t>(bytes.size());
 }
 

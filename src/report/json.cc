@@ -93,6 +93,7 @@ Json ToJson(const RobotRunSummary& s) {
   j["stop_time"] = s.stop_time;
   j["message"] = s.message;
   j["exit_code"] = ExitCode(s.stop_reason);
+  j["drives_off_confirmed"] = s.drives_off_confirmed;
   j["balanced"] = s.balanced;
   j["max_tilt_estimate"] = s.max_tilt;
   j["final_pivot_error_estimate"] = s.final_pivot_error;
@@ -135,6 +136,7 @@ Json ToJson(const RobotServerSummary& s) {
   j["sample_period"] = s.sample_period;
   j["samples"] = s.samples;
   j["late_samples"] = s.late_samples;
+  j["overdue_states"] = s.overdue_states;
   j["max_lateness"] = s.max_lateness;
   j["commands_accepted"] = s.commands_accepted;
   j["commands_rejected"] = ToJson(s.rejects);
@@ -158,6 +160,15 @@ Json ToJson(const RobotServerSummary& s) {
                        {"stribeck_velocity", VectorJson(f.stribeck_velocity)},
                        {"ripple_amplitude", VectorJson(f.ripple_amplitude)},
                        {"ripple_period", VectorJson(f.ripple_period)}};
+  auto faults = [](const LinkFaults::Counts& c) {
+    return Json{{"datagrams", c.datagrams}, {"lost", c.lost}, {"lost_in_bursts", c.lost_in_bursts},
+                {"duplicated", c.duplicated}, {"corrupted", c.corrupted}, {"delayed", c.delayed},
+                {"reordered", c.reordered}};
+  };
+  j["injected_faults"] = {{"to_robot", faults(s.faults_to_robot)},
+                          {"to_controller", faults(s.faults_to_controller)},
+                          {"sensor_samples", s.faulted_sensor_samples},
+                          {"delay_queue_overflows", s.fault_queue_overflows}};
   j["events"] = EventsJson(s.events);
   return j;
 }

@@ -15,7 +15,8 @@ bool PinThisThread(int cpu, std::string* warning) {
   if (cpu < 0) return true;
   const long cpus = sysconf(_SC_NPROCESSORS_ONLN);
   if (cpu >= cpus || cpu >= CPU_SETSIZE) {
-    *warning = "not pinned to CPU " + std::to_string(cpu) + ": this machine has " + std::to_string(cpus) + " CPUs";
+    *warning =
+        "not pinned to CPU " + std::to_string(cpu) + ": this machine has " + std::to_string(cpus) + " CPUs";
     return false;
   }
   cpu_set_t set;
@@ -41,7 +42,7 @@ RealTimeSetup SetUpRealTime(int priority, int cpu) {
     }
   } else {
     s.warnings.push_back("memory not locked: RLIMIT_MEMLOCK is " + std::to_string(limit.rlim_cur) +
-                         " bytes (ulimit -l unlimited, or CAP_IPC_LOCK)");
+                         " bytes (run as root, or with ulimit -l unlimited)");
   }
   if (priority > 0) {
     sched_param p{};

@@ -19,6 +19,8 @@ int ExitCode(StopReason reason) {
       return 0;
     case StopReason::kLinkLost:
       return 3;
+    case StopReason::kControllerFault:
+      return 5;
     default:
       return 4;
   }
@@ -32,8 +34,8 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
   const ControlParams& c = robot.control;
   const double T = c.sample_period;
   SCARA_THROW_UNLESS(std::fabs(robot_link.sample_period() - T) < 1e-12,
-                     "RunOnRobot: the link's sample period " << robot_link.sample_period()
-                                                             << " s is not control.sample_period " << T << " s");
+                     "RunOnRobot: the link's sample period "
+                         << robot_link.sample_period() << " s is not control.sample_period " << T << " s");
   Estimator estimator(c.estimation, robot.model, T);
   Supervisor supervisor(robot.model.arm);
   SafeStop safe_stop(c.safe_stop, robot.model.arm, robot.workspace);
@@ -59,102 +61,134 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
   std::uint32_t last_seq = 0;
   long late_run = 0;
   for (;;) {
-    Measurement m;
+    // Whatever throws inside a sample (the controller, the estimator, a robot at another rate) ends the run
+    // with the drives asked off: never with the last torque left on.
     try {
-      m = robot_link.Read();
-    } catch (const RobotLinkLost& e) {
-      s.stop_reason = StopReason::kLinkLost;
-      s.stop_time = result.log.empty() ? 0.0 : result.log.back().t;
-      s.message = e.what();
-      break;
-    }
-    const std::int64_t received = robot_link.receive_time_ns();
-    const LinkStatistics& link = robot_link.statistics();
-    if (first) t_first = m.t;
-    const StateEstimate estimate = estimator.Update(m, last_pivot_acceleration);
-    if (first) {
-      setpoint.p_pivot_W = options.setpoint_W ? *options.setpoint_W : estimate.p_pivot_W;
-      first = false;
-    } else if (link.last_seq > last_seq + 1) {
-      late_run += static_cast<long>(link.last_seq - last_seq - 1);
-    }
-    last_seq = link.last_seq;
-
-    RobotLogRow row;
-    row.t = m.t;
-    row.seq = link.last_seq;
-    row.flags = link.last_flags;
-    row.measurement = m;
-    row.x_estimate = estimate.AsState();
-    row.p_pivot_W = estimate.p_pivot_W;
-    row.pivot_error = (estimate.p_pivot_W - setpoint.p_pivot_W).norm();
-    row.tau_applied = robot_link.tau_applied();
-
-    // What ends control: the robot's own stop, a trigger, the duration, an interrupt.
-    if ((link.last_flags & link::kSafeTorqueOff) != 0 && !safe_stop.braking()) {
-      s.stop_reason = StopReason::kRobotStopped;
-      s.stop_time = m.t;
-      s.message = (link.last_flags & link::kLimitHit) != 0
-                      ? "the robot latched safe torque off: a joint or velocity limit"
-                      : "the robot latched safe torque off (its watchdog: commands missing or late)";
-      robot_link.TorqueOff();
-      row.phase = RunPhase::kOff;
-      result.log.push_back(row);
-      break;
-    }
-    if (!safe_stop.braking()) {
-      StopReason why = safe_stop.Check(m, estimate);
-      if (why == StopReason::kNone && m.t - t_first >= options.duration - 0.5 * T) why = StopReason::kDuration;
-      if (why == StopReason::kNone && options.interrupt != nullptr && options.interrupt->load())
-        why = StopReason::kInterrupted;
-      if (why != StopReason::kNone) {
-        safe_stop.Begin(why, m.t);
-        s.stop_reason = why;
-        s.stop_time = m.t;
-        s.final_pivot_error = row.pivot_error;
+      const Measurement m = robot_link.Read();
+      const std::int64_t received = robot_link.receive_time_ns();
+      const LinkStatistics& link = robot_link.statistics();
+      if (first) t_first = m.t;
+      const StateEstimate estimate = estimator.Update(m, last_pivot_acceleration);
+      if (first) {
+        setpoint.p_pivot_W = options.setpoint_W ? *options.setpoint_W : estimate.p_pivot_W;
+        first = false;
+      } else if (link.last_seq > last_seq + 1) {
+        late_run += static_cast<long>(link.last_seq - last_seq - 1);
       }
-    }
-    Eigen::Vector2d tau = Eigen::Vector2d::Zero();
-    if (safe_stop.braking()) {
-      if (safe_stop.Done(estimate)) {
+      last_seq = link.last_seq;
+
+      RobotLogRow row;
+      row.t = m.t;
+      row.seq = link.last_seq;
+      row.flags = link.last_flags;
+      row.measurement = m;
+      row.x_estimate = estimate.AsState();
+      row.p_pivot_W = estimate.p_pivot_W;
+      row.pivot_error = (estimate.p_pivot_W - setpoint.p_pivot_W).norm();
+      row.tau_applied = robot_link.tau_applied();
+
+      // What ends control: the robot's own stop, a trigger, the duration, an interrupt.
+      if ((link.last_flags & link::kSafeTorqueOff) != 0 && !safe_stop.braking()) {
+        s.stop_reason = StopReason::kRobotStopped;
+        s.stop_time = m.t;
+        s.message = (link.last_flags & link::kLimitHit) != 0
+                        ? "the robot latched safe torque off: a joint or velocity limit"
+                        : "the robot latched safe torque off (its watchdog: commands missing or late)";
+        if (result.log.empty()) s.message += ", before this run began: run with --rearm to clear it";
         robot_link.TorqueOff();
         row.phase = RunPhase::kOff;
         result.log.push_back(row);
         break;
       }
-      row.phase = RunPhase::kBraking;
-      tau = supervisor.Limit(safe_stop.BrakingTorque(estimate));
-      ++s.braking_samples;
-    } else {
-      const ControlOutput out = controller.Compute(estimate, setpoint);
-      // Friction opposes the motion the joint is about to make (as in the simulated loop, closed_loop.cc).
-      const Eigen::Vector2d dq_friction = estimate.dq + out.ddq_desired * c.friction_lookahead;
-      tau = supervisor.Limit(friction_compensation.Apply(estimate.q, dq_friction, out.tau_rigid_body));
-      last_pivot_acceleration = out.pivot_acceleration_W;
-      row.pivot_acceleration_W = out.pivot_acceleration_W;
-      row.tau_rigid_body = out.tau_rigid_body;
-      row.law = out.law;
-      ++s.law_samples[static_cast<std::size_t>(out.law)];
-      s.max_tilt = std::max(s.max_tilt, estimate.theta_W.cwiseAbs().maxCoeff());
-    }
-    const long late_before = link.answered_late;
-    robot_link.Write(tau);
-    row.latency = static_cast<double>(MonotonicNs() - received) * 1e-9;
-    row.late = link.answered_late > late_before;
-    row.tau = tau;
-    if (row.late) {
-      ++late_run;
-    } else {
+      if (!safe_stop.braking()) {
+        StopReason why = safe_stop.Check(m, estimate);
+        if (why == StopReason::kNone && m.t - t_first >= options.duration - 0.5 * T)
+          why = StopReason::kDuration;
+        if (why == StopReason::kNone && options.interrupt != nullptr && options.interrupt->load())
+          why = StopReason::kInterrupted;
+        if (why != StopReason::kNone) {
+          safe_stop.Begin(why, m.t);
+          s.stop_reason = why;
+          s.stop_time = m.t;
+          s.final_pivot_error = row.pivot_error;
+        }
+      }
+      Eigen::Vector2d tau = Eigen::Vector2d::Zero();
+      if (safe_stop.braking()) {
+        if (safe_stop.Done(estimate)) {
+          robot_link.TorqueOff();
+          row.phase = RunPhase::kOff;
+          result.log.push_back(row);
+          break;
+        }
+        row.phase = RunPhase::kBraking;
+        tau = supervisor.Limit(safe_stop.BrakingTorque(estimate));
+        ++s.braking_samples;
+      } else {
+        const ControlOutput out = controller.Compute(estimate, setpoint);
+        // Friction opposes the motion the joint is about to make (as in the simulated loop, closed_loop.cc).
+        const Eigen::Vector2d dq_friction = estimate.dq + out.ddq_desired * c.friction_lookahead;
+        tau = supervisor.Limit(friction_compensation.Apply(estimate.q, dq_friction, out.tau_rigid_body));
+        if (!tau.allFinite()) {  // a controller fault: brake instead, from this sample on
+          safe_stop.Begin(StopReason::kControllerFault, m.t);
+          s.stop_reason = StopReason::kControllerFault;
+          s.stop_time = m.t;
+          s.message = "the controller's torque was not finite: safe stop";
+          tau = supervisor.Limit(safe_stop.BrakingTorque(estimate));
+          row.phase = RunPhase::kBraking;
+        }
+        last_pivot_acceleration = out.pivot_acceleration_W;
+        row.pivot_acceleration_W = out.pivot_acceleration_W;
+        row.tau_rigid_body = out.tau_rigid_body;
+        row.law = out.law;
+        ++s.law_samples[static_cast<std::size_t>(out.law)];
+        s.max_tilt = std::max(s.max_tilt, estimate.theta_W.cwiseAbs().maxCoeff());
+      }
+      const long late_before = link.answered_late;
+      robot_link.Write(tau);
+      row.latency = static_cast<double>(MonotonicNs() - received) * 1e-9;
+      row.late = link.answered_late > late_before;
+      row.tau = tau;
+      if (row.late) {
+        ++late_run;
+      } else {
+        s.cycle.longest_late_run = std::max(s.cycle.longest_late_run, late_run);
+        late_run = 0;
+      }
       s.cycle.longest_late_run = std::max(s.cycle.longest_late_run, late_run);
-      late_run = 0;
+      s.max_torque = std::max(s.max_torque, tau.cwiseAbs().maxCoeff());
+      latencies.push_back(row.latency);
+      result.log.push_back(row);
+    } catch (const RobotLinkLost& e) {
+      s.stop_reason = StopReason::kLinkLost;
+      s.stop_time = result.log.empty() ? 0.0 : result.log.back().t;
+      s.message = e.what();
+      break;
+    } catch (const std::exception& e) {
+      robot_link.TorqueOff();
+      s.stop_reason = StopReason::kControllerFault;
+      s.stop_time = result.log.empty() ? 0.0 : result.log.back().t;
+      s.message = std::string("drives asked off after an error in the loop: ") + e.what();
+      break;
     }
-    s.cycle.longest_late_run = std::max(s.cycle.longest_late_run, late_run);
-    s.max_torque = std::max(s.max_torque, tau.cwiseAbs().maxCoeff());
-    latencies.push_back(row.latency);
-    result.log.push_back(row);
+  }
+
+  // The drives-off command may be lost like any datagram: answer the next states with enable = 0 until one
+  // reports the drives off (at most 10 samples).
+  if (s.stop_reason != StopReason::kLinkLost) {
+    for (int k = 0; k < 10 && !s.drives_off_confirmed; ++k) {
+      try {
+        robot_link.Read();
+      } catch (const RobotLinkLost&) {
+        break;
+      }
+      robot_link.TorqueOff();
+      s.drives_off_confirmed = (robot_link.state_flags() & link::kTorqueEnabled) == 0;
+    }
   }
   if (s.message.empty()) {
-    s.message = std::string("stopped: ") + ToString(s.stop_reason) + ", braked to rest and the drives asked off";
+    s.message =
+        std::string("stopped: ") + ToString(s.stop_reason) + ", braked to rest and the drives asked off";
   }
   controller.Finish();
   s.solver_statistics = controller.SolverStatistics();
@@ -187,7 +221,8 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
 }
 
 void WriteRobotLogCsv(const std::vector<RobotLogRow>& log, std::ostream& out) {
-  out << "t,seq,flags,q1_sensor,q2_sensor,alpha_E_sensor,beta_E_sensor,est_q1,est_q2,est_dq1,est_dq2,est_alpha,"
+  out << "t,seq,flags,q1_sensor,q2_sensor,alpha_E_sensor,beta_E_sensor,est_q1,est_q2,est_dq1,est_dq2,est_"
+         "alpha,"
          "est_beta,est_dalpha,est_dbeta,pivot_x,pivot_y,pivot_error,ddx_s,ddy_s,tau_rb1,tau_rb2,tau1,tau2,"
          "tau_applied1,tau_applied2,latency,late,law,phase\n";
   out << std::setprecision(10);
@@ -197,8 +232,8 @@ void WriteRobotLogCsv(const std::vector<RobotLogRow>& log, std::ostream& out) {
         << r.measurement.q_encoder[1] << "," << r.measurement.tilt_E[0] << "," << r.measurement.tilt_E[1];
     for (int i : order) out << "," << r.x_estimate[i];
     out << "," << r.p_pivot_W.x() << "," << r.p_pivot_W.y() << "," << r.pivot_error << ","
-        << r.pivot_acceleration_W.x() << "," << r.pivot_acceleration_W.y() << "," << r.tau_rigid_body[0] << ","
-        << r.tau_rigid_body[1] << "," << r.tau[0] << "," << r.tau[1] << "," << r.tau_applied[0] << ","
+        << r.pivot_acceleration_W.x() << "," << r.pivot_acceleration_W.y() << "," << r.tau_rigid_body[0]
+        << "," << r.tau_rigid_body[1] << "," << r.tau[0] << "," << r.tau[1] << "," << r.tau_applied[0] << ","
         << r.tau_applied[1] << "," << r.latency << "," << (r.late ? 1 : 0) << "," << ToString(r.law) << ","
         << ToString(r.phase) << "\n";
   }

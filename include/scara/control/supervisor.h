@@ -43,10 +43,11 @@ enum class StopReason {
   kRobotStopped,     // the robot reported safe torque off (its watchdog or a limit)
   kLinkLost,         // no valid state for control.realtime.watchdog_samples samples
   kInterrupted,      // SIGINT / SIGTERM
+  kControllerFault,  // a non-finite torque, or an error thrown inside the loop
 };
 template <>
 struct EnumNames<StopReason> {
-  static constexpr std::array<std::pair<StopReason, const char*>, 9> kNames{
+  static constexpr std::array<std::pair<StopReason, const char*>, 10> kNames{
       {{StopReason::kNone, "none"},
        {StopReason::kDuration, "duration"},
        {StopReason::kTilt, "tilt"},
@@ -55,7 +56,8 @@ struct EnumNames<StopReason> {
        {StopReason::kSensorFault, "sensor_fault"},
        {StopReason::kRobotStopped, "robot_stopped"},
        {StopReason::kLinkLost, "link_lost"},
-       {StopReason::kInterrupted, "interrupted"}}};
+       {StopReason::kInterrupted, "interrupted"},
+       {StopReason::kControllerFault, "controller_fault"}}};
 };
 
 class SafeStop {

@@ -19,9 +19,9 @@ namespace scara::link {
 enum class StopCause { kNone, kTimeout, kMissedSamples, kLimit };
 
 struct RobotSideConfig {
-  double sample_period = 0.002;    // s
-  int max_missed_samples = 20;     // consecutive samples without a valid command while the drives are on
-  double peer_release = 1.0;       // s of silence after which a new peer may take over (drives off)
+  double sample_period = 0.002;  // s
+  int max_missed_samples = 20;   // consecutive samples without a valid command while the drives are on
+  double peer_release = 1.0;     // s of silence after which a new peer may take over (drives off)
   Eigen::Vector2d torque_limit = Eigen::Vector2d::Zero();  // N m, joint side: commands are clamped to it
 };
 
@@ -74,11 +74,11 @@ class RobotSide {
   std::int64_t period_ns_;
   bool has_peer_ = false;
   UdpAddress peer_;
-  std::int64_t last_valid_ns_ = 0;       // arrival of the last valid command from the peer
-  std::uint32_t timeout_us_ = 0;         // of the last valid command
-  std::uint32_t last_enable_seq_ = 0;    // seq of the last applied command with enable = 1
-  std::uint32_t applied_seq_ = 0;        // seq of the last applied command (any)
-  std::uint32_t sent_seq_ = 0;           // seq of the last state sent
+  std::int64_t last_valid_ns_ = 0;     // arrival of the last valid command from the peer
+  std::uint32_t timeout_us_ = 0;       // of the last valid command
+  std::uint32_t last_enable_seq_ = 0;  // seq of the last applied command with enable = 1
+  std::uint32_t applied_seq_ = 0;      // seq of the last applied command (any)
+  std::uint32_t sent_seq_ = 0;         // seq of the last state sent
   bool enabled_ = false;
   bool held_ = true;
   bool limit_hit_ = false;

@@ -23,18 +23,19 @@ class RobotLinkLost : public Error {
 
 struct UdpRobotOptions {
   UdpAddress robot = ParseUdpAddress("127.0.0.1:7700", "robot");
-  double sample_period = 0.002;    // s, the robot's (must match it: checked against the states' clock)
-  int watchdog_samples = 10;       // no valid state for this many sample periods: the link is lost
+  double sample_period = 0.002;       // s, the robot's: Read() throws scara::Error when 3 consecutive states'
+                                      // clock says otherwise (by more than 20 %)
+  int watchdog_samples = 10;          // no valid state for this many sample periods: the link is lost
   std::uint32_t timeout_us = 20'000;  // each command's timeout_us: the robot stops if the next is this late
-  double connect_timeout = 5;      // s: Connect() gives up without a state by then
+  double connect_timeout = 5;         // s: Connect() gives up without a state by then
 };
 
 // The controller side's account of the link.
 struct LinkStatistics {
   long states_accepted = 0;
-  long states_missed = 0;        // seq gaps: states the robot sent that never arrived in time to be read
-  long states_superseded = 0;    // arrived, but a newer one was already there when Read() looked
-  long answered_late = 0;        // the next state had already arrived when the answer was sent
+  long states_missed = 0;      // seq gaps: states the robot sent that never arrived in time to be read
+  long states_superseded = 0;  // arrived, but a newer one was already there when Read() looked
+  long answered_late = 0;      // the next state had already arrived when the answer was sent
   long commands_sent = 0;
   long send_failures = 0;        // the kernel refused a command (counted as lost)
   link::RejectCounts rejects;    // states rejected, by cause
@@ -68,8 +69,8 @@ class UdpRobot final : public RobotInterface {
   const UdpAddress& robot_address() const { return options_.robot; }
 
  private:
-  // Reads every pending datagram; true when a new valid state was taken (into last_).
-  bool Drain();
+  // Reads the pending datagrams until none is left or deadline_ns; true when a new valid state was taken.
+  bool Drain(std::int64_t deadline_ns);
   void Send(std::uint16_t flags, const Eigen::Vector2d& tau);
 
   UdpRobotOptions options_;
@@ -80,6 +81,7 @@ class UdpRobot final : public RobotInterface {
   std::int64_t receive_ns_ = 0;
   Eigen::Vector2d tau_applied_ = Eigen::Vector2d::Zero();
   LinkStatistics stats_;
+  int period_mismatches_ = 0;  // consecutive states whose clock disagreed with the sample period
 };
 
 }  // namespace scara

@@ -10,9 +10,9 @@ namespace scara {
 
 struct RealTimeSetup {
   bool memory_locked = false;
-  bool fifo = false;       // SCHED_FIFO active
-  int priority = 0;        // its priority (0: ordinary scheduler)
-  int cpu = -1;            // the CPU the thread is pinned to (-1: not pinned)
+  bool fifo = false;                  // SCHED_FIFO active
+  int priority = 0;                   // its priority (0: ordinary scheduler)
+  int cpu = -1;                       // the CPU the thread is pinned to (-1: not pinned)
   std::vector<std::string> warnings;  // one line per step that was not permitted
 };
 

@@ -22,9 +22,9 @@
 namespace scara {
 
 struct RobotRunOptions {
-  double duration = 10;                        // s of robot time from the first state; then the safe stop
-  std::optional<Eigen::Vector2d> setpoint_W;   // m; nullopt: where the pivot is at the first state
-  BalanceCriterion criterion;                  // judged on the estimate over the window before the stop
+  double duration = 10;                          // s of robot time from the first state; then the safe stop
+  std::optional<Eigen::Vector2d> setpoint_W;     // m; nullopt: where the pivot is at the first state
+  BalanceCriterion criterion;                    // judged on the estimate over the window before the stop
   const std::atomic<bool>* interrupt = nullptr;  // becomes true: stop (SIGINT / SIGTERM)
 };
 
@@ -37,47 +37,48 @@ struct EnumNames<RunPhase> {
 };
 
 struct RobotLogRow {
-  double t = 0;                                           // s, the robot's clock
-  std::uint32_t seq = 0;                                  // of the state
-  std::uint16_t flags = 0;                                // of the state
-  Measurement measurement;                                // as received
+  double t = 0;             // s, the robot's clock
+  std::uint32_t seq = 0;    // of the state
+  std::uint16_t flags = 0;  // of the state
+  Measurement measurement;  // as received
   State<double> x_estimate = State<double>::Zero();
-  Eigen::Vector2d p_pivot_W = Eigen::Vector2d::Zero();    // m, estimated
-  double pivot_error = 0;                                 // m, |p - x0| of the estimate
+  Eigen::Vector2d p_pivot_W = Eigen::Vector2d::Zero();             // m, estimated
+  double pivot_error = 0;                                          // m, |p - x0| of the estimate
   Eigen::Vector2d pivot_acceleration_W = Eigen::Vector2d::Zero();  // m/s^2 commanded
   Eigen::Vector2d tau_rigid_body = Eigen::Vector2d::Zero();        // N m
-  Eigen::Vector2d tau = Eigen::Vector2d::Zero();          // N m sent (after compensation and limits)
-  Eigen::Vector2d tau_applied = Eigen::Vector2d::Zero();  // N m, what the robot reported it applied
-  double latency = 0;                                     // s, state received -> command sent
-  bool late = false;                                      // the next state had arrived before the answer went
+  Eigen::Vector2d tau = Eigen::Vector2d::Zero();                   // N m sent (after compensation and limits)
+  Eigen::Vector2d tau_applied = Eigen::Vector2d::Zero();           // N m, what the robot reported it applied
+  double latency = 0;                                              // s, state received -> command sent
+  bool late = false;  // the next state had arrived before the answer went
   ControlLaw law = ControlLaw::kUnset;
   RunPhase phase = RunPhase::kControl;
 };
 
 struct CycleStatistics {
   double latency_median = 0, latency_p99 = 0, latency_p999 = 0, latency_max = 0;  // s, receive -> send
-  long samples = 0;             // states answered
-  long answered_late = 0;       // after the next state had arrived
-  long states_missed = 0;       // states the robot sent that were never read (lost or superseded)
-  long longest_late_run = 0;    // consecutive samples late or missing
-  LinkStatistics link;          // the controller side's counters
+  long samples = 0;                                                               // states answered
+  long answered_late = 0;     // after the next state had arrived
+  long states_missed = 0;     // states the robot sent that were never read (lost or superseded)
+  long longest_late_run = 0;  // consecutive samples late or missing
+  LinkStatistics link;        // the controller side's counters
 };
 
 struct RobotRunSummary {
   std::string controller;
-  std::string robot;                 // udp://HOST:PORT
-  double sample_period = 0;          // s
-  double duration = 0;               // s of robot time from the first state to the last
+  std::string robot;         // udp://HOST:PORT
+  double sample_period = 0;  // s
+  double duration = 0;       // s of robot time from the first state to the last
   StopReason stop_reason = StopReason::kNone;
-  double stop_time = -1;             // s, robot clock, when the stop began
-  std::string message;               // what ended the run, in words
+  double stop_time = -1;  // s, robot clock, when the stop began
+  std::string message;    // what ended the run, in words
   BalanceCriterion criterion;
-  bool balanced = false;             // on the estimate, over criterion.window before the stop
-  double max_tilt = 0;               // rad, estimate, while controlling
-  double final_pivot_error = 0;      // m, estimate, when the stop began
-  double max_torque = 0;             // N m, max |tau| sent
+  bool balanced = false;              // on the estimate, over criterion.window before the stop
+  double max_tilt = 0;                // rad, estimate, while controlling
+  double final_pivot_error = 0;       // m, estimate, when the stop began
+  double max_torque = 0;              // N m, max |tau| sent
   std::array<long, 4> law_samples{};  // samples served by each ControlLaw (unset, lqr, mpc, plan)
   long braking_samples = 0;
+  bool drives_off_confirmed = false;  // a state after the stop reported the drives off
   CycleStatistics cycle;
   RealTimeSetup realtime;
   std::optional<MpcRunStatistics> solver_statistics;
@@ -96,7 +97,7 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
                           const RealTimeSetup& realtime);
 
 // The exit code of a run that ended this way: 0 for the duration (and an interrupt), 3 link lost, 4 a safe
-// stop or the robot's own stop.
+// stop or the robot's own stop, 5 a controller fault.
 int ExitCode(StopReason reason);
 
 // log.csv of a robot run: one row per state answered.
