@@ -196,6 +196,39 @@ check "unknown controller: named" grep -q "unknown controller 'pid'" "$work/stde
 check "unknown --mpc-mode: non-zero exit" test $? -ne 0
 check "unknown --mpc-mode: named" grep -q -- "--mpc-mode" "$work/stderr"
 
+# The safe stop in simulation, when asked for: from 0.3 rad the LQR runs the pivot out of the workspace, the
+# supervisor brakes and ends the run.
+"$bin" run --safe-stop --params "$src/config/scara.yaml" --initial alpha=0.3 --duration 5 \
+  --output-dir "$work/safestop" > /dev/null 2>&1
+check "run --safe-stop exits 0" test $? -eq 0
+check "run --safe-stop: stopped early by a trigger" test "$(json "$work/safestop/summary.json" \
+  'j["safe_stop"]["stop_reason"] in ("workspace", "tilt", "joint_limit") and j["duration"] < 5')" = True
+"$bin" run --params "$src/config/scara.yaml" --initial alpha=0.3 --duration 0.5 --output-dir "$work/nostop" \
+  > /dev/null 2>&1
+check "run without --safe-stop: none in the summary, the whole duration" test "$(json "$work/nostop/summary.json" \
+  '"safe_stop" not in j and abs(j["duration"] - 0.5) < 1e-9')" = True
+# The robot link's arguments: each error named with exit 1, nothing written.
+for bad in "run --rearm" "run --robot udp://127.0.0.1" "run --robot udp://robot.lab:7700" \
+           "run --robot udp://127.0.0.1:7700 --initial alpha=0.1"; do
+  # shellcheck disable=SC2086
+  "$bin" $bad --params "$src/config/scara.yaml" --output-dir "$work/badrobot" > /dev/null 2> "$work/stderr"
+  rc=$?
+  check "$bad: exit 1, got $rc" test "$rc" -eq 1
+  check "$bad: a message" grep -q "error: " "$work/stderr"
+  check "$bad: no output" test ! -e "$work/badrobot"
+done
+for bad in "--duration 0" "--bind 127.0.0.1:99999" "--faults $work/missing_faults.yaml"; do
+  # shellcheck disable=SC2086
+  "$bin" robot-server $bad --params "$src/config/scara.yaml" > /dev/null 2> "$work/stderr"
+  rc=$?
+  check "robot-server $bad: exit 1, got $rc" test "$rc" -eq 1
+  check "robot-server $bad: a message" grep -q "error: " "$work/stderr"
+done
+printf 'seed: 1\nlink: {to_robot: {loss: 2}}\n' > "$work/bad_faults.yaml"
+"$bin" robot-server --params "$src/config/scara.yaml" --faults "$work/bad_faults.yaml" > /dev/null 2> "$work/stderr"
+check "bad fault file: exit 1" test $? -eq 1
+check "bad fault file: names the key and the rule" grep -q "link.to_robot.loss.*probability" "$work/stderr"
+
 # Friction identification: the polygon file, usable by run --friction.
 "$bin" identify friction --params "$src/config/scara.yaml" --repeats 1 --output "$work/friction.yaml" \
   --plots "$work/fid" > /dev/null 2> "$work/stderr"

@@ -101,7 +101,8 @@ TEST(ClosedLoop, ScenarioFilesAreCheckedLikeParameterFiles) {
   EXPECT_DOUBLE_EQ(pp.model.pendulum.inertia, 1.44 * robot.plant.model.pendulum.inertia);
   EXPECT_DOUBLE_EQ(pp.model.pendulum.mass, robot.plant.model.pendulum.mass);
   EXPECT_DOUBLE_EQ(s.pendulum_length_scale, 1.0);
-  expect_error("sensors:", "mismatch: {pendulum_length: 3.0}\nsensors:", "key 'mismatch.pendulum_length': must lie in");
+  expect_error("sensors:", "mismatch: {pendulum_length: 3.0}\nsensors:",
+               "key 'mismatch.pendulum_length': must lie in");
 }
 
 TEST(ClosedLoop, APushIsRejected) {
@@ -117,6 +118,38 @@ TEST(ClosedLoop, APushIsRejected) {
       tilt_after_push = std::max(tilt_after_push, row.x_true.segment<2>(2).norm());
   }
   EXPECT_GT(tilt_after_push, 0.015);  // the push really tilted it
+}
+
+
+// run --safe-stop in simulation: a trigger brakes the arm to rest within the torque limits and ends the run;
+// without the flag the same run goes on.
+TEST(ClosedLoop, SafeStopBrakesTheArmToRestAndEndsTheRunOnlyWhenArmed) {
+  RobotFile robot = testing::DefaultRobot();
+  robot.control.safe_stop.max_tilt = 0.045;  // below the initial 0.05 rad: fires at the first sample
+  Scenario s = TiltedStart(3.0);
+  s.initial[4] = 1.0;  // joint 1 moving at 1 rad/s
+  LqrController lqr(robot.model, robot.control.lqr, robot.control.sample_period);
+  const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
+  const ClosedLoopResult stopped = RunClosedLoop(robot, robot.plant, s, lqr, fc, {}, /*safe_stop=*/true);
+  const RunSummary& r = stopped.summary;
+  EXPECT_TRUE(r.safe_stop_armed);
+  EXPECT_EQ(r.stop_reason, StopReason::kTilt);
+  EXPECT_EQ(r.stop_time, 0.0);
+  EXPECT_FALSE(r.balanced);
+  EXPECT_LT(r.duration, robot.control.safe_stop.max_braking_time);  // at rest before the braking time is up
+  ASSERT_GT(stopped.log.size(), 10u);
+  for (const LogRow& row : stopped.log) {
+    // Braking opposes the (estimated) motion and stays within the limits.
+    if (std::fabs(row.x_estimate[4]) > 0.05) EXPECT_LT(row.tau[0] * row.x_estimate[4], 0.0) << row.t;
+    EXPECT_LE(row.tau.cwiseAbs().maxCoeff(), 40.0);
+    EXPECT_EQ(row.law, ControlLaw::kUnset);  // no controller command once the stop began
+  }
+  EXPECT_LT(std::fabs(stopped.log.back().x_estimate[4]), robot.control.safe_stop.rest_velocity + 0.01);
+  // Not armed: the run goes its whole duration.
+  const ClosedLoopResult on = RunClosedLoop(robot, robot.plant, s, lqr, fc);
+  EXPECT_FALSE(on.summary.safe_stop_armed);
+  EXPECT_EQ(on.summary.stop_reason, StopReason::kNone);
+  EXPECT_NEAR(on.summary.duration, 3.0, 1e-9);
 }
 
 }  // namespace

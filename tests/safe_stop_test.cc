@@ -123,6 +123,8 @@ TEST(SafeStop, BrakesAgainstTheMotionWithinTheLimitsUntilAtRest) {
   EXPECT_DOUBLE_EQ(tau[1], robot.model.arm.torque_limit[1]);  // -8 * -10 = 80 N m, clamped
   EXPECT_FALSE(stop.Done(e));
   e.dq = Eigen::Vector2d(0.01, -0.01);
+  EXPECT_FALSE(stop.Done(e));  // a rate estimate right at the start is not believed
+  e.t = 5.0 + SafeStop::kMinBrakingTime;
   EXPECT_TRUE(stop.Done(e));
   e.dq = Eigen::Vector2d(1.0, 0.0);
   e.t = 5.0 + robot.control.safe_stop.max_braking_time;

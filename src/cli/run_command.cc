@@ -91,6 +91,7 @@ std::function<int()> AddRunCommand(CLI::App& app) {
     std::string mpc_mode;
     std::string robot;
     bool rearm = false;
+    bool safe_stop = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("run", "Run the closed loop (controller on the plant) and log it");
@@ -118,6 +119,9 @@ std::function<int()> AddRunCommand(CLI::App& app) {
   cmd->add_option("--robot", o->robot,
                   "Run on a robot over the robot link, udp://HOST:PORT (docs/realtime.md): the robot's states "
                   "pace the loop, the safe stop is armed; the scenario gives the set point and the duration");
+  cmd->add_flag("--safe-stop", o->safe_stop,
+                "Simulated runs: arm the supervisor's safe stop (control.safe_stop) as on a robot; a trigger brakes "
+                "the arm to rest and ends the run (always armed with --robot)");
   cmd->add_flag("--rearm", o->rearm,
                 "With --robot: ask the robot to clear a latched safe torque off before starting");
   return [o]() {
@@ -140,7 +144,8 @@ std::function<int()> AddRunCommand(CLI::App& app) {
     std::unique_ptr<Controller> controller = MakeController(o->controller, robot);
     const FrictionCompensation friction(MakeFrictionCompensationModel(robot.control.friction_compensation));
     const ClosedLoopResult result =
-        RunClosedLoop(robot, o->ideal ? robot.plant.Ideal() : robot.plant, scenario, *controller, friction);
+        RunClosedLoop(robot, o->ideal ? robot.plant.Ideal() : robot.plant, scenario, *controller, friction, {},
+                      o->safe_stop);
     std::filesystem::create_directories(o->output_dir);
     AtomicFileWriter log(o->output_dir + "/log.csv");
     WriteLogCsv(result.log, log.stream());
@@ -150,7 +155,11 @@ std::function<int()> AddRunCommand(CLI::App& app) {
     summary.Commit();
     const RunSummary& s = result.summary;
     std::cout << std::setprecision(4) << s.controller << " on " << s.scenario << ": "
-              << (s.balanced ? "balanced" : (s.fell ? "FELL" : "not settled")) << ", max tilt " << s.max_tilt
+              << (s.balanced ? "balanced" : (s.fell ? "FELL" : "not settled"))
+              << (s.stop_reason != StopReason::kNone
+                      ? std::string(", safe stop (") + ToString(s.stop_reason) + ") at " + std::to_string(s.stop_time) + " s"
+                      : std::string())
+              << ", max tilt " << s.max_tilt
               << " rad, final pivot error " << s.final_pivot_error << " m, settled at "
               << s.pivot_settling_time << " s, max torque " << s.max_torque << " N m -> " << o->output_dir
               << "\n";

@@ -53,6 +53,9 @@ Eigen::Vector2d SafeStop::BrakingTorque(const StateEstimate& e) const {
 bool SafeStop::Done(const StateEstimate& e) const {
   if (!braking()) return false;
   if (e.t - start_ >= params_.max_braking_time) return true;
+  // The joint rates are estimated (a low-pass on differentiated encoder angles, starting from 0): a rate read
+  // right after the stop began is not believed to mean rest.
+  if (e.t - start_ < kMinBrakingTime - 1e-9) return false;
   return e.dq.allFinite() && e.dq.cwiseAbs().maxCoeff() < params_.rest_velocity;
 }
 

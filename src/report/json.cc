@@ -68,6 +68,10 @@ Json ToJson(const RunSummary& s) {
     j["overruns"] = s.overruns;
     j["max_lateness"] = s.max_lateness;
   }
+  if (s.safe_stop_armed) {
+    j["safe_stop"] = {{"stop_reason", ToString(s.stop_reason)},
+                      {"stop_time", s.stop_time >= 0 ? Json(s.stop_time) : Json(nullptr)}};
+  }
   if (s.solver_statistics) j["controller_statistics"] = ToJson(*s.solver_statistics);
   j["balance_criterion"] = ToJson(s.criterion);
   j["events"] = EventsJson(s.events);

@@ -26,7 +26,7 @@ std::string BalanceCriterion::Describe() const {
 ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_params,
                                const Scenario& scenario, Controller& controller,
                                const FrictionCompensation& friction_compensation,
-                               const BalanceCriterion& criterion) {
+                               const BalanceCriterion& criterion, bool safe_stop_armed) {
   const PlantParams pp = ScenarioPlant(scenario, plant_params);
   Plant plant(pp);
   plant.Reset(scenario.initial);
@@ -34,6 +34,7 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
   SimulatedRobot hw(plant, c.sample_period, c.computation_delay);
   Estimator estimator(c.estimation, robot.model, c.sample_period);
   Supervisor supervisor(robot.model.arm);
+  SafeStop safe_stop(c.safe_stop, robot.model.arm, robot.workspace);
   controller.Reset();
   const Setpoint setpoint{scenario.setpoint_W};
 
@@ -73,13 +74,27 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
     const Measurement m = hw.Read();
     const auto start = std::chrono::steady_clock::now();
     const StateEstimate estimate = estimator.Update(m, last_pivot_acceleration);
-    const ControlOutput out = controller.Compute(estimate, setpoint);
-    // Friction opposes the motion the joint is about to make: F~ is evaluated at the velocity the controller
-    // asks for a moment ahead, dq + ddq_s * control.friction_lookahead (near rest the measured rate alone
-    // would let encoder noise pick the direction of the compensation).
-    const Eigen::Vector2d dq_friction = estimate.dq + out.ddq_desired * c.friction_lookahead;
-    const Eigen::Vector2d tau =
-        supervisor.Limit(friction_compensation.Apply(estimate.q, dq_friction, out.tau_rigid_body));
+    if (safe_stop_armed && !safe_stop.braking()) {
+      const StopReason why = safe_stop.Check(m, estimate);
+      if (why != StopReason::kNone) {
+        safe_stop.Begin(why, t);
+        s.stop_reason = why;
+        s.stop_time = t;
+      }
+    }
+    if (safe_stop.braking() && safe_stop.Done(estimate)) break;  // at rest: drives off, the run ends
+    ControlOutput out;
+    Eigen::Vector2d tau;
+    if (safe_stop.braking()) {
+      tau = supervisor.Limit(safe_stop.BrakingTorque(estimate));
+    } else {
+      out = controller.Compute(estimate, setpoint);
+      // Friction opposes the motion the joint is about to make: F~ is evaluated at the velocity the controller
+      // asks for a moment ahead, dq + ddq_s * control.friction_lookahead (near rest the measured rate alone
+      // would let encoder noise pick the direction of the compensation).
+      const Eigen::Vector2d dq_friction = estimate.dq + out.ddq_desired * c.friction_lookahead;
+      tau = supervisor.Limit(friction_compensation.Apply(estimate.q, dq_friction, out.tau_rigid_body));
+    }
     const double compute = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     last_pivot_acceleration = out.pivot_acceleration_W;
 
@@ -115,12 +130,13 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
       s.pivot_settling_time = t;
     result.log.push_back(row);
   }
+  s.safe_stop_armed = safe_stop_armed;
   s.duration = plant.time();
   s.events = plant.events();
   s.fell = plant.halted();
   s.rms_tilt = tilt_samples > 0 ? std::sqrt(tilt_sq_sum / tilt_samples) : 0;
   if (tilt_samples > 0) s.rms_torque = (torque_sq_sum / tilt_samples).cwiseSqrt();
-  s.final_pivot_error = result.log.back().pivot_error;
+  s.final_pivot_error = result.log.empty() ? 0.0 : result.log.back().pivot_error;
   s.saturated_samples = supervisor.saturated_samples();
   s.compute_median = Quantile(compute_times, 0.5);
   s.compute_p99 = Quantile(compute_times, 0.99);

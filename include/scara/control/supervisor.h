@@ -75,8 +75,10 @@ class SafeStop {
   double start_time() const { return start_; }
   // The braking torque for this sample, -D dq within the torque limits (N m); zero for a non-finite rate.
   Eigen::Vector2d BrakingTorque(const StateEstimate& e) const;
-  // True once the joints are at rest (|dq| < rest_velocity) or max_braking_time has passed: drives off.
+  // True once the joints are at rest (|dq| < rest_velocity, after at least kMinBrakingTime of braking) or
+  // max_braking_time has passed: drives off.
   bool Done(const StateEstimate& e) const;
+  static constexpr double kMinBrakingTime = 0.02;  // s: 10 time constants of the default 80 Hz rate filter
 
  private:
   SafeStopParams params_;

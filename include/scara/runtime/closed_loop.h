@@ -11,6 +11,7 @@
 
 #include "scara/control/controller.h"
 #include "scara/control/dynamic_compensation.h"
+#include "scara/control/supervisor.h"
 #include "scara/params/params.h"
 #include "scara/params/scenario.h"
 #include "scara/plant/plant.h"
@@ -65,6 +66,9 @@ struct RunSummary {
   long overruns = 0;        // real time: samples that started after their slot had ended (> T late)
   double max_lateness = 0;  // s, real time: the latest start of a sample after its slot began
   std::optional<MpcRunStatistics> solver_statistics;  // Controller::SolverStatistics() at the end of the run
+  bool safe_stop_armed = false;                       // run --safe-stop: the supervisor's safe stop was on
+  StopReason stop_reason = StopReason::kNone;         // what stopped the run early (kNone: it ran its duration)
+  double stop_time = -1;                              // s, when the safe stop began braking
 };
 
 struct ClosedLoopResult {
@@ -73,11 +77,14 @@ struct ClosedLoopResult {
 };
 
 // Runs `scenario` with `controller`; the plant is built from robot.plant (with the scenario's sensor
-// override) and the controller side from robot.model / robot.control; `criterion` judges the run.
+// override) and the controller side from robot.model / robot.control; `criterion` judges the run. With
+// `safe_stop` (robot.control.safe_stop, as on a robot) the supervisor's safe stop watches every sample, and a
+// trigger brakes the arm to rest and ends the run (summary.stop_reason); without it, as by default, the
+// controllers run their whole duration whatever happens.
 ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_params,
                                const Scenario& scenario, Controller& controller,
                                const FrictionCompensation& friction_compensation,
-                               const BalanceCriterion& criterion = {});
+                               const BalanceCriterion& criterion = {}, bool safe_stop = false);
 
 // log.csv: one row per sample (docs/control.md "Command line"). The summary's JSON is report/json.h's.
 void WriteLogCsv(const std::vector<LogRow>& log, std::ostream& out);
