@@ -1,6 +1,8 @@
 // The link's socket and addresses (hw/udp_socket.h): udp://HOST:PORT parsing with its errors, a loopback
 // round trip, the true length of an oversized datagram, and a wait that ends at its deadline.
+#include <chrono>
 #include <regex>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -53,6 +55,21 @@ TEST(UdpSocket, RoundTripOverLoopback) {
   EXPECT_EQ(server.Receive(buffer, &from), 3000);  // its real length, only the buffer's part stored
   EXPECT_EQ(server.Receive(buffer, &from), -1);    // nothing pending
   EXPECT_FALSE(server.Readable());
+}
+
+TEST(UdpSocket, ArrivalIsWhenTheKernelGotItNotWhenItWasRead) {
+  UdpSocket server, client;
+  server.Bind(Loopback(0));
+  const std::int64_t sent = MonotonicNs();
+  ASSERT_TRUE(client.SendTo(std::vector<std::uint8_t>{7}, server.LocalAddress()));
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  std::array<std::uint8_t, 8> buffer{};
+  std::int64_t arrival = 0;
+  ASSERT_EQ(server.Receive(buffer, nullptr, &arrival), 1);
+  const std::int64_t read = MonotonicNs();
+  EXPECT_GE(arrival, sent - 1'000'000);  // (the clocks' offset is read at a slightly different instant)
+  EXPECT_LT(arrival - sent, 10'000'000);
+  EXPECT_GT(read - arrival, 25'000'000);
 }
 
 TEST(UdpSocket, WaitEndsAtItsDeadline) {

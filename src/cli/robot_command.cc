@@ -40,6 +40,7 @@ std::function<int()> AddRobotServerCommand(CLI::App& app) {
     std::string log;
     std::string summary;
     std::string faults;
+    long long fault_seed = -1;
     bool ideal = false;
     int priority = 0;
     int cpu = -1;
@@ -66,6 +67,8 @@ std::function<int()> AddRobotServerCommand(CLI::App& app) {
   cmd->add_option("--faults", o->faults,
                   "Fault file (YAML): link faults in both directions and sensor faults to inject "
                   "(docs/realtime.md \"Fault injection\")");
+  cmd->add_option("--fault-seed", o->fault_seed, "Replace the fault file's seed (repeated trials)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--log", o->log, "Write one CSV row per sample here");
   cmd->add_option("--summary", o->summary, "Write the summary JSON here (default: standard output)");
   cmd->add_flag("--ideal", o->ideal, "The ideal plant (no friction, elasticity or sensor effects)");
@@ -86,6 +89,8 @@ std::function<int()> AddRobotServerCommand(CLI::App& app) {
     options.duration = o->duration;
     options.wait_for_controller = o->wait;
     if (!o->faults.empty()) options.faults = LoadFaultFile(o->faults);
+    SCARA_THROW_UNLESS(o->fault_seed < 0 || options.faults, "--fault-seed: only with --faults");
+    if (o->fault_seed >= 0) options.faults->seed = static_cast<std::uint64_t>(o->fault_seed);
     options.link.sample_period = robot.control.sample_period;
     const PlantParams plant = ScenarioPlant(scenario, o->ideal ? robot.plant.Ideal() : robot.plant);
     options.link.torque_limit = plant.model.arm.torque_limit;

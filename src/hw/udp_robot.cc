@@ -33,9 +33,14 @@ bool UdpRobot::Drain(std::int64_t deadline_ns) {
   std::array<std::uint8_t, 512> buffer{};
   bool fresh = false;
   UdpAddress from;
+  std::int64_t arrival = 0;
   long n;
-  // Bounded by the deadline: a flood of datagrams must not hold the loop past its watchdog.
-  while (MonotonicNs() < deadline_ns && (n = socket_.Receive(buffer, &from)) >= 0) {
+  // A first batch whatever the time (states that came while this process was held up are still states), then
+  // until the deadline: a flood of datagrams must not hold the loop past its watchdog.
+  constexpr int kBatch = 64;
+  for (int i = 0;
+       (i < kBatch || MonotonicNs() < deadline_ns) && (n = socket_.Receive(buffer, &from, &arrival)) >= 0;
+       ++i) {
     const std::size_t size = std::min<std::size_t>(static_cast<std::size_t>(n), buffer.size());
     link::State s;
     link::Reject r =
@@ -46,6 +51,7 @@ bool UdpRobot::Drain(std::int64_t deadline_ns) {
       continue;
     }
     if (fresh) ++stats_.states_superseded;  // the previous fresh one of this drain is never answered
+    if (!fresh) first_fresh_arrival_ns_ = arrival;
     if (have_state_ && s.seq > last_.seq + 1) stats_.states_missed += s.seq - last_.seq - 1;
     if (have_state_ && s.t_ns > last_.t_ns) {
       // The robot's clock against the configured period: a robot at another rate would feed the estimator
@@ -61,7 +67,7 @@ bool UdpRobot::Drain(std::int64_t deadline_ns) {
     last_ = s;
     have_state_ = true;
     fresh = true;
-    last_valid_ns_ = receive_ns_ = MonotonicNs();
+    last_valid_ns_ = receive_ns_ = arrival;
   }
   return fresh;
 }
@@ -97,17 +103,20 @@ void UdpRobot::Connect(bool rearm) {
 Measurement UdpRobot::Read() {
   const std::int64_t period_ns = std::llround(options_.sample_period * 1e9);
   const std::int64_t lost_at = last_valid_ns_ + options_.watchdog_samples * period_ns;
+  auto lost = [&] {
+    TorqueOff();
+    return RobotLinkLost("no valid state from the robot at udp://" + options_.robot.ToString() + " for " +
+                         std::to_string(options_.watchdog_samples) + " sample periods (controller watchdog)");
+  };
   bool fresh = Drain(lost_at);
   while (!fresh) {
     // Checked on every pass: a flood of invalid datagrams must not keep the watchdog from firing.
-    if (MonotonicNs() >= lost_at) {
-      TorqueOff();
-      throw RobotLinkLost("no valid state from the robot at udp://" + options_.robot.ToString() + " for " +
-                          std::to_string(options_.watchdog_samples) +
-                          " sample periods (controller watchdog)");
-    }
-    if (socket_.WaitReadable(lost_at)) fresh = Drain(lost_at);
+    if (MonotonicNs() >= lost_at && !(fresh = Drain(lost_at))) throw lost();
+    if (!fresh && socket_.WaitReadable(lost_at)) fresh = Drain(lost_at);
   }
+  // By the kernel's arrival stamps: a state that came only after the watchdog's time means the robot was
+  // silent that long, even if this process looks only now.
+  if (first_fresh_arrival_ns_ > lost_at) throw lost();
   SCARA_THROW_UNLESS(period_mismatches_ < 3,
                      "the robot at udp://" << options_.robot.ToString()
                                            << " runs at another sample period than control.sample_period = "

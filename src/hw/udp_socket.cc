@@ -65,6 +65,8 @@ std::int64_t MonotonicNs() {
 UdpSocket::UdpSocket() {
   fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   SCARA_THROW_UNLESS(fd_ >= 0, "UdpSocket: socket() failed: " << std::strerror(errno));
+  const int on = 1;
+  ::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on);  // without it: arrival = when read
 }
 
 UdpSocket::~UdpSocket() {
@@ -89,14 +91,35 @@ bool UdpSocket::SendTo(std::span<const std::uint8_t> bytes, const UdpAddress& to
   return n == static_cast<ssize_t>(bytes.size());
 }
 
-long UdpSocket::Receive(std::span<std::uint8_t> buffer, UdpAddress* from) {
+long UdpSocket::Receive(std::span<std::uint8_t> buffer, UdpAddress* from, std::int64_t* arrival_ns) {
   UdpAddress source;
-  socklen_t len = sizeof source.sin;
+  iovec io{buffer.data(), buffer.size()};
+  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
+  msghdr msg{};
+  msg.msg_name = &source.sin;
+  msg.msg_namelen = sizeof source.sin;
+  msg.msg_iov = &io;
+  msg.msg_iovlen = 1;
+  msg.msg_control = control;
+  msg.msg_controllen = sizeof control;
   // MSG_TRUNC: the datagram's real length, so that an oversized one is seen as such.
-  const ssize_t n = ::recvfrom(fd_, buffer.data(), buffer.size(), MSG_TRUNC,
-                               reinterpret_cast<sockaddr*>(&source.sin), &len);
+  const ssize_t n = ::recvmsg(fd_, &msg, MSG_TRUNC);
   if (n < 0) return -1;
   if (from != nullptr) *from = source;
+  if (arrival_ns != nullptr) {
+    // The kernel's stamp is on CLOCK_REALTIME; the two clocks' offset, read now, moves it to CLOCK_MONOTONIC.
+    *arrival_ns = MonotonicNs();
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+      if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+        timespec stamp{}, real{};
+        std::memcpy(&stamp, CMSG_DATA(c), sizeof stamp);
+        clock_gettime(CLOCK_REALTIME, &real);
+        const std::int64_t age = (static_cast<std::int64_t>(real.tv_sec) - stamp.tv_sec) * 1'000'000'000 +
+                                 (real.tv_nsec - stamp.tv_nsec);
+        if (age >= 0 && age < 10'000'000'000) *arrival_ns -= age;
+      }
+    }
+  }
   return static_cast<long>(n);
 }
 

@@ -137,9 +137,10 @@ RobotServerResult RunRobotServer(const PlantParams& plant_params, const Scenario
       if (!socket.WaitReadable(std::min(give_up, now + 100'000'000))) continue;
       UdpAddress from;
       long n;
-      while (!started && MonotonicNs() < give_up && (n = socket.Receive(buffer, &from)) >= 0) {
+      std::int64_t arrival = 0;
+      while (!started && MonotonicNs() < give_up && (n = socket.Receive(buffer, &from, &arrival)) >= 0) {
         const std::size_t size = std::min<std::size_t>(static_cast<std::size_t>(n), buffer.size());
-        t0 = MonotonicNs();
+        t0 = arrival;
         started =
             side.OnDatagram({buffer.data(), size}, from, 0, robot.WithinLimits()) == link::Reject::kNone;
       }
@@ -181,10 +182,41 @@ RobotServerResult RunRobotServer(const PlantParams& plant_params, const Scenario
     s.max_abs_torque = std::max(s.max_abs_torque, side.torque().cwiseAbs().maxCoeff());
     if (s.release_time < 0 && !side.pendulum_held()) s.release_time = t_arrival;
   };
+  // Takes what is in the socket (at most kBatch datagrams, so that a flood cannot hold up the clock), each
+  // stamped with its arrival by the kernel, into the incoming queue, with the injected link faults: a
+  // stand-in that was itself held up still applies each command at the instant it came.
+  constexpr int kBatch = 256;
+  auto read_socket = [&] {
+    UdpAddress from;
+    std::int64_t arrival = 0;
+    long n;
+    for (int i = 0; i < kBatch && (n = socket.Receive(buffer, &from, &arrival)) >= 0; ++i) {
+      const std::size_t size = std::min<std::size_t>(static_cast<std::size_t>(n), buffer.size());
+      if (!faults) {
+        s.fault_queue_overflows += !incoming->Push(Datagram({buffer.data(), size}, from, arrival));
+        continue;
+      }
+      const LinkFaults::Fate fate = faults->Decide(LinkFaults::Direction::kToRobot,
+                                                   static_cast<double>(robot_time_ns(arrival)) * 1e-9, size);
+      for (int c = 0; !fate.lost && c < fate.copies; ++c) {
+        Datagram d({buffer.data(), size}, from, arrival + std::llround(fate.delay * 1e9));
+        if (fate.corrupt) d.bytes[std::min(fate.corrupt_at, d.size - 1)] ^= fate.corrupt_mask;
+        s.fault_queue_overflows += !incoming->Push(d);
+      }
+    }
+  };
+  // Applies, in order of arrival, the queued commands that arrived by `until` (monotonic ns).
+  auto process_due = [&](std::int64_t until, double t_end) {
+    for (const Datagram* d; (d = incoming->PopDue(until)) != nullptr;)
+      apply(d->view(), d->address, d->due, t_end);
+  };
   for (long k = 0;; ++k) {
     const std::int64_t deadline = t0 + k * period_ns;
     const double t_k = static_cast<double>(k) * T;
-    // The sample ends: integrate to its end, check the limits, sample the sensors, send the state.
+    // The sample ends: the commands that arrived before its end, then integrate to its end, check the limits,
+    // sample the sensors, send the state.
+    read_socket();
+    process_due(deadline, t_k);
     advance_to(deadline, t_k);
     if (!robot.WithinLimits() && side.drives_on()) side.LatchLimit();
     const Eigen::Vector2d tau_during = robot.plant().applied_torque();
@@ -254,35 +286,10 @@ RobotServerResult RunRobotServer(const PlantParams& plant_params, const Scenario
       const bool readable = socket.WaitReadable(wake);
       const std::int64_t now = MonotonicNs();
       for (const Datagram* d; (d = outgoing->PopDue(now)) != nullptr;) socket.SendTo(d->view(), d->address);
-      for (const Datagram* d; (d = incoming->PopDue(now)) != nullptr;)
-        apply(d->view(), d->address, d->due, t_end);
-      if (readable) {
-        UdpAddress from;
-        long n;
-        // Bounded by the deadline: a flood of datagrams must not hold up the robot's clock (what is left
-        // waits in the socket until after the state).
-        while (MonotonicNs() < next && (n = socket.Receive(buffer, &from)) >= 0) {
-          const std::int64_t arrival = MonotonicNs();
-          const std::size_t size = std::min<std::size_t>(static_cast<std::size_t>(n), buffer.size());
-          if (!faults) {
-            apply({buffer.data(), size}, from, arrival, t_end);
-            continue;
-          }
-          const LinkFaults::Fate fate = faults->Decide(
-              LinkFaults::Direction::kToRobot, static_cast<double>(robot_time_ns(arrival)) * 1e-9, size);
-          for (int c = 0; !fate.lost && c < fate.copies; ++c) {
-            Datagram d({buffer.data(), size}, from, arrival + std::llround(fate.delay * 1e9));
-            if (fate.corrupt) d.bytes[std::min(fate.corrupt_at, d.size - 1)] ^= fate.corrupt_mask;
-            if (fate.delay > 0) {
-              s.fault_queue_overflows += !incoming->Push(d);
-            } else {
-              apply(d.view(), d.address, arrival, t_end);
-            }
-          }
-        }
-      } else {
-        advance_to(now, t_end);  // a timeout inside the sample stops the drives at its instant
-      }
+      if (readable) read_socket();
+      process_due(std::min(now, next - 1), t_end);  // what came after `next` belongs to the next sample
+      // Woken by the clock, not by a datagram: a timeout inside the sample stops the drives at its instant.
+      if (!readable) advance_to(std::min(now, next - 1), t_end);
       if (MonotonicNs() >= next) break;
     }
   }

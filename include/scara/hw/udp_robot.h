@@ -63,7 +63,7 @@ class UdpRobot final : public RobotInterface {
   std::uint16_t state_flags() const { return stats_.last_flags; }
   // The torques the robot reports it applied in the last state read, N m.
   Eigen::Vector2d tau_applied() const { return tau_applied_; }
-  // Monotonic ns when the last state read was received.
+  // Monotonic ns when the last state read arrived (the kernel's stamp).
   std::int64_t receive_time_ns() const { return receive_ns_; }
   const LinkStatistics& statistics() const { return stats_; }
   const UdpAddress& robot_address() const { return options_.robot; }
@@ -82,6 +82,7 @@ class UdpRobot final : public RobotInterface {
   Eigen::Vector2d tau_applied_ = Eigen::Vector2d::Zero();
   LinkStatistics stats_;
   int period_mismatches_ = 0;  // consecutive states whose clock disagreed with the sample period
+  std::int64_t first_fresh_arrival_ns_ = 0;  // arrival of the first new valid state of the last Drain
 };
 
 }  // namespace scara

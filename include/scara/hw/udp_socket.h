@@ -49,8 +49,10 @@ class UdpSocket {
   // link treats that as a lost packet.
   bool SendTo(std::span<const std::uint8_t> bytes, const UdpAddress& to);
   // Receives one pending datagram into `buffer` without waiting: its size (datagrams longer than the buffer
-  // report their full length, with only the buffer's part stored), or -1 when none is pending.
-  long Receive(std::span<std::uint8_t> buffer, UdpAddress* from);
+  // report their full length, with only the buffer's part stored), or -1 when none is pending. `arrival_ns`
+  // (optional): when the kernel received it, on the monotonic clock (SO_TIMESTAMPNS), so that a reader that
+  // was itself held up still knows when each datagram came.
+  long Receive(std::span<std::uint8_t> buffer, UdpAddress* from, std::int64_t* arrival_ns = nullptr);
   // Waits until a datagram is pending (true) or the monotonic clock reaches deadline_ns (false).
   bool WaitReadable(std::int64_t deadline_ns);
   // True when a datagram is pending now.
