@@ -11,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include "fake_robot.h"
+
 #include "scara/control/lqr_controller.h"
 #include "scara/hw/robot_side.h"
 #include "scara/hw/udp_robot.h"
@@ -20,6 +22,9 @@
 
 namespace scara {
 namespace {
+
+using testing::FakeRobot;
+using testing::StateNumber;
 
 RobotFile Robot() { return LoadRobotFile(std::string(SCARA_SOURCE_DIR) + "/config/scara.yaml"); }
 
@@ -166,33 +171,6 @@ TEST(RobotLoopback, RobotStopsAtTheLastCommandsTimeout) {
 }
 
 // A fake robot: a bound socket the test drives by hand.
-struct FakeRobot {
-  UdpSocket socket;
-  UdpAddress controller;
-  FakeRobot() { socket.Bind(Loopback(0)); }
-  // Waits for a command; returns it decoded (its source becomes `controller`).
-  link::Command Receive(double timeout_s = 2.0) {
-    std::array<std::uint8_t, 64> b{};
-    link::Command c;
-    const std::int64_t deadline = MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
-    while (socket.WaitReadable(deadline)) {
-      const long n = socket.Receive(b, &controller);
-      if (n >= 0 && link::DecodeCommand({b.data(), static_cast<std::size_t>(n)}, &c) == link::Reject::kNone)
-        return c;
-    }
-    ADD_FAILURE() << "no command from the controller";
-    return c;
-  }
-  void Send(const link::State& s) { socket.SendTo(link::Encode(s), controller); }
-};
-
-link::State StateNumber(std::uint32_t seq) {
-  link::State s;
-  s.seq = seq;
-  s.t_ns = seq * 2'000'000ull;
-  s.q = {0.1, 1.2};
-  return s;
-}
 
 TEST(RobotLoopback, ControllerWatchdogAsksTheDrivesOffAndEndsTheRun) {
   FakeRobot robot;

@@ -6,39 +6,15 @@
 
 #include <gtest/gtest.h>
 
+#include "fake_robot.h"
+
 #include "scara/hw/udp_robot.h"
 
 namespace scara {
 namespace {
 
-struct FakeRobot {
-  UdpSocket socket;
-  UdpAddress controller;
-  FakeRobot() { socket.Bind(Loopback(0)); }
-  link::Command Receive() {
-    std::array<std::uint8_t, 64> b{};
-    link::Command c;
-    const std::int64_t deadline = MonotonicNs() + 2'000'000'000;
-    while (socket.WaitReadable(deadline)) {
-      const long n = socket.Receive(b, &controller);
-      if (n >= 0 && link::DecodeCommand({b.data(), static_cast<std::size_t>(n)}, &c) == link::Reject::kNone)
-        return c;
-    }
-    ADD_FAILURE() << "no command from the controller";
-    return c;
-  }
-  void Send(std::span<const std::uint8_t> bytes) { socket.SendTo(bytes, controller); }
-};
-
-link::State StateNumber(std::uint32_t seq) {
-  link::State s;
-  s.seq = seq;
-  s.t_ns = seq * 2'000'000ull;
-  s.q = {0.1 * seq, 1.2};
-  s.tilt_E = {0.003, -0.006};
-  s.flags = link::kTorqueEnabled;
-  return s;
-}
+using testing::FakeRobot;
+using testing::StateNumber;
 
 std::vector<std::uint8_t> Bytes(const link::State& s) {
   const auto b = link::Encode(s);

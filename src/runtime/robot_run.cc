@@ -221,10 +221,9 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
 }
 
 void WriteRobotLogCsv(const std::vector<RobotLogRow>& log, std::ostream& out) {
-  out << "t,seq,flags,q1_sensor,q2_sensor,alpha_E_sensor,beta_E_sensor,est_q1,est_q2,est_dq1,est_dq2,est_"
-         "alpha,"
-         "est_beta,est_dalpha,est_dbeta,pivot_x,pivot_y,pivot_error,ddx_s,ddy_s,tau_rb1,tau_rb2,tau1,tau2,"
-         "tau_applied1,tau_applied2,latency,late,law,phase\n";
+  out << "t,seq,flags,q1_sensor,q2_sensor,alpha_E_sensor,beta_E_sensor,"
+         "est_q1,est_q2,est_dq1,est_dq2,est_alpha,est_beta,est_dalpha,est_dbeta,pivot_x,pivot_y,pivot_error,"
+         "ddx_s,ddy_s,tau_rb1,tau_rb2,tau1,tau2,tau_applied1,tau_applied2,latency,late,law,phase\n";
   out << std::setprecision(10);
   const int order[8] = {0, 1, 4, 5, 2, 3, 6, 7};
   for (const RobotLogRow& r : log) {
