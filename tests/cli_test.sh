@@ -196,6 +196,21 @@ check "unknown controller: named" grep -q "unknown controller 'pid'" "$work/stde
 check "unknown --mpc-mode: non-zero exit" test $? -ne 0
 check "unknown --mpc-mode: named" grep -q -- "--mpc-mode" "$work/stderr"
 
+# Injected solver faults: the NMPC's fallback serves those samples; bad specifications are named.
+"$bin" run --controller mpc --params "$src/config/scara.yaml" --initial alpha=0.02 --duration 0.06 \
+  --solver-fault fail:10 --output-dir "$work/solverfault" > /dev/null 2>&1
+check "run --solver-fault exits 0" test $? -eq 0
+check "run --solver-fault: 10 failed solves, their samples served by the LQR" test "$(json \
+  "$work/solverfault/summary.json" 'j["controller_statistics"]["failures"] == 10 and \
+  j["controller_statistics"]["fallback_samples"] >= 10')" = True
+for bad in "lqr stall:5" "mpc wobble:3" "mpc fail:0" "mpc stall:2:-1" "mpc fail"; do
+  set -- $bad
+  "$bin" run --controller "$1" --solver-fault "$2" --params "$src/config/scara.yaml" --duration 0.01 \
+    --output-dir "$work/badfault" > /dev/null 2> "$work/stderr"
+  check "--solver-fault $2 with $1: exit 1" test $? -eq 1
+  check "--solver-fault $2 with $1: named" grep -q -- "--solver-fault" "$work/stderr"
+done
+
 # The safe stop in simulation, when asked for: from 0.3 rad the LQR runs the pivot out of the workspace, the
 # supervisor brakes and ends the run.
 "$bin" run --safe-stop --params "$src/config/scara.yaml" --initial alpha=0.3 --duration 5 \

@@ -1,13 +1,18 @@
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <sstream>
+#include <vector>
 
 #include "commands.h"
 #include "scara/common/error.h"
 #include "scara/control/lqr_controller.h"
 #include "scara/control/mpc_controller.h"
 #include "scara/io/csv.h"
+#include "scara/ocp/nmpc_solver.h"
 #include "scara/params/params.h"
 #include "scara/params/scenario.h"
 #include "scara/report/json.h"
@@ -27,8 +32,29 @@ std::unique_ptr<Controller> MakeController(const std::string& name, const RobotF
 
 namespace {
 
+// --solver-fault KIND:COUNT[:STALL_S] on the NMPC's solver, or scara::Error naming the option and the rule.
+void InjectSolverFault(const std::string& spec, Controller& controller) {
+  if (spec.empty()) return;
+  auto* mpc = dynamic_cast<MpcController*>(&controller);
+  SCARA_THROW_UNLESS(mpc != nullptr, "--solver-fault: only with --controller mpc");
+  std::vector<std::string> parts;
+  std::stringstream in(spec);
+  for (std::string part; std::getline(in, part, ':');) parts.push_back(part);
+  const std::optional<InjectedFault> kind = parts.empty() ? std::nullopt : ParseEnum<InjectedFault>(parts[0]);
+  SCARA_THROW_UNLESS(
+      kind && *kind != InjectedFault::kNone && (parts.size() == 2 || parts.size() == 3),
+      "--solver-fault: expected KIND:COUNT[:STALL_S] with KIND fail, late or stall, got '" << spec << "'");
+  const std::vector<double> count = ParseNumberList(parts[1], "--solver-fault COUNT", 1, 1e7, "solves");
+  SCARA_THROW_UNLESS(count.size() == 1 && count[0] == std::floor(count[0]),
+                     "--solver-fault: COUNT must be a whole number >= 1, got '" << parts[1] << "'");
+  double stall = 0.1;
+  if (parts.size() == 3) stall = ParseNumberList(parts[2], "--solver-fault STALL_S", 0, 10, "s")[0];
+  mpc->solver().InjectFault(*kind, static_cast<int>(count[0]), stall);
+}
+
 // `run --robot`: the real-time runner on the robot at `url`.
-int RunOnRobotCommand(RobotFile robot, const Scenario& scenario, bool has_scenario, const std::string& controller_name,
+int RunOnRobotCommand(RobotFile robot, const Scenario& scenario, bool has_scenario,
+                      const std::string& controller_name, const std::string& solver_fault,
                       const std::string& url, bool rearm, bool options_valid, const std::string& output_dir) {
   SCARA_THROW_UNLESS(options_valid, "--initial and --ideal: not with --robot (the robot is what it is)");
   const RealTimeParams& rt = robot.control.realtime;
@@ -44,6 +70,7 @@ int RunOnRobotCommand(RobotFile robot, const Scenario& scenario, bool has_scenar
   link.timeout_us = static_cast<std::uint32_t>(std::llround(rt.command_timeout * 1e6));
   std::unique_ptr<Controller> controller = MakeController(controller_name, robot);
   if (auto* mpc = dynamic_cast<MpcController*>(controller.get())) mpc->SetSolverThreadCpu(rt.solver_cpu);
+  InjectSolverFault(solver_fault, *controller);
   const FrictionCompensation friction(MakeFrictionCompensationModel(robot.control.friction_compensation));
   std::filesystem::create_directories(output_dir);
   UdpRobot robot_link(link);
@@ -92,14 +119,16 @@ std::function<int()> AddRunCommand(CLI::App& app) {
     std::string robot;
     bool rearm = false;
     bool safe_stop = false;
+    std::string solver_fault;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("run", "Run the closed loop (controller on the plant) and log it");
   cmd->add_option("--controller", o->controller, "Controller: lqr or mpc")->capture_default_str();
-  cmd->add_option("--mpc-mode", o->mpc_mode,
-                  "Override control.mpc.mode: synchronous (a solve every sample), asynchronous (a solve every "
-                  "control.mpc.solver_period in simulated time, the newest plan applied with local feedback) or "
-                  "threaded (the solver in its own thread, the loop paced to the wall clock)")
+  cmd->add_option(
+         "--mpc-mode", o->mpc_mode,
+         "Override control.mpc.mode: synchronous (a solve every sample), asynchronous (a solve every "
+         "control.mpc.solver_period in simulated time, the newest plan applied with local feedback) or "
+         "threaded (the solver in its own thread, the loop paced to the wall clock)")
       ->check(CLI::IsMember(EnumNameList<MpcParams::Mode>()));
   cmd->add_option("--params", o->params, "Robot parameter file (YAML)")->capture_default_str();
   cmd->add_option("--scenario", o->scenario,
@@ -116,12 +145,17 @@ std::function<int()> AddRunCommand(CLI::App& app) {
   cmd->add_option("--friction", o->friction,
                   "Friction file (from `identify friction`) to use for the friction compensation instead of "
                   "control.friction_compensation");
-  cmd->add_option("--robot", o->robot,
-                  "Run on a robot over the robot link, udp://HOST:PORT (docs/realtime.md): the robot's states "
-                  "pace the loop, the safe stop is armed; the scenario gives the set point and the duration");
-  cmd->add_flag("--safe-stop", o->safe_stop,
-                "Simulated runs: arm the supervisor's safe stop (control.safe_stop) as on a robot; a trigger brakes "
-                "the arm to rest and ends the run (always armed with --robot)");
+  cmd->add_option(
+      "--robot", o->robot,
+      "Run on a robot over the robot link, udp://HOST:PORT (docs/realtime.md): the robot's states "
+      "pace the loop, the safe stop is armed; the scenario gives the set point and the duration");
+  cmd->add_flag(
+      "--safe-stop", o->safe_stop,
+      "Simulated runs: arm the supervisor's safe stop (control.safe_stop) as on a robot; a trigger brakes "
+      "the arm to rest and ends the run (always armed with --robot)");
+  cmd->add_option("--solver-fault", o->solver_fault,
+                  "With --controller mpc: inject solver faults from the first solve on, KIND:COUNT[:STALL_S] "
+                  "(KIND fail, late or stall; e.g. stall:20:0.05, 20 solves held up 50 ms each)");
   cmd->add_flag("--rearm", o->rearm,
                 "With --robot: ask the robot to clear a latched safe torque off before starting");
   return [o]() {
@@ -138,14 +172,15 @@ std::function<int()> AddRunCommand(CLI::App& app) {
                          "--duration: must be a time > 0 s, got " << o->duration);
       scenario.duration = o->duration;
     }
-    if (!o->robot.empty()) return RunOnRobotCommand(robot, scenario, !o->scenario.empty(), o->controller, o->robot, o->rearm,
-                                                    o->initial.empty() && !o->ideal, o->output_dir);
+    if (!o->robot.empty())
+      return RunOnRobotCommand(robot, scenario, !o->scenario.empty(), o->controller, o->solver_fault,
+                               o->robot, o->rearm, o->initial.empty() && !o->ideal, o->output_dir);
     SCARA_THROW_UNLESS(!o->rearm, "--rearm: only with --robot");
     std::unique_ptr<Controller> controller = MakeController(o->controller, robot);
+    InjectSolverFault(o->solver_fault, *controller);
     const FrictionCompensation friction(MakeFrictionCompensationModel(robot.control.friction_compensation));
-    const ClosedLoopResult result =
-        RunClosedLoop(robot, o->ideal ? robot.plant.Ideal() : robot.plant, scenario, *controller, friction, {},
-                      o->safe_stop);
+    const ClosedLoopResult result = RunClosedLoop(robot, o->ideal ? robot.plant.Ideal() : robot.plant,
+                                                  scenario, *controller, friction, {}, o->safe_stop);
     std::filesystem::create_directories(o->output_dir);
     AtomicFileWriter log(o->output_dir + "/log.csv");
     WriteLogCsv(result.log, log.stream());
@@ -157,12 +192,12 @@ std::function<int()> AddRunCommand(CLI::App& app) {
     std::cout << std::setprecision(4) << s.controller << " on " << s.scenario << ": "
               << (s.balanced ? "balanced" : (s.fell ? "FELL" : "not settled"))
               << (s.stop_reason != StopReason::kNone
-                      ? std::string(", safe stop (") + ToString(s.stop_reason) + ") at " + std::to_string(s.stop_time) + " s"
+                      ? std::string(", safe stop (") + ToString(s.stop_reason) + ") at " +
+                            std::to_string(s.stop_time) + " s"
                       : std::string())
-              << ", max tilt " << s.max_tilt
-              << " rad, final pivot error " << s.final_pivot_error << " m, settled at "
-              << s.pivot_settling_time << " s, max torque " << s.max_torque << " N m -> " << o->output_dir
-              << "\n";
+              << ", max tilt " << s.max_tilt << " rad, final pivot error " << s.final_pivot_error
+              << " m, settled at " << s.pivot_settling_time << " s, max torque " << s.max_torque << " N m -> "
+              << o->output_dir << "\n";
     return 0;
   };
 }

@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include "scara/common/enum_names.h"
 #include "scara/ocp/optimal_control_problem.h"
 #include "scara/ocp/plan_feedback.h"
 
@@ -51,6 +52,14 @@ struct NmpcSolution {
 // stall (take `stall_seconds` of wall clock more before Ipopt starts, as a solver thread that falls behind;
 // usable if that still fits max_solve_time).
 enum class InjectedFault { kNone, kFail, kLate, kStall };
+template <>
+struct EnumNames<InjectedFault> {
+  static constexpr std::array<std::pair<InjectedFault, const char*>, 4> kNames{
+      {{InjectedFault::kNone, "none"},
+       {InjectedFault::kFail, "fail"},
+       {InjectedFault::kLate, "late"},
+       {InjectedFault::kStall, "stall"}}};
+};
 
 class NmpcSolver {
  public:
