@@ -24,7 +24,9 @@ function(scara_test name tier)
                                              SCARA_BINARY_DIR="${PROJECT_BINARY_DIR}")
   set(properties LABELS ${tier})
   if(tier STREQUAL "realtime")
-    list(APPEND properties RUN_SERIAL TRUE)  # one at a time, even when ctest runs others in parallel
+    # One at a time, even when ctest runs others in parallel. (Each test's own deadlines end it in seconds;
+    # scripts/test gives the tier a timeout per test for a hang on the wall clock.)
+    list(APPEND properties RUN_SERIAL TRUE)
   endif()
   if(arg_COST)
     list(APPEND properties COST ${arg_COST})
@@ -85,7 +87,7 @@ set_tests_properties(cli_test PROPERTIES LABELS cli)
 if(NOT SCARA_SANITIZE)
   add_test(NAME cli_realtime_test COMMAND ${CMAKE_COMMAND} -E env SCARA_BIN=$<TARGET_FILE:scara-balance>
            bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh ${PROJECT_SOURCE_DIR} realtime)
-  set_tests_properties(cli_realtime_test PROPERTIES LABELS realtime RUN_SERIAL TRUE)
+  set_tests_properties(cli_realtime_test PROPERTIES LABELS realtime RUN_SERIAL TRUE TIMEOUT 180)
 endif()
 
 # The installed CMake package, used by a separate project (not under the sanitizers: the consumer is an
