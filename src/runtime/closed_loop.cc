@@ -18,9 +18,22 @@ namespace scara {
 
 std::string BalanceCriterion::Describe() const {
   std::ostringstream out;
-  out << "upright within " << max_tilt << " rad, pivot within " << max_pivot_error << " m of x0 over the last "
-      << window << " s";
+  out << "upright within " << max_tilt << " rad, pivot within " << max_pivot_error
+      << " m of x0 over the last " << window << " s";
   return out.str();
+}
+
+ControlStep ComputeControlStep(Controller& controller, const StateEstimate& estimate,
+                               const Setpoint& setpoint, const FrictionCompensation& friction_compensation,
+                               Supervisor& supervisor, double friction_lookahead) {
+  ControlStep step;
+  step.out = controller.Compute(estimate, setpoint);
+  // Friction opposes the motion the joint is about to make: F~ is evaluated at the velocity the controller
+  // asks for a moment ahead, dq + ddq_s * control.friction_lookahead (near rest the measured rate alone would
+  // let encoder noise pick the direction of the compensation).
+  const Eigen::Vector2d dq_friction = estimate.dq + step.out.ddq_desired * friction_lookahead;
+  step.tau = supervisor.Limit(friction_compensation.Apply(estimate.q, dq_friction, step.out.tau_rigid_body));
+  return step;
 }
 
 ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_params,
@@ -88,12 +101,10 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
     if (safe_stop.braking()) {
       tau = supervisor.Limit(safe_stop.BrakingTorque(estimate));
     } else {
-      out = controller.Compute(estimate, setpoint);
-      // Friction opposes the motion the joint is about to make: F~ is evaluated at the velocity the controller
-      // asks for a moment ahead, dq + ddq_s * control.friction_lookahead (near rest the measured rate alone
-      // would let encoder noise pick the direction of the compensation).
-      const Eigen::Vector2d dq_friction = estimate.dq + out.ddq_desired * c.friction_lookahead;
-      tau = supervisor.Limit(friction_compensation.Apply(estimate.q, dq_friction, out.tau_rigid_body));
+      const ControlStep step = ComputeControlStep(controller, estimate, setpoint, friction_compensation,
+                                                  supervisor, c.friction_lookahead);
+      out = step.out;
+      tau = step.tau;
     }
     const double compute = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     last_pivot_acceleration = out.pivot_acceleration_W;
@@ -142,8 +153,8 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
   s.compute_p99 = Quantile(compute_times, 0.99);
   s.compute_max = compute_times.empty() ? 0 : *std::max_element(compute_times.begin(), compute_times.end());
   bool settled = !s.fell && s.duration >= scenario.duration - 1e-9;
-  for (auto it = result.log.rbegin(); settled && it != result.log.rend() && it->t >= s.duration - criterion.window;
-       ++it) {
+  for (auto it = result.log.rbegin();
+       settled && it != result.log.rend() && it->t >= s.duration - criterion.window; ++it) {
     settled = it->x_true.segment<2>(2).cwiseAbs().maxCoeff() < criterion.max_tilt &&
               it->pivot_error < criterion.max_pivot_error;
   }

@@ -125,10 +125,10 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
         tau = supervisor.Limit(safe_stop.BrakingTorque(estimate));
         ++s.braking_samples;
       } else {
-        const ControlOutput out = controller.Compute(estimate, setpoint);
-        // Friction opposes the motion the joint is about to make (as in the simulated loop, closed_loop.cc).
-        const Eigen::Vector2d dq_friction = estimate.dq + out.ddq_desired * c.friction_lookahead;
-        tau = supervisor.Limit(friction_compensation.Apply(estimate.q, dq_friction, out.tau_rigid_body));
+        const ControlStep step = ComputeControlStep(controller, estimate, setpoint, friction_compensation,
+                                                    supervisor, c.friction_lookahead);
+        const ControlOutput& out = step.out;
+        tau = step.tau;
         if (!tau.allFinite()) {  // a controller fault: brake instead, from this sample on
           safe_stop.Begin(StopReason::kControllerFault, m.t);
           s.stop_reason = StopReason::kControllerFault;

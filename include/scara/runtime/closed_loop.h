@@ -76,6 +76,16 @@ struct ClosedLoopResult {
   RunSummary summary;
 };
 
+// One sample's torque from an estimate, the same on the simulated loop and on a robot: the controller's
+// command through the friction compensation and the supervisor's torque limits.
+struct ControlStep {
+  ControlOutput out;
+  Eigen::Vector2d tau = Eigen::Vector2d::Zero();  // N m, what is written
+};
+ControlStep ComputeControlStep(Controller& controller, const StateEstimate& estimate, const Setpoint& setpoint,
+                               const FrictionCompensation& friction_compensation, Supervisor& supervisor,
+                               double friction_lookahead);
+
 // Runs `scenario` with `controller`; the plant is built from robot.plant (with the scenario's sensor
 // override) and the controller side from robot.model / robot.control; `criterion` judges the run. With
 // `safe_stop` (robot.control.safe_stop, as on a robot) the supervisor's safe stop watches every sample, and a
