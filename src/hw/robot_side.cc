@@ -8,7 +8,7 @@
 namespace scara::link {
 
 RobotSide::RobotSide(const RobotSideConfig& config)
-    : config_(config), period_ns_(std::llround(config.sample_period * 1e9)) {
+    : config_(config) {
   SCARA_THROW_UNLESS(std::isfinite(config.sample_period) && config.sample_period > 0,
                      "RobotSide: the sample period must be > 0 s, got " << config.sample_period);
   SCARA_THROW_UNLESS(config.max_missed_samples >= 1,

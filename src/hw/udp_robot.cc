@@ -67,7 +67,7 @@ bool UdpRobot::Drain(std::int64_t deadline_ns) {
     last_ = s;
     have_state_ = true;
     fresh = true;
-    last_valid_ns_ = receive_ns_ = arrival;
+    last_valid_ns_ = arrival;
   }
   return fresh;
 }

@@ -71,7 +71,6 @@ class RobotSide {
   void Latch(StopCause cause);
 
   RobotSideConfig config_;
-  std::int64_t period_ns_;
   bool has_peer_ = false;
   UdpAddress peer_;
   std::int64_t last_valid_ns_ = 0;     // arrival of the last valid command from the peer

@@ -64,7 +64,7 @@ class UdpRobot final : public RobotInterface {
   // The torques the robot reports it applied in the last state read, N m.
   Eigen::Vector2d tau_applied() const { return tau_applied_; }
   // Monotonic ns when the last state read arrived (the kernel's stamp).
-  std::int64_t receive_time_ns() const { return receive_ns_; }
+  std::int64_t receive_time_ns() const { return last_valid_ns_; }
   const LinkStatistics& statistics() const { return stats_; }
   const UdpAddress& robot_address() const { return options_.robot; }
 
@@ -77,8 +77,7 @@ class UdpRobot final : public RobotInterface {
   UdpSocket socket_;
   link::State last_{};
   bool have_state_ = false;
-  std::int64_t last_valid_ns_ = 0;
-  std::int64_t receive_ns_ = 0;
+  std::int64_t last_valid_ns_ = 0;  // kernel arrival of the last valid state (monotonic ns)
   Eigen::Vector2d tau_applied_ = Eigen::Vector2d::Zero();
   LinkStatistics stats_;
   int period_mismatches_ = 0;  // consecutive states whose clock disagreed with the sample period
