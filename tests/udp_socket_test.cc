@@ -60,6 +60,9 @@ TEST(UdpSocket, RoundTripOverLoopback) {
 TEST(UdpSocket, ArrivalIsWhenTheKernelGotItNotWhenItWasRead) {
   UdpSocket server, client;
   server.Bind(Loopback(0));
+  // The kernel switches its receive stamps on a little after the first socket asks for them (deferred work):
+  // a datagram that arrives before that is stamped when read.
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
   const std::int64_t sent = MonotonicNs();
   ASSERT_TRUE(client.SendTo(std::vector<std::uint8_t>{7}, server.LocalAddress()));
   std::this_thread::sleep_for(std::chrono::milliseconds(30));

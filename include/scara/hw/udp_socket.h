@@ -51,7 +51,8 @@ class UdpSocket {
   // Receives one pending datagram into `buffer` without waiting: its size (datagrams longer than the buffer
   // report their full length, with only the buffer's part stored), or -1 when none is pending. `arrival_ns`
   // (optional): when the kernel received it, on the monotonic clock (SO_TIMESTAMPNS), so that a reader that
-  // was itself held up still knows when each datagram came.
+  // was itself held up still knows when each datagram came (the kernel turns its stamps on shortly after the
+  // first socket asks: a datagram without one is stamped when read).
   long Receive(std::span<std::uint8_t> buffer, UdpAddress* from, std::int64_t* arrival_ns = nullptr);
   // Waits until a datagram is pending (true) or the monotonic clock reaches deadline_ns (false).
   bool WaitReadable(std::int64_t deadline_ns);
