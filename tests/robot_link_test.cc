@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include "link_bytes.h"
+
 #include "scara/hw/robot_link.h"
 
 namespace scara::link {
@@ -50,11 +52,7 @@ Command KnownCommand() {
   return c;
 }
 
-// Rewrites the CRC of a (possibly mutated) datagram of the full size so that it passes the CRC check.
-void FixCrc(std::vector<std::uint8_t>& d) {
-  const std::uint32_t crc = Crc32({d.data(), d.size() - 4});
-  for (int i = 0; i < 4; ++i) d[d.size() - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
-}
+using scara::testing::FixCrc;
 
 void PutDouble(std::vector<std::uint8_t>& d, std::size_t at, double v) {
   const auto bits = std::bit_cast<std::uint64_t>(v);

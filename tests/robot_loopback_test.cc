@@ -11,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include "link_bytes.h"
+
 #include "fake_robot.h"
 
 #include "scara/control/lqr_controller.h"
@@ -210,10 +212,7 @@ std::vector<std::uint8_t> Mutate(std::vector<std::uint8_t> d, std::mt19937_64& r
     if (at >= protect_from && at < protect_to) at = at % protect_from;
     d[at] = static_cast<std::uint8_t>(byte(rng));
   }
-  if (kind > 2) {
-    const std::uint32_t crc = link::Crc32({d.data(), d.size() - 4});
-    for (int i = 0; i < 4; ++i) d[d.size() - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
-  }
+  if (kind > 2) testing::FixCrc(d);
   return d;
 }
 
@@ -261,8 +260,7 @@ void Invalidate(std::vector<std::uint8_t>& d, int rule) {
       break;  // the CRC, below
   }
   if (rule != 9) {
-    const std::uint32_t crc = link::Crc32({d.data(), d.size() - 4});
-    for (int k = 0; k < 4; ++k) d[d.size() - 4 + k] = static_cast<std::uint8_t>(crc >> (8 * k));
+    testing::FixCrc(d);
   } else {
     d[36] ^= 0x5a;
   }

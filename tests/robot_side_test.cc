@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "link_bytes.h"
+
 #include "scara/hw/robot_side.h"
 
 namespace scara::link {
@@ -236,11 +238,7 @@ TEST(RobotSide, RearmClearsTheStopOnlyWithinTheJointLimitsAndNeverWithEnable) {
   EXPECT_EQ(r.side.trips(StopCause::kLimit), 2);
 }
 
-// Writes the CRC of a full-size command so that it passes the CRC check.
-void FixCrc(std::array<std::uint8_t, kCommandSize>& d) {
-  const std::uint32_t crc = Crc32({d.data(), d.size() - 4});
-  for (int i = 0; i < 4; ++i) d[d.size() - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
-}
+using scara::testing::FixCrc;
 
 TEST(RobotSide, CountsEveryMalformedKindAndAppliesNone) {
   Running r;

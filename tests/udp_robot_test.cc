@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "link_bytes.h"
+
 #include "fake_robot.h"
 
 #include "scara/hw/udp_robot.h"
@@ -21,10 +23,7 @@ std::vector<std::uint8_t> Bytes(const link::State& s) {
   return {b.begin(), b.end()};
 }
 
-void FixCrc(std::vector<std::uint8_t>& d) {
-  const std::uint32_t crc = link::Crc32({d.data(), d.size() - 4});
-  for (int i = 0; i < 4; ++i) d[d.size() - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
-}
+using testing::FixCrc;
 
 // A controller connected to `robot`, whose start-up state was seq 1.
 struct Connected {
