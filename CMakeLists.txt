@@ -59,7 +59,7 @@ find_package(ZLIB REQUIRED)  # crc32 of the robot link's packets
 # Ipopt 3.11 (coinor-libipopt-dev, MUMPS inside) ships no CMake package: its header folder and library.
 find_path(IPOPT_INCLUDE_DIR coin/IpIpoptApplication.hpp REQUIRED)
 find_library(IPOPT_LIBRARY ipopt REQUIRED)
-# SuiteSparse (libsuitesparse-dev): CAMD and LDL behind the NMPC's KKT factorisation (src/ocp/kkt_ldlt.h).
+# SuiteSparse (libsuitesparse-dev): CAMD and LDL behind the NMPC's KKT factorisation (ocp/src/kkt_ldlt.h).
 find_path(SUITESPARSE_INCLUDE_DIR suitesparse/ldl.h REQUIRED)
 find_library(LDL_LIBRARY ldl REQUIRED)
 find_library(CAMD_LIBRARY camd REQUIRED)
@@ -67,24 +67,41 @@ find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
 
 include(GNUInstallDirs)
 
-# --- the library -------------------------------------------------------------------------------------
-add_library(scara
+# --- the libraries -----------------------------------------------------------------------------------
+# Three targets, each depending only on those above it (docs/architecture.md "Targets"):
+#   scara::base  common (errors, parsing, statistics, the Riccati solver), params, model
+#   scara::ocp   the optimal control problem and its Ipopt solver (ocp/CMakeLists.txt)
+#   scara::scara plant, hw, estimation, control, ident, runtime, io, report
+add_library(scara_base
   src/common/error.cc
   src/common/parse.cc
+  src/common/riccati.cc
   src/common/statistics.cc
   src/params/yaml_reader.cc
   src/params/params.cc
+  src/params/scenario.cc
+  src/params/faults.cc
   src/model/arm_kinematics.cc
   src/model/pendulum.cc
   src/model/coupled_model.cc
   src/model/second_order_instantiations.cc
   src/model/friction_model.cc
+)
+add_library(scara::base ALIAS scara_base)
+set_target_properties(scara_base PROPERTIES EXPORT_NAME base)
+target_include_directories(scara_base PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# ceres::Jet (header-only) appears in the public model headers as an explicitly instantiated scalar.
+target_link_libraries(scara_base PUBLIC Eigen3::Eigen Ceres::ceres PRIVATE yaml-cpp)
+
+add_subdirectory(ocp)
+
+add_library(scara
   src/plant/sensors.cc
   src/plant/plant.cc
   src/plant/open_loop.cc
   src/io/csv.cc
-  src/params/scenario.cc
-  src/params/faults.cc
   src/hw/simulated_robot.cc
   src/hw/robot_link.cc
   src/hw/link_faults.cc
@@ -92,10 +109,10 @@ add_library(scara
   src/hw/udp_robot.cc
   src/hw/udp_socket.cc
   src/estimation/estimator.cc
-  src/control/riccati.cc
   src/control/dynamic_compensation.cc
   src/control/lqr_controller.cc
   src/control/supervisor.cc
+  src/control/mpc_controller.cc
   src/runtime/closed_loop.cc
   src/runtime/compensation_experiment.cc
   src/runtime/experiments.cc
@@ -106,25 +123,14 @@ add_library(scara
   src/ident/inertia_identification.cc
   src/ident/friction_measurement.cc
   src/ident/friction_identification.cc
-  src/ocp/optimal_control_problem.cc
-  src/ocp/ipopt_adapter.cc
-  src/ocp/kkt_ldlt.cc
-  src/ocp/nmpc_solver.cc
-  src/ocp/plan_feedback.cc
-  src/control/mpc_controller.cc
   src/report/json.cc
 )
 add_library(scara::scara ALIAS scara)
 target_include_directories(scara PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# ceres::Jet (header-only) appears in the public model headers as an explicitly instantiated scalar;
 # nlohmann::ordered_json in report/json.h, the results' serialisation.
-target_link_libraries(scara PUBLIC Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json PRIVATE yaml-cpp ${IPOPT_LIBRARY}
-  ${LDL_LIBRARY} ${CAMD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY} ZLIB::ZLIB)
-# Ipopt's headers stay private (src/ocp/); HAVE_CSTDDEF is what its pkg-config file asks for.
-target_include_directories(scara PRIVATE ${IPOPT_INCLUDE_DIR}/coin)
-target_compile_definitions(scara PRIVATE HAVE_CSTDDEF)
+target_link_libraries(scara PUBLIC scara::ocp scara::base nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)
 
 # --- command line ------------------------------------------------------------------------------------
 add_executable(scara-balance src/cli/main.cc src/cli/simulate_command.cc src/cli/run_command.cc
@@ -140,11 +146,11 @@ target_compile_definitions(scara-balance PRIVATE
 
 # --- install as a CMake package ----------------------------------------------------------------------
 include(CMakePackageConfigHelpers)
-install(TARGETS scara scara-balance EXPORT scaraTargets
+install(TARGETS scara_base scara_ocp scara scara-balance EXPORT scaraTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY include/scara DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/scara ocp/include/scara DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT scaraTargets NAMESPACE scara:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/scara)
 configure_package_config_file(cmake/scaraConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/scaraConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/scara)

@@ -6,7 +6,7 @@
 
 #include <coin/IpIpoptApplication.hpp>
 
-#include "../src/ocp/ipopt_adapter.h"
+#include "../ocp/src/ipopt_adapter.h"
 #include "scara/model/arm_kinematics.h"
 #include "scara/ocp/nmpc_solver.h"
 #include "scara/params/params.h"

@@ -1,4 +1,4 @@
-// The MA27-compatible LDL^T of the NMPC's KKT systems (src/ocp/kkt_ldlt.h), called as Ipopt calls MA27:
+// The MA27-compatible LDL^T of the NMPC's KKT systems (ocp/src/kkt_ldlt.h), called as Ipopt calls MA27:
 // it solves KKT matrices in Ipopt's layout [x, s | c, d] to rounding against Eigen's dense LU, reports the
 // inertia Eigen's eigenvalues give (also for an indefinite Hessian), and reports a zero pivot, too little
 // memory and a bad index as MA27 does.
@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 #include <Eigen/Dense>
 
-#include "../src/ocp/kkt_ldlt.h"
+#include "../ocp/src/kkt_ldlt.h"
 
 namespace scara::internal {
 namespace {

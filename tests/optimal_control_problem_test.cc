@@ -9,7 +9,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
-#include "scara/control/riccati.h"
+#include "scara/common/riccati.h"
 #include "scara/ocp/optimal_control_problem.h"
 #include "test_util.h"
 

@@ -8,7 +8,7 @@
 
 #include "scara/common/error.h"
 #include "scara/control/lqr_controller.h"
-#include "scara/control/riccati.h"
+#include "scara/common/riccati.h"
 #include "scara/model/pendulum.h"
 #include "test_util.h"
 

@@ -12,7 +12,7 @@
 
 #include "scara/common/error.h"
 #include "scara/common/statistics.h"
-#include "scara/control/riccati.h"
+#include "scara/common/riccati.h"
 #include "scara/model/arm_kinematics.h"
 
 namespace scara {

@@ -10,7 +10,7 @@
 
 #include "scara/control/controller.h"
 #include "scara/control/dynamic_compensation.h"
-#include "scara/control/riccati.h"
+#include "scara/common/riccati.h"
 #include "scara/model/pendulum.h"
 
 namespace scara {

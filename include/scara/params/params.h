@@ -160,7 +160,7 @@ struct MpcParams {
   enum class Hessian { kGaussNewton, kExact, kLimitedMemory };
   enum class Mode { kSynchronous, kAsynchronous, kThreaded };
   // The factorisation of Ipopt's KKT systems: MUMPS (Ipopt's own), or SuiteSparse's CAMD + LDL behind Ipopt's
-  // MA27 interface (src/ocp/kkt_ldlt.h).
+  // MA27 interface (ocp/src/kkt_ldlt.h).
   enum class LinearSolver { kMumps, kLdl };
   // Asynchronous and threaded modes: the local feedback between solves (docs/control.md "Following a plan"):
   // the plan's own time-varying LQR (plan_feedback.h; saturated torques get none), the same with every active

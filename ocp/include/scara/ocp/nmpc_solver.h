@@ -1,6 +1,6 @@
 // Solves the OptimalControlProblem with Ipopt 3.11 (MUMPS), one IpoptApplication for the whole run, every
 // solve warm-started (primal and dual) from the previous solution shifted in time. Ipopt stays behind this
-// interface: the TNLP adapter is private to src/ocp/.
+// interface: the TNLP adapter is private to ocp/src/.
 //
 // A solve returns a status; only kSuccess and kAcceptable are usable. Late (the wall-clock deadline, checked
 // in Ipopt's intermediate callback), failed, non-finite or constraint-violating solutions are reported as

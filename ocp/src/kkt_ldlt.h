@@ -1,6 +1,6 @@
 // A sparse LDL^T of Ipopt's KKT systems behind MA27's calling sequence, so that Ipopt 3.11 can use it
 // through its linear-solver loader (LSL_setMA27 in coin/HSLLoader.h) as linear_solver "ma27"
-// (docs/performance.md "Linear solver"). Private to src/ocp/.
+// (docs/performance.md "Linear solver"). Private to ocp/src/.
 //
 // Ipopt's augmented system is ordered [x, s | c, d]: the primal variables and slacks first, then one row
 // per equality and inequality constraint, whose block is diagonal (-delta_c I). SuiteSparse's CAMD orders

@@ -1,7 +1,7 @@
-// The one Ipopt TNLP of the project (private to src/ocp/): the OptimalControlProblem's multiple-shooting NLP
+// The one Ipopt TNLP of the project (private to ocp/src/): the OptimalControlProblem's multiple-shooting NLP
 // with its sparse constraint Jacobian and the Lagrangian's Hessian, Gauss-Newton (the least-squares cost's)
 // or exact (with the constraints' curvature), per stage block. See
-// include/scara/ocp/optimal_control_problem.h for the variables and constraints.
+// ocp/include/scara/ocp/optimal_control_problem.h for the variables and constraints.
 #pragma once
 
 #include <chrono>

@@ -1,4 +1,4 @@
-#include "scara/control/riccati.h"
+#include "scara/common/riccati.h"
 
 #include <cmath>
 

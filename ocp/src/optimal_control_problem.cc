@@ -4,7 +4,7 @@
 #include <limits>
 
 #include "scara/common/error.h"
-#include "scara/control/riccati.h"
+#include "scara/common/riccati.h"
 #include "scara/model/arm_kinematics.h"
 
 namespace scara {
