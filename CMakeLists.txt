@@ -136,7 +136,7 @@ target_link_libraries(scara PUBLIC scara::ocp scara::base nlohmann_json::nlohman
 add_executable(scara-balance src/cli/main.cc src/cli/simulate_command.cc src/cli/run_command.cc
   src/cli/experiment_command.cc
   src/cli/identify_command.cc src/cli/options.cc src/cli/plots.cc src/cli/robot_command.cc)
-target_link_libraries(scara-balance PRIVATE scara CLI11::CLI11)
+target_link_libraries(scara-balance PRIVATE scara scara_ipopt_timers CLI11::CLI11)
 # The command line parses options and calls the library; CLI11 2.1 is header-only and compiles to about 5 s
 # of code per translation unit at -O3 and 15 s under the sanitizers at -O2, 3.7 and 5 s at -O1 and -O0.
 target_compile_options(scara-balance PRIVATE $<IF:$<BOOL:${SCARA_SANITIZE}>,-O0,-O1>)

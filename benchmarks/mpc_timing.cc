@@ -1,20 +1,28 @@
 // Closed-loop timing of the NMPC: the reference scenarios on the full plant (tilt_recovery, push,
-// and edge_setpoint, where the workspace constraint is active), warm-started (the
-// default) and cold, every solve timed by the wall clock; then the threaded mode (the solver in its own
+// and edge_setpoint, where the workspace constraint is active), over several plant seeds, every solve timed
+// by the wall clock; each seed's run once per configuration, one after the other, so that the configurations
+// are compared on the same machine state:
+//   baseline  Ipopt 3.11's own timing statistics on (ocp/src/ipopt_timers.h), the robot file as given
+//   current   the project's executables as they run (Ipopt's timers off), the robot file as given, plus
+//             --ipopt options
+// (and, with --cold yes, `current` with every solve cold). Then the threaded mode (the solver in its own
 // thread, the loop paced to the wall clock) on tilt_recovery, with the age of the plans the loop applied and
 // the loop's own timing. Prints tables and writes JSON and the raw solve times (for
 // scripts/plot_mpc_timing.py). The deadline is lifted (max_solve_time 1 s) so that the natural distribution
 // is seen; the columns "> T" count the solves that would have missed the 2 ms sample period.
 // Usage: mpc_timing [--duration S] [--out DIR] [--scenario tilt_recovery|push|edge_setpoint]
-//                   [--config FILE] [--threaded yes|no] [--ipopt name=value]...
+//                   [--seeds FIRST-LAST] [--config FILE] [--cold yes|no] [--threaded yes|no]
+//                   [--ipopt name=value]...
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <string>
 #include <thread>
 #include <utility>
 #include <vector>
 
+#include "../ocp/src/ipopt_timers.h"
 #include "scara/common/statistics.h"
 #include "scara/control/mpc_controller.h"
 #include "scara/params/scenario.h"
@@ -32,6 +40,38 @@ std::string CpuModel() {
   return "unknown";
 }
 
+// One configuration of the comparison.
+struct Variant {
+  std::string name;
+  bool ipopt_timing = false;  // Ipopt 3.11's own timers (getrusage, gettimeofday) on
+  bool warm = true;
+  bool with_overrides = false;  // the --ipopt options apply
+};
+
+// The solves of one scenario under one configuration, pooled over the seeds.
+struct Pool {
+  std::vector<scara::MpcSolveRecord> records;
+  int runs = 0, balanced = 0;
+  double callback_seconds = 0, solve_seconds = 0;
+};
+
+bool ParseSeeds(const std::string& text, int* first, int* last) {
+  const std::size_t dash = text.find('-');
+  try {
+    std::size_t used = 0;
+    *first = std::stoi(text.substr(0, dash), &used);
+    if (used != (dash == std::string::npos ? text.size() : dash)) return false;
+    *last = *first;
+    if (dash != std::string::npos) {
+      *last = std::stoi(text.substr(dash + 1), &used);
+      if (used != text.size() - dash - 1) return false;
+    }
+  } catch (const std::exception&) {
+    return false;
+  }
+  return *first >= 0 && *last >= *first;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -41,9 +81,11 @@ int main(int argc, char** argv) {
   std::string only;
   std::string config = SCARA_SOURCE_DIR "/config/scara.yaml";
   bool threaded = true;
+  bool cold = false;
+  int first_seed = 1, last_seed = 1;
   const char* usage =
       "usage: mpc_timing [--duration S] [--out DIR] [--scenario tilt_recovery|push|edge_setpoint] "
-      "[--config FILE] [--threaded yes|no] [--ipopt name=value]...\n";
+      "[--seeds FIRST-LAST] [--config FILE] [--cold yes|no] [--threaded yes|no] [--ipopt name=value]...\n";
   if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
     std::cout << usage;
     return 0;
@@ -52,6 +94,14 @@ int main(int argc, char** argv) {
     std::cerr << "mpc_timing: every option takes one value, got " << argc - 1 << " arguments\n" << usage;
     return 2;
   }
+  const auto yes_no = [](const std::string& option, const std::string& v, bool* out) {
+    if (v != "yes" && v != "no") {
+      std::cerr << "mpc_timing: " << option << " expects yes or no, got '" << v << "'\n";
+      return false;
+    }
+    *out = v == "yes";
+    return true;
+  };
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--duration") {
@@ -73,18 +123,20 @@ int main(int argc, char** argv) {
                   << "'\n";
         return 2;
       }
+    } else if (a == "--seeds") {
+      if (!ParseSeeds(argv[i + 1], &first_seed, &last_seed)) {
+        std::cerr << "mpc_timing: --seeds expects FIRST-LAST or one seed (whole numbers >= 0, FIRST <= LAST), got '"
+                  << argv[i + 1] << "'\n";
+        return 2;
+      }
     } else if (a == "--config") {
       config = argv[i + 1];
     } else if (a == "--threaded") {
-      const std::string v = argv[i + 1];
-      if (v != "yes" && v != "no") {
-        std::cerr << "mpc_timing: --threaded expects yes or no, got '" << v << "'\n";
-        return 2;
-      }
-      threaded = v == "yes";
+      if (!yes_no(a, argv[i + 1], &threaded)) return 2;
+    } else if (a == "--cold") {
+      if (!yes_no(a, argv[i + 1], &cold)) return 2;
     } else {
-      std::cerr << "mpc_timing: unknown argument '" << a
-                << "' (expected --duration S, --out DIR, --ipopt name=value, --scenario NAME, --config FILE, --threaded yes|no)\n";
+      std::cerr << "mpc_timing: unknown argument '" << a << "'\n" << usage;
       return 2;
     }
   }
@@ -99,7 +151,7 @@ int main(int argc, char** argv) {
     std::cerr << "mpc_timing: cannot write to " << out_dir << " (does it exist?)\n";
     return 1;
   }
-  raw << "scenario,start,solve_time,iterations,callback_time\n";
+  raw << "scenario,config,seed,start,status,solve_time,iterations,callback_time\n";
   const scara::MpcParams& m = robot.control.mpc;
   const std::string solver =
       std::string("Ipopt 3.11.9, ") +
@@ -113,49 +165,80 @@ int main(int argc, char** argv) {
                    {"horizon", m.horizon},
                    {"interval", m.interval},
                    {"sample_period", T},
+                   {"seeds", {first_seed, last_seed}},
                    {"runs", scara::Json::array()},
                    {"threaded", scara::Json::array()}};
+  std::vector<Variant> variants{{"baseline", true, true, false}, {"current", false, true, true}};
+  if (cold) variants.push_back({"cold", false, false, true});
   std::cout << "NMPC closed-loop solve times, N = " << m.horizon << " x " << m.interval
-            << " s, sample period " << T * 1e3 << " ms, " << solver << ", " << CpuModel() << "\n\n"
-            << std::left << std::setw(14) << "scenario" << std::setw(6) << "start" << std::right
+            << " s, sample period " << T * 1e3 << " ms, " << solver << ", " << CpuModel() << ", plant seeds "
+            << first_seed << "-" << last_seed << "\n\n"
+            << std::left << std::setw(14) << "scenario" << std::setw(10) << "config" << std::right
             << std::setw(7) << "solves" << std::setw(9) << "median" << std::setw(9) << "p90" << std::setw(9)
-            << "p99" << std::setw(9) << "p99.9" << std::setw(9) << "max" << std::setw(10) << "p99/T"
-            << std::setw(8) << "> T" << std::setw(7) << "iter" << std::setw(8) << "it.p99" << std::setw(8)
-            << "cb %" << std::setw(7) << "LQR" << std::setw(10) << "balanced"
-            << "\n";
+            << "p99" << std::setw(9) << "p99.9" << std::setw(9) << "max" << std::setw(8) << "p99/T"
+            << std::setw(7) << "> T" << std::setw(6) << "iter" << std::setw(7) << "it.p99" << std::setw(6)
+            << "cb %" << std::setw(7) << "accept" << std::setw(7) << "max_it" << std::setw(6) << "LQR"
+            << std::setw(10) << "balanced" << "\n";
   for (const std::string name : {"tilt_recovery", "push", "edge_setpoint"}) {
     if (!only.empty() && only != name) continue;
-    scara::Scenario scenario =
-        scara::LoadScenario(SCARA_SOURCE_DIR "/experiments/scenarios/" + name + ".yaml", robot);
-    scenario.duration = std::min(scenario.duration, duration);
-    for (const bool warm : {true, false}) {
+    std::map<std::string, Pool> pools;
+    for (int seed = first_seed; seed <= last_seed; ++seed) {
       scara::RobotFile r = robot;
-      r.control.mpc.warm_start = warm;
-      scara::MpcController mpc(r);
-      for (const auto& [k, v] : ipopt) mpc.solver().SetIpoptOption(k, v);
-      const scara::ClosedLoopResult result = scara::RunClosedLoop(r, r.plant, scenario, mpc, friction);
-      const scara::MpcStatistics s = scara::Summarize(mpc.records());
-      long over = 0;
-      for (const scara::MpcSolveRecord& rec : mpc.records()) {
-        over += rec.solve_time > T;
-        raw << name << "," << (warm ? "warm" : "cold") << "," << rec.solve_time << "," << rec.iterations << ","
-            << rec.callback_time << "\n";
+      r.plant.seed = static_cast<std::uint64_t>(seed);
+      scara::Scenario scenario =
+          scara::LoadScenario(SCARA_SOURCE_DIR "/experiments/scenarios/" + name + ".yaml", r);
+      scenario.duration = std::min(scenario.duration, duration);
+      for (const Variant& v : variants) {
+        scara::RobotFile rv = r;
+        rv.control.mpc.warm_start = v.warm;
+        scara::internal::SetIpoptTimingStatistics(v.ipopt_timing);
+        scara::MpcController mpc(rv);
+        if (v.with_overrides) {
+          for (const auto& [k, val] : ipopt) mpc.solver().SetIpoptOption(k, val);
+        }
+        const scara::ClosedLoopResult result = scara::RunClosedLoop(rv, rv.plant, scenario, mpc, friction);
+        scara::internal::SetIpoptTimingStatistics(false);
+        Pool& pool = pools[v.name];
+        ++pool.runs;
+        pool.balanced += result.summary.balanced;
+        for (const scara::MpcSolveRecord& rec : mpc.records()) {
+          pool.records.push_back(rec);
+          raw << name << "," << v.name << "," << seed << "," << (v.warm ? "warm" : "cold") << ","
+              << scara::ToString(rec.status) << "," << rec.solve_time << "," << rec.iterations << ","
+              << rec.callback_time << "\n";
+        }
       }
-      std::cout << std::fixed << std::setprecision(2) << std::left << std::setw(14) << name << std::setw(6)
-                << (warm ? "warm" : "cold") << std::right << std::setw(7) << s.solves << std::setw(9)
-                << s.time_median * 1e3 << std::setw(9) << s.time_p90 * 1e3 << std::setw(9) << s.time_p99 * 1e3
-                << std::setw(9) << s.time_p999 * 1e3 << std::setw(9) << s.time_max * 1e3 << std::setw(10)
-                << s.time_p99 / T << std::setw(8) << over << std::setw(7) << std::setprecision(0)
-                << s.iterations_median << std::setw(8) << s.iterations_p99 << std::setw(8)
-                << 100 * s.callback_share_median << std::setw(7) << s.fallbacks << std::setw(10)
-                << (result.summary.balanced ? "yes" : "no") << "\n";
+    }
+    for (const Variant& v : variants) {
+      const Pool& pool = pools[v.name];
+      const scara::MpcStatistics s = scara::Summarize(pool.records);
+      long over = 0;
+      for (const scara::MpcSolveRecord& rec : pool.records) over += rec.solve_time > T;
+      std::cout << std::fixed << std::setprecision(2) << std::left << std::setw(14) << name << std::setw(10)
+                << v.name << std::right << std::setw(7) << s.solves << std::setw(9) << s.time_median * 1e3
+                << std::setw(9) << s.time_p90 * 1e3 << std::setw(9) << s.time_p99 * 1e3 << std::setw(9)
+                << s.time_p999 * 1e3 << std::setw(9) << s.time_max * 1e3 << std::setw(8) << s.time_p99 / T
+                << std::setw(7) << over << std::setw(6) << std::setprecision(0) << s.iterations_median
+                << std::setw(7) << s.iterations_p99 << std::setw(6) << 100 * s.callback_share_median
+                << std::setw(7) << s.acceptable << std::setw(7) << s.max_iterations << std::setw(6)
+                << s.fallbacks << std::setw(10) << (std::to_string(pool.balanced) + "/" + std::to_string(pool.runs))
+                << "\n";
       json["runs"].push_back({{"scenario", name},
-                              {"start", warm ? "warm" : "cold"},
-                              {"duration", scenario.duration},
-                              {"balanced", result.summary.balanced},
+                              {"config", v.name},
+                              {"start", v.warm ? "warm" : "cold"},
+                              {"duration_s_per_run", duration},
+                              {"runs", pool.runs},
+                              {"balanced_runs", pool.balanced},
                               {"solves_over_sample_period", over},
                               {"statistics", scara::ToJson(s, T)}});
     }
+    const scara::MpcStatistics b = scara::Summarize(pools["baseline"].records);
+    const scara::MpcStatistics c = scara::Summarize(pools["current"].records);
+    std::cout << std::left << std::setw(14) << name << std::setw(10) << "ratio" << std::right << std::setw(7) << ""
+              << std::setprecision(2) << std::setw(9) << b.time_median / c.time_median << std::setw(9)
+              << b.time_p90 / c.time_p90 << std::setw(9) << b.time_p99 / c.time_p99 << std::setw(9)
+              << b.time_p999 / c.time_p999 << std::setw(9) << b.time_max / c.time_max
+              << "   (baseline / current)\n";
   }
   // The threaded mode: wall-clock paced, so it takes the scenario's duration in real time.
   std::cout << "\nthreaded mode (solver thread, loop paced to the wall clock; plan age: controller time from the state a "
@@ -177,7 +260,8 @@ int main(int argc, char** argv) {
     const scara::ClosedLoopResult result = scara::RunClosedLoop(r, r.plant, scenario, mpc, friction);
     const scara::MpcStatistics s = scara::Summarize(mpc.records());
     for (const scara::MpcSolveRecord& rec : mpc.records()) {
-      raw << name << ",threaded," << rec.solve_time << "," << rec.iterations << "," << rec.callback_time << "\n";
+      raw << name << ",threaded," << first_seed << ",warm," << scara::ToString(rec.status) << "," << rec.solve_time
+          << "," << rec.iterations << "," << rec.callback_time << "\n";
     }
     const std::vector<double>& ages = mpc.plan_ages();
     const double age50 = scara::Quantile(ages, 0.5), age99 = scara::Quantile(ages, 0.99),
@@ -203,8 +287,9 @@ int main(int argc, char** argv) {
   }
   scara::WriteJson(json_file, json);
   std::cout << "\n(ms; \"> T\": solves longer than the sample period; cb %: median share of a solve in our "
-               "callbacks, the rest is Ipopt and its linear solver; LQR: unusable solves, replaced by the "
-               "LQR's command; loop: estimation + controller + compensation per sample; "
+               "callbacks, the rest is Ipopt and its linear solver; accept: usable solves at Ipopt's acceptable "
+               "level; max_it: solves stopped at max_iterations; LQR: unusable solves, replaced by the "
+               "LQR's command; balanced: runs balanced / runs; loop: estimation + controller + compensation per sample; "
                "late: samples that started after their slot; LQR smp: samples served by the LQR)\nwrote "
             << out_dir << "/mpc_timing.json and mpc_solve_times.csv\n";
   return 0;

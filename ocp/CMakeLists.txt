@@ -18,3 +18,9 @@ target_link_libraries(scara_ocp PUBLIC scara::base PRIVATE ${IPOPT_LIBRARY} ${LD
 # HAVE_CSTDDEF is what Ipopt's pkg-config file asks for.
 target_include_directories(scara_ocp PRIVATE ${IPOPT_INCLUDE_DIR}/coin)
 target_compile_definitions(scara_ocp PRIVATE HAVE_CSTDDEF)
+
+# Ipopt 3.11's timing statistics switched off (src/ipopt_timers.h): linked into the project's executables
+# (the command line, the tests, the benchmarks), not part of scara::ocp or the installed package.
+add_library(scara_ipopt_timers OBJECT src/ipopt_timers.cc)
+target_include_directories(scara_ipopt_timers PRIVATE ${IPOPT_INCLUDE_DIR}/coin)
+target_compile_definitions(scara_ipopt_timers PRIVATE HAVE_CSTDDEF)

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Plots the NMPC solve-time distribution written by build/benchmarks/mpc_timing (mpc_solve_times.csv):
-per scenario and start (warm / cold) the empirical distribution against the 2 ms sample period.
+per scenario and configuration (baseline / current / cold / threaded) the empirical distribution against the 2 ms sample period.
 Usage: plot_mpc_timing.py DIR OUT.png"""
 import csv
 import json
@@ -22,12 +22,13 @@ def main():
         info = json.load(f)
     T = 1e3 * info["sample_period"]
     fig, ax = plt.subplots(1, 2, figsize=(13, 5))
-    for (scenario, start) in sorted({(r["scenario"], r["start"]) for r in rows}):
-        t = sorted(1e3 * float(r["solve_time"]) for r in rows if r["scenario"] == scenario and r["start"] == start)
-        it = [int(r["iterations"]) for r in rows if r["scenario"] == scenario and r["start"] == start]
+    for (scenario, config) in sorted({(r["scenario"], r["config"]) for r in rows}):
+        sel = [r for r in rows if r["scenario"] == scenario and r["config"] == config]
+        t = sorted(1e3 * float(r["solve_time"]) for r in sel)
+        it = [int(r["iterations"]) for r in sel]
         n = len(t)
-        ax[0].plot(t, [100.0 * (i + 1) / n for i in range(n)], label=f"{scenario}, {start}")
-        ax[1].hist(it, bins=range(0, max(it) + 2), histtype="step", label=f"{scenario}, {start}")
+        ax[0].plot(t, [100.0 * (i + 1) / n for i in range(n)], label=f"{scenario}, {config}")
+        ax[1].hist(it, bins=range(0, max(it) + 2), histtype="step", label=f"{scenario}, {config}")
     ax[0].axvline(T, color="k", ls="--", lw=1)
     ax[0].text(T * 1.05, 5, "sample period", fontsize=8)
     ax[0].axvline(1.0, color="r", ls=":", lw=1)

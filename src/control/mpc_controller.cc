@@ -416,6 +416,8 @@ MpcStatistics Summarize(const std::vector<MpcSolveRecord>& records) {
     s.warm += r.warm_started;
     s.deadline_misses += r.status == SolveStatus::kDeadline;
     s.failures += !Usable(r.status) && r.status != SolveStatus::kDeadline;
+    s.acceptable += r.status == SolveStatus::kAcceptable;
+    s.max_iterations += r.status == SolveStatus::kMaxIterations;
     times.push_back(r.solve_time);
     iterations.push_back(r.iterations);
     if (r.solve_time > 0) share.push_back(r.callback_time / r.solve_time);

@@ -185,6 +185,8 @@ Json ToJson(const MpcStatistics& s, double T) {
   j["warm_started"] = s.warm;
   j["deadline_misses"] = s.deadline_misses;
   j["failures"] = s.failures;
+  j["acceptable"] = s.acceptable;
+  j["max_iterations"] = s.max_iterations;
   j["solve_time_s"] = Json{{"median", s.time_median},
                            {"p90", s.time_p90},
                            {"p99", s.time_p99},

@@ -10,6 +10,9 @@ namespace scara {
 struct MpcStatistics {
   long solves = 0, applied = 0, fallbacks = 0, warm = 0;
   long deadline_misses = 0, failures = 0;  // kDeadline; every other unusable status
+  // Of them: usable solves that ended at Ipopt's acceptable level, not its tolerance; solves stopped at
+  // max_iterations (counted in failures as well).
+  long acceptable = 0, max_iterations = 0;
   double time_median = 0, time_p90 = 0, time_p99 = 0, time_p999 = 0, time_max = 0;  // s, wall clock
   double iterations_median = 0, iterations_p99 = 0, iterations_max = 0;
   double callback_share_median = 0;  // of a solve's time spent in our callbacks (the rest: Ipopt + MUMPS)
