@@ -51,12 +51,15 @@ control:
     workspace_penalty: hard            # "hard", or a weight (per m, e.g. 1000) of an exact L1 penalty on workspace slacks
     hessian: gauss_newton              # or "exact" (with the constraints' curvature), "lbfgs" (Ipopt's limited-memory quasi-Newton)
     linear_solver: ldl                 # KKT factorisation: "ldl" (SuiteSparse CAMD + LDL behind Ipopt's MA27 interface) or "mumps"
-    mode: synchronous                  # or "asynchronous": a solve every solver_period, its plan used one solver_period
+    mode: synchronous                  # a solve per sample from its estimate; or "pipelined": each sample answered at once with
+                                       # the command solved during the previous period for the state predicted for it (with the
+                                       # plan's local feedback on the prediction's error), then the solve for the next sample;
+                                       # or "asynchronous": a solve every solver_period, its plan used one solver_period
                                        # later at the current time with local feedback (docs/control.md); or "threaded":
                                        # the solver in its own thread, the newest plan used with the same feedback, the
                                        # loop paced to the wall clock
     solver_period: 0.01                # s, asynchronous: between solves; threaded: at least between solve starts
-    local_feedback: plan               # asynchronous and threaded: between solves u = u_plan + K (x_plan - x), K the plan's own
+    local_feedback: plan               # pipelined, asynchronous and threaded: between solves u = u_plan + K (x_plan - x), K the plan's own
                                        # time-varying LQR (N m per state unit; none for a saturated torque); "plan_constrained" (with
                                        # every active constraint's curvature), "equilibrium" (the set point's LQR at the sample period)
                                        # or "none" (docs/control.md "Following a plan")
@@ -92,6 +95,8 @@ control:
     mpc_max_solve_time: 0.001          # s, wall clock: the synchronous and asynchronous NMPC's deadline per solve on a robot;
                                        # Ipopt checks it once per iteration, so a solve past it ends at its next iteration, and
                                        # the LQR's command replaces it (the rest of the 2 ms cycle is left for the loop)
+    mpc_prepare_margin: 0.0004         # s: the pipelined NMPC's solve for the next sample ends this long before that sample's
+                                       # state is due (one Ipopt iteration and the loop's own work)
 
 # The simulated robot.
 plant:

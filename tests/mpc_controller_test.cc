@@ -4,11 +4,13 @@
 // missed. (Solve times are judged in benchmarks/, so the deadline here is generous.)
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include <gtest/gtest.h>
 
 #include "scara/control/mpc_controller.h"
+#include "scara/model/arm_kinematics.h"
 #include "scara/params/scenario.h"
 #include "scara/runtime/closed_loop.h"
 #include "json_fixture.h"
@@ -62,6 +64,66 @@ TEST(MpcController, FallsBackToTheLqrWhenASolveFailsOrIsLateAndTakesOverAgain) {
   EXPECT_EQ(mpc.fallbacks(), 4);
   for (int k = 0; k < 4; ++k) EXPECT_EQ(mpc.records()[k].status, SolveStatus::kDeadline);
   EXPECT_TRUE(mpc.records()[4].applied);
+}
+
+StateEstimate EstimateOf(const RobotFile& robot, const State<double>& x) {
+  StateEstimate e;
+  e.q = x.head<2>();
+  e.theta_W = x.segment<2>(2);
+  e.dq = x.segment<2>(4);
+  e.dtheta_W = x.segment<2>(6);
+  e.p_pivot_W = ForwardKinematics<double>(robot.model.arm, Vec2<double>(e.q));
+  return e;
+}
+
+TEST(MpcController, PipelinedModeAnswersWithThePlanPreparedForThePredictedState) {
+  RobotFile robot = Robot();
+  robot.control.mpc.mode = MpcParams::Mode::kPipelined;
+  MpcController mpc(robot);
+  mpc.Reset();
+  const Scenario s = Tilted(robot, 1.0);
+  const Setpoint setpoint{s.setpoint_W};
+  const double T = robot.control.sample_period;
+  // Nothing prepared yet: the first sample is the LQR's.
+  const State<double> x0 = s.initial;
+  const ControlOutput first = mpc.Compute(EstimateOf(robot, x0), setpoint);
+  EXPECT_EQ(first.law, ControlLaw::kLqr);
+  EXPECT_TRUE(mpc.records().empty());
+  mpc.Prepare(std::numeric_limits<double>::infinity());
+  ASSERT_EQ(mpc.records().size(), 1u);
+  ASSERT_TRUE(mpc.records()[0].applied);
+  // The solve was for the state predicted one sample ahead under the first command; an estimate that is
+  // exactly that state gets the solve's first torque (the local feedback sees no error).
+  const State<double> x1 = mpc.ocp().Integrate(x0, first.tau_rigid_body, T);
+  const OptimalControlProblem reference_ocp(robot.model, robot.workspace, robot.control.mpc);
+  NmpcSolver reference(reference_ocp);
+  const NmpcSolution& expected = reference.Solve(x1, setpoint.p_pivot_W, 0.0);
+  ASSERT_TRUE(Usable(expected.status));
+  const ControlOutput second = mpc.Compute(EstimateOf(robot, x1), setpoint);
+  EXPECT_EQ(second.law, ControlLaw::kMpc);
+  EXPECT_LT((second.tau_rigid_body - expected.u0()).norm(), 1e-9);
+  const State<double> x2 = mpc.ocp().Integrate(x1, second.tau_rigid_body, T);
+  // No time to prepare: the solve misses its deadline and the next sample is the LQR's, counted.
+  mpc.Prepare(0.0);
+  EXPECT_EQ(mpc.records().back().status, SolveStatus::kDeadline);
+  const long fallbacks = mpc.fallbacks();
+  EXPECT_EQ(mpc.Compute(EstimateOf(robot, x2), setpoint).law, ControlLaw::kLqr);
+  EXPECT_EQ(mpc.fallbacks(), fallbacks + 1);
+  // Without a Prepare between two samples nothing was solved for the second: the LQR's again.
+  EXPECT_EQ(mpc.Compute(EstimateOf(robot, x2), setpoint).law, ControlLaw::kLqr);
+}
+
+TEST(MpcController, PipelinedModeBalancesTheFullPlantFromATilt) {
+  RobotFile robot = Robot();
+  robot.control.mpc.mode = MpcParams::Mode::kPipelined;
+  MpcController mpc(robot);
+  const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
+  const ClosedLoopResult r = RunClosedLoop(robot, robot.plant, Tilted(robot, 4.0), mpc, fc);
+  EXPECT_TRUE(r.summary.balanced) << "final pivot error " << r.summary.final_pivot_error;
+  EXPECT_EQ(mpc.fallbacks(), 1);  // the first sample, before anything was prepared
+  EXPECT_EQ(r.summary.max_workspace_violation, 0.0);
+  EXPECT_EQ(mpc.records().size(), r.log.size() - 1);  // one solve after each sample but the last
+  for (std::size_t k = 1; k < r.log.size(); ++k) ASSERT_EQ(r.log[k].law, ControlLaw::kMpc) << "sample " << k;
 }
 
 TEST(MpcController, AsynchronousModeAppliesTheNewestPlanWithLocalFeedback) {

@@ -257,13 +257,15 @@ const OptimalControlProblem& NmpcSolver::ocp() const { return impl_->ocp; }
 const TerminalCost& NmpcSolver::terminal() const { return impl_->terminal; }
 
 const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vector2d& p0, double shift,
-                                      bool warm_start) {
+                                      bool warm_start, double max_seconds) {
   Impl& m = *impl_;
   const auto start = std::chrono::steady_clock::now();
   const OptimalControlProblem& ocp = m.ocp;
   const int N = ocp.horizon();
   SCARA_THROW_UNLESS(x0.allFinite() && p0.allFinite() && std::isfinite(shift) && shift >= 0,
                      "NmpcSolver::Solve: the state, the set point and the shift (>= 0 s) must be finite");
+  SCARA_THROW_UNLESS(!(max_seconds < 0), "NmpcSolver::Solve: max_seconds must be >= 0 s, got " << max_seconds);
+  const double deadline = std::min(ocp.params().max_solve_time, max_seconds);
   const Elbow elbow = x0[1] >= 0 ? Elbow::kPositive : Elbow::kNegative;
   if (!m.have_terminal || p0 != m.terminal_p0 || elbow != m.terminal_elbow) {
     m.terminal = ocp.Terminal(p0, elbow);
@@ -297,7 +299,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   if (m.fault_count > 0) --m.fault_count;
   if (fault == InjectedFault::kStall) std::this_thread::sleep_for(std::chrono::duration<double>(m.stall_seconds));
   m.nlp->FailEvaluations(fault == InjectedFault::kFail);
-  m.nlp->SetDeadline(start, fault == InjectedFault::kLate ? 0.0 : ocp.params().max_solve_time);
+  m.nlp->SetDeadline(start, fault == InjectedFault::kLate ? 0.0 : deadline);
   m.nlp->ResetCounters();
 
   // Once a solve has factorised the KKT system, later ones keep its symbolic analysis (the NLP's structure
@@ -311,6 +313,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   NmpcSolution& s = m.solution;
   s.ipopt_status = IpoptStatusName(status);
   s.warm_started = warm;
+  s.kept = false;
   s.iterations = m.nlp->iterations();
   s.callback_time = m.nlp->callback_seconds();
   const bool have_point = m.nlp->z().size() == ocp.num_variables();
@@ -340,7 +343,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   s.workspace_slack = 0;
   // The callback sees the clock only between iterations: a solve that ended past the deadline is late too.
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (Usable(s.status) && elapsed > ocp.params().max_solve_time) s.status = SolveStatus::kDeadline;
+  if (Usable(s.status) && elapsed > deadline) s.status = SolveStatus::kDeadline;
   if (Usable(s.status)) {
     if (!s.z.allFinite()) {
       s.status = SolveStatus::kNonFinite;
@@ -351,11 +354,16 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
       if (s.max_violation > 2 * ocp.params().tolerance) s.status = SolveStatus::kConstraintViolation;
     }
   }
-  // A usable solution becomes the next warm start; after a failure the next solve starts from the last good
-  // one, shifted by the accumulated time (the caller passes it).
-  m.same_structure = Usable(s.status) && (m.same_structure || s.iterations >= 1);
-  m.warm_failures = Usable(s.status) || !warm ? 0 : m.warm_failures + 1;
-  if (Usable(s.status)) {
+  // A usable solution becomes the next warm start, and so does one stopped at its deadline with a finite
+  // point (the next solve goes on from it: at start-up a cold solve longer than the deadline is finished over
+  // several samples); after a failure the next solve starts from the last kept one, shifted by the
+  // accumulated time (the caller passes it).
+  s.kept = Usable(s.status) ||
+           (s.status == SolveStatus::kDeadline && have_point && s.z.allFinite() && s.z_lower.allFinite() &&
+            s.z_upper.allFinite() && s.lambda.allFinite() && s.iterations >= 1);
+  m.same_structure = s.kept && (m.same_structure || s.iterations >= 1);
+  m.warm_failures = s.kept || !warm ? 0 : m.warm_failures + 1;
+  if (s.kept) {
     m.prev_z = s.z;
     m.prev_zl = s.z_lower;
     m.prev_zu = s.z_upper;

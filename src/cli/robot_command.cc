@@ -92,6 +92,7 @@ std::function<int()> AddRobotServerCommand(CLI::App& app) {
     SCARA_THROW_UNLESS(o->fault_seed < 0 || options.faults, "--fault-seed: only with --faults");
     if (o->fault_seed >= 0) options.faults->seed = static_cast<std::uint64_t>(o->fault_seed);
     options.link.sample_period = robot.control.sample_period;
+    options.workspace = robot.workspace;
     const PlantParams plant = ScenarioPlant(scenario, o->ideal ? robot.plant.Ideal() : robot.plant);
     options.link.torque_limit = plant.model.arm.torque_limit;
     const RealTimeSetup rt = SetUpRealTime(o->priority, o->cpu);

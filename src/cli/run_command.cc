@@ -58,9 +58,10 @@ int RunOnRobotCommand(RobotFile robot, const Scenario& scenario, bool has_scenar
                       const std::string& url, bool rearm, bool options_valid, const std::string& output_dir) {
   SCARA_THROW_UNLESS(options_valid, "--initial and --ideal: not with --robot (the robot is what it is)");
   const RealTimeParams& rt = robot.control.realtime;
-  // On a robot a solve takes wall-clock time inside the sample: the loop's NMPC modes get the real-time
-  // deadline.
-  if (robot.control.mpc.mode != MpcParams::Mode::kThreaded) {
+  // On a robot a solve takes wall-clock time inside the sample: the synchronous and asynchronous NMPC get the
+  // real-time deadline (the pipelined one solves after the answer, until the next state is due: RunOnRobot).
+  if (robot.control.mpc.mode == MpcParams::Mode::kSynchronous ||
+      robot.control.mpc.mode == MpcParams::Mode::kAsynchronous) {
     robot.control.mpc.max_solve_time = std::min(robot.control.mpc.max_solve_time, rt.mpc_max_solve_time);
   }
   UdpRobotOptions link;
@@ -126,7 +127,8 @@ std::function<int()> AddRunCommand(CLI::App& app) {
   cmd->add_option("--controller", o->controller, "Controller: lqr or mpc")->capture_default_str();
   cmd->add_option(
          "--mpc-mode", o->mpc_mode,
-         "Override control.mpc.mode: synchronous (a solve every sample), asynchronous (a solve every "
+         "Override control.mpc.mode: synchronous (a solve every sample), pipelined (each sample answered "
+         "with the command solved during the previous period for it, then the solve for the next), asynchronous (a solve every "
          "control.mpc.solver_period in simulated time, the newest plan applied with local feedback) or "
          "threaded (the solver in its own thread, the loop paced to the wall clock)")
       ->check(CLI::IsMember(EnumNameList<MpcParams::Mode>()));

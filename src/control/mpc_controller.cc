@@ -95,6 +95,8 @@ class MpcController::SolverThread {
     double last_start = -std::numeric_limits<double>::infinity();
     double last_usable_t0 = 0;
     bool have_usable = false;
+    double last_kept_t0 = 0;  // s, node 0's time of the solve the next warm start shifts from
+    bool have_kept = false;
     // The plans the loop follows while the next is solved: `last`, the newest published, and before its
     // node 0's time `previous`.
     Plan previous, last;
@@ -127,7 +129,11 @@ class MpcController::SolverThread {
         }
         const double t0 = r.t + ahead;
         const NmpcSolution& s = solver_.Solve(
-            x0, r.p0, have_usable ? std::max(0.0, t0 - last_usable_t0) : 0.0, params_.warm_start);
+            x0, r.p0, have_kept ? std::max(0.0, t0 - last_kept_t0) : 0.0, params_.warm_start);
+        if (s.kept) {  // the next warm start shifts from this solve's node 0
+          last_kept_t0 = t0;
+          have_kept = true;
+        }
         latencies.push_back(s.solve_time);
         if (latencies.size() > kLatencyWindow) latencies.erase(latencies.begin());
         MpcSolveRecord record = MpcSolveRecord::Of(s);
@@ -201,8 +207,8 @@ void MpcController::StopThread() {
 void MpcController::Reset() {
   StopThread();
   solver_->Reset();
-  since_usable_ = 0;
-  usable_t0_ = NAN;
+  since_kept_ = 0;
+  kept_t0_ = NAN;
   fallbacks_ = 0;
   records_.clear();
   plan_ages_.clear();
@@ -213,6 +219,8 @@ void MpcController::Reset() {
   next_solve_ = 0;
   active_ = Plan{};
   pending_ = Plan{};
+  request_ = PrepareRequest{};
+  prepared_ = Plan{};
   // The threaded mode's solver thread starts here rather than in the first sample: creating a thread (under
   // mlockall every page of its stack is faulted in) costs about a sample period.
   if (robot_.control.mpc.mode == MpcParams::Mode::kThreaded) {
@@ -248,18 +256,55 @@ ControlOutput MpcController::FromTorque(const State<double>& x, const Eigen::Vec
 }
 
 ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoint& setpoint) {
+  if (robot_.control.mpc.mode == MpcParams::Mode::kPipelined) return ComputePipelined(estimate, setpoint);
   if (robot_.control.mpc.mode == MpcParams::Mode::kAsynchronous) return ComputeAsynchronous(estimate, setpoint);
   if (robot_.control.mpc.mode == MpcParams::Mode::kThreaded) return ComputeThreaded(estimate, setpoint);
   const State<double> x = estimate.AsState();
-  const NmpcSolution& s = solver_->Solve(x, setpoint.p_pivot_W, since_usable_, robot_.control.mpc.warm_start);
+  const NmpcSolution& s = solver_->Solve(x, setpoint.p_pivot_W, since_kept_, robot_.control.mpc.warm_start);
   records_.push_back(MpcSolveRecord::Of(s));
   const bool applied = Usable(s.status);
-  since_usable_ = applied ? robot_.control.sample_period : since_usable_ + robot_.control.sample_period;
+  since_kept_ = s.kept ? robot_.control.sample_period : since_kept_ + robot_.control.sample_period;
   if (!applied) {
     ++fallbacks_;
     return fallback_.Compute(estimate, setpoint);
   }
   return FromTorque(x, s.u0(), ControlLaw::kMpc);
+}
+
+ControlOutput MpcController::ComputePipelined(const StateEstimate& estimate, const Setpoint& setpoint) {
+  const State<double> x = estimate.AsState();
+  const double now = time_;
+  time_ += robot_.control.sample_period;
+  Eigen::Vector2d tau;
+  ControlOutput out;
+  // The plan Prepare solved for this sample (node 0 at `now`), if it is usable and for this set point.
+  if (prepared_.valid && request_.p0 == setpoint.p_pivot_W &&
+      PlanTorque(*ocp_, robot_.control.mpc.max_plan_age, prepared_, now, x, &tau)) {
+    out = FromTorque(x, tau, ControlLaw::kMpc);
+  } else {
+    ++fallbacks_;
+    out = fallback_.Compute(estimate, setpoint);
+  }
+  prepared_.valid = false;
+  request_ = PrepareRequest{true, x, out.tau_rigid_body, setpoint.p_pivot_W};
+  return out;
+}
+
+void MpcController::Prepare(double available_s) {
+  if (robot_.control.mpc.mode != MpcParams::Mode::kPipelined || !request_.valid) return;
+  request_.valid = false;
+  const double T = robot_.control.sample_period;
+  // The next sample's state: this sample's estimate under its command for one period on the nominal model
+  // (the friction compensation added to the command cancels the friction the model leaves out).
+  const State<double> x1 = ocp_->Integrate(request_.x, request_.tau, T);
+  const NmpcSolution& s = solver_->Solve(x1, request_.p0, since_kept_, robot_.control.mpc.warm_start,
+                                         std::max(0.0, available_s));
+  MpcSolveRecord record = MpcSolveRecord::Of(s);
+  const bool usable = Usable(s.status) && MakePlan(*solver_, s, time_, time_ - T, request_.p0, robot_.control.mpc,
+                                                   T, &equilibrium_gain_, &prepared_, &record);
+  if (!usable) prepared_.valid = false;
+  records_.push_back(record);
+  since_kept_ = s.kept ? T : since_kept_ + T;
 }
 
 std::vector<ControlGain> MpcController::LocalGains(const NmpcSolver& solver, const NmpcSolution& s,
@@ -325,15 +370,15 @@ ControlOutput MpcController::ComputeAsynchronous(const StateEstimate& estimate, 
                              ? m.solver_period
                              : 0.0;
     // The warm start shifts by the time between the node-0 times.
-    const double shift = std::isnan(usable_t0_) ? 0.0 : std::max(0.0, now + ahead - usable_t0_);
+    const double shift = std::isnan(kept_t0_) ? 0.0 : std::max(0.0, now + ahead - kept_t0_);
     const NmpcSolution& s = solver_->Solve(x0, setpoint.p_pivot_W, shift, m.warm_start);
     MpcSolveRecord record = MpcSolveRecord::Of(s);
     Plan plan;
     if (Usable(s.status) && MakePlan(*solver_, s, now + ahead, now, setpoint.p_pivot_W, m, T,
                                      &equilibrium_gain_, &plan, &record)) {
       pending_ = std::move(plan);
-      usable_t0_ = now + ahead;
     }
+    if (s.kept) kept_t0_ = now + ahead;
     records_.push_back(record);
     next_solve_ = now + m.solver_period;
   }

@@ -259,6 +259,8 @@ void CheckControl(const ControlParams& c, const Reporter& r) {
         "control.realtime.command_timeout", "must lie in [control.sample_period, 1] s", rt.command_timeout);
   Check(std::isfinite(rt.mpc_max_solve_time) && rt.mpc_max_solve_time > 0 && rt.mpc_max_solve_time < c.sample_period,
         r, "control.realtime.mpc_max_solve_time", "must lie in (0, control.sample_period) s", rt.mpc_max_solve_time);
+  Check(std::isfinite(rt.mpc_prepare_margin) && rt.mpc_prepare_margin >= 0 && rt.mpc_prepare_margin < c.sample_period,
+        r, "control.realtime.mpc_prepare_margin", "must lie in [0, control.sample_period) s", rt.mpc_prepare_margin);
 }
 
 void CheckPolygon(const FrictionPolygonParams& p, const Reporter& r, const std::string& key) {
@@ -480,7 +482,8 @@ SafeStopParams ReadSafeStop(const YamlValue& v) {
 }
 
 RealTimeParams ReadRealTime(const YamlValue& v) {
-  v.AllowOnly({"priority", "loop_cpu", "solver_cpu", "watchdog_samples", "command_timeout", "mpc_max_solve_time"});
+  v.AllowOnly({"priority", "loop_cpu", "solver_cpu", "watchdog_samples", "command_timeout", "mpc_max_solve_time",
+               "mpc_prepare_margin"});
   RealTimeParams p;
   p.priority = static_cast<int>(v.At("priority").Integer());
   p.loop_cpu = static_cast<int>(v.At("loop_cpu").Integer());
@@ -488,6 +491,7 @@ RealTimeParams ReadRealTime(const YamlValue& v) {
   p.watchdog_samples = static_cast<int>(v.At("watchdog_samples").Integer());
   p.command_timeout = v.At("command_timeout").Number();
   p.mpc_max_solve_time = v.At("mpc_max_solve_time").Number();
+  p.mpc_prepare_margin = v.At("mpc_prepare_margin").Number();
   return p;
 }
 

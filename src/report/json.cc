@@ -156,6 +156,7 @@ Json ToJson(const RobotServerSummary& s) {
   j["fell"] = s.fell;
   j["max_tilt"] = s.max_tilt;
   j["max_abs_torque"] = s.max_abs_torque;
+  j["max_workspace_violation"] = s.max_workspace_violation;
   const FrictionLawParams& f = s.friction_law;
   j["friction_law"] = {{"enabled", f.enabled},
                        {"coulomb", VectorJson(f.coulomb)},

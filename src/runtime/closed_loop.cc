@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <cmath>
 #include <iomanip>
 #include <ostream>
@@ -122,6 +123,8 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
     row.compute_time = compute;
     row.law = out.law;
     if (k < n) hw.Write(tau);  // the last sample only observes
+    // The preparation phase for the next sample (simulated time: no deadline but the controller's own).
+    if (k < n && !safe_stop.braking()) controller.Prepare(std::numeric_limits<double>::infinity());
     for (; events_seen < plant.events().size(); ++events_seen) {
       if (!row.events.empty()) row.events.push_back(';');
       row.events.append(ToString(plant.events()[events_seen].type));

@@ -10,6 +10,8 @@
 
 #include "scara/common/error.h"
 #include "scara/hw/link_faults.h"
+#include "scara/model/arm_kinematics.h"
+#include "scara/plant/plant.h"
 
 namespace scara {
 
@@ -264,8 +266,13 @@ RobotServerResult RunRobotServer(const PlantParams& plant_params, const Scenario
     ++s.samples;
     s.late_samples += lateness > 0.5 * T;
     s.max_lateness = std::max(s.max_lateness, lateness);
-    if (!side.pendulum_held())
+    if (!side.pendulum_held()) {
       s.max_tilt = std::max(s.max_tilt, row.x_true.segment<2>(2).cwiseAbs().maxCoeff());
+      double violation = 0;
+      InWorkspace(options.workspace,
+                  ForwardKinematics<double>(plant_params.model.arm, Vec2<double>(row.x_true.head<2>())), &violation);
+      s.max_workspace_violation = std::max(s.max_workspace_violation, violation);
+    }
     s.max_abs_torque = std::max(s.max_abs_torque, row.tau_applied.cwiseAbs().maxCoeff());
     if (s.first_stop_time < 0 && side.safe_torque_off()) {
       s.first_stop_time = t_k;

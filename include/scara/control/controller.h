@@ -41,6 +41,10 @@ class Controller {
   virtual std::string Name() const = 0;
   virtual void Reset() {}
   virtual ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) = 0;
+  // Called by the loop after each sample's command has gone out, with the wall-clock time until the next
+  // sample's state is due less a margin (s; infinite in simulated time): the preparation phase, where a
+  // controller may compute ahead for the next sample (the pipelined NMPC solves for it here).
+  virtual void Prepare(double /*available_s*/) {}
   // Called once after the last sample of a run (the threaded NMPC stops its solver thread here).
   virtual void Finish() {}
   // True when the controller has work running on the wall clock beside Compute (a solver thread): the loop

@@ -1,6 +1,11 @@
-// The NMPC in place of the LQR. Three modes (control.mpc.mode):
+// The NMPC in place of the LQR. Four modes (control.mpc.mode):
 //  - synchronous: every sample it solves the OptimalControlProblem on the full coupled model from the current
 //    estimate, warm-started from its previous solution, and applies the first planned torque;
+//  - pipelined: every sample is answered at once with the plan solved during the previous period for the
+//    state predicted for this sample (the previous estimate carried one sample ahead under the previous
+//    command, on the nominal model), with the plan's local feedback on the prediction's error; then, in
+//    Prepare (after the command has gone out), it solves for the next sample with the time left until that
+//    sample as the deadline. A solve that is not usable by then leaves the next sample to the LQR;
 //  - asynchronous (simulated time, deterministic): a solve starts every solver_period and its plan becomes
 //    the active one a solver_period later (the time a solver thread is given; the solve itself takes no
 //    simulated time);
@@ -55,6 +60,7 @@ class MpcController final : public Controller {
   std::string Name() const override { return "mpc"; }
   void Reset() override;
   ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) override;
+  void Prepare(double available_s) override;
   void Finish() override;
   bool RequiresRealTime() const override { return robot_.control.mpc.mode == MpcParams::Mode::kThreaded; }
   std::optional<MpcRunStatistics> SolverStatistics() const override;
@@ -91,6 +97,7 @@ class MpcController final : public Controller {
   class SolverThread;  // the threaded mode's solver thread (mpc_controller.cc)
 
   ControlOutput FromTorque(const State<double>& x, const Eigen::Vector2d& tau, ControlLaw law) const;
+  ControlOutput ComputePipelined(const StateEstimate& estimate, const Setpoint& setpoint);
   ControlOutput ComputeAsynchronous(const StateEstimate& estimate, const Setpoint& setpoint);
   ControlOutput ComputeThreaded(const StateEstimate& estimate, const Setpoint& setpoint);
   // The active plan at controller time `now` with local feedback, or the LQR when none covers it.
@@ -122,11 +129,20 @@ class MpcController final : public Controller {
   std::unique_ptr<OptimalControlProblem> ocp_;
   std::unique_ptr<NmpcSolver> solver_;
   LqrController fallback_;
-  double since_usable_ = 0;  // s, synchronous: since the last usable solve
-  double usable_t0_ = NAN;   // s, asynchronous: node 0's time of the last usable solve (NaN: none yet)
+  double since_kept_ = 0;    // s, synchronous and pipelined: since the last kept solve (NmpcSolution::kept)
+  double kept_t0_ = NAN;     // s, asynchronous: node 0's time of the last kept solve (NaN: none yet)
   double time_ = 0;          // s, the controller's clock (one sample per Compute)
   double next_solve_ = 0;    // s, asynchronous: when the next solve starts
   Plan active_, pending_;    // pending_: the next plan, followed from its activation (below)
+  // Pipelined: what the last sample left for Prepare (its estimate, command and set point), and the plan
+  // Prepare solved for the next sample.
+  struct PrepareRequest {
+    bool valid = false;
+    State<double> x = State<double>::Zero();
+    Eigen::Vector2d tau = Eigen::Vector2d::Zero();  // N m, the rigid-body torque of that sample
+    Eigen::Vector2d p0 = Eigen::Vector2d::Zero();
+  } request_;
+  Plan prepared_;
   EquilibriumGain equilibrium_gain_;
   long fallbacks_ = 0;
   std::vector<MpcSolveRecord> records_;

@@ -158,7 +158,7 @@ struct FrictionPolygonParams {
 // plus a terminal cost from the Riccati solution of the linearised coupled model at the set point.
 struct MpcParams {
   enum class Hessian { kGaussNewton, kExact, kLimitedMemory };
-  enum class Mode { kSynchronous, kAsynchronous, kThreaded };
+  enum class Mode { kSynchronous, kPipelined, kAsynchronous, kThreaded };
   // The factorisation of Ipopt's KKT systems: MUMPS (Ipopt's own), or SuiteSparse's CAMD + LDL behind Ipopt's
   // MA27 interface (ocp/src/kkt_ldlt.h).
   enum class LinearSolver { kMumps, kLdl };
@@ -207,8 +207,9 @@ struct EnumNames<MpcParams::Hessian> {
 };
 template <>
 struct EnumNames<MpcParams::Mode> {
-  static constexpr std::array<std::pair<MpcParams::Mode, const char*>, 3> kNames{
+  static constexpr std::array<std::pair<MpcParams::Mode, const char*>, 4> kNames{
       {{MpcParams::Mode::kSynchronous, "synchronous"},
+       {MpcParams::Mode::kPipelined, "pipelined"},
        {MpcParams::Mode::kAsynchronous, "asynchronous"},
        {MpcParams::Mode::kThreaded, "threaded"}}};
 };
@@ -248,6 +249,9 @@ struct RealTimeParams {
   int watchdog_samples = 10;    // no valid state from the robot for this many samples: stop, end the run
   double command_timeout = 0.02;  // s, each command's timeout_us: the robot stops when the next comes later
   double mpc_max_solve_time = 0.001;   // s, wall clock, the synchronous NMPC's deadline per solve on a robot
+  // s, the pipelined NMPC: its solve for the next sample ends this long before that sample's state is due
+  // (Ipopt sees its deadline once per iteration, so this covers one iteration and the loop's own work)
+  double mpc_prepare_margin = 0.0004;
 };
 
 struct ControlParams {

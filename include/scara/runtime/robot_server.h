@@ -32,6 +32,7 @@ struct RobotServerOptions {
   double wait_for_controller = 60;    // s: without any valid command in this time the server gives up
   link::RobotSideConfig link;         // sample period, watchdog, torque limits
   std::optional<FaultParams> faults;  // injected on the link and in the sensors (robot-server --faults)
+  WorkspaceParams workspace;          // the box the summary's true workspace violation is measured against
   // Called once the socket is bound, with its address (port 0 in `bind`: the one the kernel chose).
   std::function<void(const UdpAddress&)> on_listening;
 };
@@ -67,6 +68,7 @@ struct RobotServerSummary {
   bool fell = false;          // the plant halted: pendulum fallen or out of its notch
   double max_tilt = 0;        // rad, after release
   double max_abs_torque = 0;  // N m, max |tau_applied| over the run
+  double max_workspace_violation = 0;  // m, the true pivot outside options.workspace, after release
   LinkFaults::Counts faults_to_robot, faults_to_controller;  // what the fault injector did to each direction
   long faulted_sensor_samples = 0;
   long fault_queue_overflows = 0;  // delayed datagrams lost because the delay queue was full

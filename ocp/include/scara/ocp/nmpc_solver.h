@@ -7,6 +7,7 @@
 // such, and the caller (MpcController) does not apply them.
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -44,6 +45,9 @@ struct NmpcSolution {
   double max_violation = 0;    // largest constraint or bound violation of z (state units, m, N m)
   double workspace_slack = 0;  // m, the largest slack of the soft workspace constraints (0 when hard)
   bool warm_started = false;
+  // The next warm start shifts from this solution: a usable one, or one stopped at its deadline with a
+  // finite point (not applied, but the next solve goes on from where it stopped instead of from scratch).
+  bool kept = false;
   Eigen::Vector2d u0() const { return z.segment<kControlSize>(kStateSize); }
   PrimalDualPoint primal_dual() const { return {z, z_lower, z_upper, lambda}; }
 };
@@ -69,13 +73,16 @@ class NmpcSolver {
   NmpcSolver(const NmpcSolver&) = delete;
   NmpcSolver& operator=(const NmpcSolver&) = delete;
 
-  // Solves from the state x0 toward the pivot set point p0 (m). When a previous usable solution exists and
-  // `warm_start` is set, starts from it shifted by `shift` s (>= 0: the time since that usable solve),
+  // Solves from the state x0 toward the pivot set point p0 (m). When a previous kept solution exists (see
+  // NmpcSolution::kept) and `warm_start` is set, starts from it shifted by `shift` s (>= 0: the time since
+  // that solve),
   // primal and dual; otherwise cold, from x0 held over the horizon with zero torque. Cold as well when the
   // shift reaches past the previous horizon, when the shifted start is not finite, and after 3 unusable warm
-  // solves in a row. A solve that ends after max_solve_time is kDeadline even if Ipopt converged.
+  // solves in a row. A solve that ends after its deadline, the smaller of the problem's max_solve_time and
+  // `max_seconds` (s, wall clock from the call), is kDeadline even if Ipopt converged.
   const NmpcSolution& Solve(const State<double>& x0, const Eigen::Vector2d& p0, double shift,
-                            bool warm_start = true);
+                            bool warm_start = true,
+                            double max_seconds = std::numeric_limits<double>::infinity());
   // Forgets the previous solution (the next solve is cold).
   void Reset();
   void InjectFault(InjectedFault fault, int count, double stall_seconds = 0.1);
