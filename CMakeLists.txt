@@ -112,6 +112,7 @@ add_library(scara
   src/control/dynamic_compensation.cc
   src/control/lqr_controller.cc
   src/control/supervisor.cc
+  src/control/plan_follower.cc
   src/control/mpc_controller.cc
   src/runtime/closed_loop.cc
   src/runtime/compensation_experiment.cc

@@ -35,7 +35,12 @@ MpcParams ProblemParams(const MpcParams& m) {
 class MpcController::SolverThread {
  public:
   SolverThread(NmpcSolver& solver, const MpcParams& params, double sample_period, int cpu)
-      : solver_(solver), params_(params), T_(sample_period), cpu_(cpu), worker_([this] { Run(); }) {}
+      : solver_(solver),
+        follower_(solver.ocp(), params.max_plan_age),
+        params_(params),
+        T_(sample_period),
+        cpu_(cpu),
+        worker_([this] { Run(); }) {}
   ~SolverThread() { Stop(); }
 
   void Post(const State<double>& x, double t, const Eigen::Vector2d& p0) {
@@ -122,24 +127,23 @@ class MpcController::SolverThread {
         double ahead = 0.0;
         if (params_.delay_compensation) {
           ahead = std::max(Latency(latencies), have_usable ? last_usable_t0 - r.t : 0.0);
-          if (ahead > 0 && !MpcController::Predict(solver_.ocp(), params_.max_plan_age, previous, last, r.t,
-                                                   r.x, ahead, T_, &x0)) {
+          if (ahead > 0 && !follower_.Predict(previous, last, r.t, r.x, ahead, T_, &x0)) {
             ahead = 0;
           }
         }
         const double t0 = r.t + ahead;
-        const NmpcSolution& s = solver_.Solve(
-            x0, r.p0, have_kept ? std::max(0.0, t0 - last_kept_t0) : 0.0, params_.warm_start);
+        Plan plan;
+        const MpcSolveRecord record =
+            SolveForPlan(solver_, x0, r.p0, have_kept ? std::max(0.0, t0 - last_kept_t0) : 0.0,
+                         std::numeric_limits<double>::infinity(), t0, r.t, params_, T_, &cache, &plan);
+        const NmpcSolution& s = solver_.last();
         if (s.kept) {  // the next warm start shifts from this solve's node 0
           last_kept_t0 = t0;
           have_kept = true;
         }
         latencies.push_back(s.solve_time);
         if (latencies.size() > kLatencyWindow) latencies.erase(latencies.begin());
-        MpcSolveRecord record = MpcSolveRecord::Of(s);
-        Plan plan;
-        const bool usable =
-            Usable(s.status) && MakePlan(solver_, s, t0, r.t, r.p0, params_, T_, &cache, &plan, &record);
+        const bool usable = plan.valid;
         if (usable) {  // the thread's own copies first: the copy allocates, and the loop must not wait for it
           previous = std::move(last);
           last = plan;
@@ -149,7 +153,7 @@ class MpcController::SolverThread {
         // Under the lock only moves and a push into reserved room: the loop takes this mutex every sample.
         std::lock_guard<std::mutex> lock(mutex_);
         records_.push_back(record);
-        if (usable) {  // published, and the next warm start shifts from it
+        if (usable) {  // published for the loop
           newest_ = std::move(plan);
           fresh_ = true;
         }
@@ -174,6 +178,7 @@ class MpcController::SolverThread {
   }
 
   NmpcSolver& solver_;
+  const PlanFollower follower_;
   const MpcParams params_;
   const double T_;  // s, the loop's sample period
   const int cpu_;   // -1: any
@@ -193,6 +198,7 @@ MpcController::MpcController(const RobotFile& robot)
     : robot_(robot),
       ocp_(std::make_unique<OptimalControlProblem>(robot.model, robot.workspace, ProblemParams(robot.control.mpc))),
       solver_(std::make_unique<NmpcSolver>(*ocp_)),
+      follower_(*ocp_, robot.control.mpc.max_plan_age),
       fallback_(robot.model, robot.control.lqr, robot.control.sample_period) {}
 
 MpcController::~MpcController() { StopThread(); }
@@ -279,7 +285,7 @@ ControlOutput MpcController::ComputePipelined(const StateEstimate& estimate, con
   ControlOutput out;
   // The plan Prepare solved for this sample (node 0 at `now`), if it is usable and for this set point.
   if (prepared_.valid && request_.p0 == setpoint.p_pivot_W &&
-      PlanTorque(*ocp_, robot_.control.mpc.max_plan_age, prepared_, now, x, &tau)) {
+      follower_.Torque(prepared_, now, x, &tau)) {
     out = FromTorque(x, tau, ControlLaw::kMpc);
   } else {
     ++fallbacks_;
@@ -297,13 +303,10 @@ void MpcController::Prepare(double available_s) {
   // The next sample's state: this sample's estimate under its command for one period on the nominal model
   // (the friction compensation added to the command cancels the friction the model leaves out).
   const State<double> x1 = ocp_->Integrate(request_.x, request_.tau, T);
-  const NmpcSolution& s = solver_->Solve(x1, request_.p0, since_kept_, robot_.control.mpc.warm_start,
-                                         std::max(0.0, available_s));
-  MpcSolveRecord record = MpcSolveRecord::Of(s);
-  const bool usable = Usable(s.status) && MakePlan(*solver_, s, time_, time_ - T, request_.p0, robot_.control.mpc,
-                                                   T, &equilibrium_gain_, &prepared_, &record);
-  if (!usable) prepared_.valid = false;
+  const MpcSolveRecord record = SolveForPlan(*solver_, x1, request_.p0, since_kept_, std::max(0.0, available_s),
+                                             time_, time_ - T, robot_.control.mpc, T, &equilibrium_gain_, &prepared_);
   records_.push_back(record);
+  const NmpcSolution& s = solver_->last();
   since_kept_ = s.kept ? T : since_kept_ + T;
 }
 
@@ -352,6 +355,15 @@ bool MpcController::MakePlan(const NmpcSolver& solver, const NmpcSolution& s, do
   return true;
 }
 
+MpcSolveRecord MpcController::SolveForPlan(NmpcSolver& solver, const State<double>& x0, const Eigen::Vector2d& p0,
+                                           double shift, double max_seconds, double t0, double t_state,
+                                           const MpcParams& params, double T, EquilibriumGain* cache, Plan* plan) {
+  const NmpcSolution& s = solver.Solve(x0, p0, shift, params.warm_start, max_seconds);
+  MpcSolveRecord record = MpcSolveRecord::Of(s);
+  if (!Usable(s.status) || !MakePlan(solver, s, t0, t_state, p0, params, T, cache, plan, &record)) *plan = Plan{};
+  return record;
+}
+
 ControlOutput MpcController::ComputeAsynchronous(const StateEstimate& estimate, const Setpoint& setpoint) {
   const MpcParams& m = robot_.control.mpc;
   const double now = time_;
@@ -365,20 +377,17 @@ ControlOutput MpcController::ComputeAsynchronous(const StateEstimate& estimate, 
     // predicted for then, so that its node 0 is the present when it is first followed.
     const double T = robot_.control.sample_period;
     State<double> x0 = estimate.AsState();
-    const double ahead = m.delay_compensation && Predict(*ocp_, m.max_plan_age, active_, pending_, now, x0,
-                                                         m.solver_period, T, &x0)
+    const double ahead = m.delay_compensation && follower_.Predict(active_, pending_, now, x0, m.solver_period, T, &x0)
                              ? m.solver_period
                              : 0.0;
     // The warm start shifts by the time between the node-0 times.
     const double shift = std::isnan(kept_t0_) ? 0.0 : std::max(0.0, now + ahead - kept_t0_);
-    const NmpcSolution& s = solver_->Solve(x0, setpoint.p_pivot_W, shift, m.warm_start);
-    MpcSolveRecord record = MpcSolveRecord::Of(s);
     Plan plan;
-    if (Usable(s.status) && MakePlan(*solver_, s, now + ahead, now, setpoint.p_pivot_W, m, T,
-                                     &equilibrium_gain_, &plan, &record)) {
-      pending_ = std::move(plan);
-    }
-    if (s.kept) kept_t0_ = now + ahead;
+    const MpcSolveRecord record =
+        SolveForPlan(*solver_, x0, setpoint.p_pivot_W, shift, std::numeric_limits<double>::infinity(), now + ahead,
+                     now, m, T, &equilibrium_gain_, &plan);
+    if (plan.valid) pending_ = std::move(plan);
+    if (solver_->last().kept) kept_t0_ = now + ahead;
     records_.push_back(record);
     next_solve_ = now + m.solver_period;
   }
@@ -409,41 +418,10 @@ ControlOutput MpcController::ComputeThreaded(const StateEstimate& estimate, cons
   return FollowPlan(now, estimate, setpoint);
 }
 
-bool MpcController::PlanTorque(const OptimalControlProblem& ocp, double max_plan_age, const Plan& plan,
-                               double now, const State<double>& x, Eigen::Vector2d* tau) {
-  // Node j and the time into its interval.
-  const double into = now - plan.t0;
-  const int j = plan.valid ? static_cast<int>(std::floor(into / ocp.interval() + 1e-9)) : -1;
-  if (!plan.valid || j < 0 || j >= ocp.horizon() || now - plan.t_state > max_plan_age + 1e-9) return false;
-  const Vec2<double> u_plan = plan.z.segment<kControlSize>(ocp.control_index(j));
-  *tau = u_plan;
-  if (!plan.K.empty()) {
-    const State<double> x_plan = ocp.Integrate(plan.z.segment<kStateSize>(ocp.state_index(j)), u_plan,
-                                               std::max(0.0, into - j * ocp.interval()));
-    *tau += plan.K[j] * (x_plan - x);
-  }
-  *tau = tau->cwiseMax(ocp.control_lower()).cwiseMin(ocp.control_upper());
-  return true;
-}
-
-bool MpcController::Predict(const OptimalControlProblem& ocp, double max_plan_age, const Plan& older,
-                            const Plan& newer, double now, const State<double>& x, double ahead, double T,
-                            State<double>* y) {
-  State<double> xt = x;
-  Eigen::Vector2d tau;
-  for (double t = now; t < now + ahead - 1e-9; t += T) {
-    const Plan& plan = newer.valid && t >= newer.t0 - 1e-9 ? newer : older;
-    if (!PlanTorque(ocp, max_plan_age, plan, t, xt, &tau)) return false;
-    xt = ocp.Integrate(xt, tau, std::min(T, now + ahead - t));
-  }
-  *y = xt;
-  return true;
-}
-
 ControlOutput MpcController::FollowPlan(double now, const StateEstimate& estimate, const Setpoint& setpoint) {
   const State<double> x = estimate.AsState();
   Eigen::Vector2d tau;
-  if (!PlanTorque(*ocp_, robot_.control.mpc.max_plan_age, active_, now, x, &tau)) {
+  if (!follower_.Torque(active_, now, x, &tau)) {
     ++fallbacks_;
     return fallback_.Compute(estimate, setpoint);
   }

@@ -33,6 +33,7 @@
 
 #include "scara/control/controller.h"
 #include "scara/control/lqr_controller.h"
+#include "scara/control/plan_follower.h"
 #include "scara/ocp/nmpc_solver.h"
 #include "scara/params/params.h"
 
@@ -80,13 +81,6 @@ class MpcController final : public Controller {
   const OptimalControlProblem& ocp() const { return *ocp_; }
 
  private:
-  struct Plan {
-    bool valid = false;
-    double t0 = 0;       // s, controller time of node 0
-    double t_state = 0;  // s, controller time of the estimate it was solved from (t0 minus the prediction)
-    Eigen::VectorXd z;
-    std::vector<ControlGain> K;  // the local feedback's gain per interval (empty: none)
-  };
   // The equilibrium LQR gain of a set point (local_feedback equilibrium), cached per set point and elbow;
   // each thread that makes plans has its own.
   struct EquilibriumGain {
@@ -114,20 +108,17 @@ class MpcController final : public Controller {
   static bool MakePlan(const NmpcSolver& solver, const NmpcSolution& s, double t0, double t_state,
                        const Eigen::Vector2d& p0, const MpcParams& params, double T, EquilibriumGain* cache,
                        Plan* plan, MpcSolveRecord* record);
-  // The torque `plan` gives the state x at controller time `now` (its node's torque and the local feedback,
-  // clipped to the limits); false when the plan does not cover `now` or is older than max_plan_age (s).
-  static bool PlanTorque(const OptimalControlProblem& ocp, double max_plan_age, const Plan& plan, double now,
-                         const State<double>& x, Eigen::Vector2d* tau);
-  // delay_compensation: the state `ahead` s after `now` on the nominal model, followed from x sample by
-  // sample (period T, s) as the loop will: `older` until `newer` (a plan waiting for its node 0, or invalid)
-  // covers the time; false (and *y untouched) when neither covers some sample.
-  static bool Predict(const OptimalControlProblem& ocp, double max_plan_age, const Plan& older,
-                      const Plan& newer, double now, const State<double>& x, double ahead, double T,
-                      State<double>* y);
+  // The sequence every plan-making mode runs: one solve from x0 toward p0 (m), warm-started across `shift` s,
+  // within max_seconds (s), and, when it is usable, its plan (MakePlan; otherwise *plan is not valid).
+  // Returns the solve's record; solver.last() holds the solution.
+  static MpcSolveRecord SolveForPlan(NmpcSolver& solver, const State<double>& x0, const Eigen::Vector2d& p0,
+                                     double shift, double max_seconds, double t0, double t_state,
+                                     const MpcParams& params, double T, EquilibriumGain* cache, Plan* plan);
 
   RobotFile robot_;
   std::unique_ptr<OptimalControlProblem> ocp_;
   std::unique_ptr<NmpcSolver> solver_;
+  PlanFollower follower_;
   LqrController fallback_;
   double since_kept_ = 0;    // s, synchronous and pipelined: since the last kept solve (NmpcSolution::kept)
   double kept_t0_ = NAN;     // s, asynchronous: node 0's time of the last kept solve (NaN: none yet)
