@@ -141,7 +141,7 @@ int main(int argc, char** argv) {
     }
   }
   scara::RobotFile robot = scara::LoadRobotFile(config);
-  robot.control.mpc.max_solve_time = 1.0;
+  robot.control.mpc.solver.max_solve_time = 1.0;
   const double T = robot.control.sample_period;
   const scara::FrictionCompensation friction(
       scara::MakeFrictionCompensationModel(robot.control.friction_compensation));
@@ -155,22 +155,22 @@ int main(int argc, char** argv) {
   const scara::MpcParams& m = robot.control.mpc;
   const std::string solver =
       std::string("Ipopt 3.11.9, ") +
-      (m.linear_solver == scara::MpcParams::LinearSolver::kLdl ? "SuiteSparse CAMD + LDL (as MA27)"
+      (m.solver.linear_solver == scara::MpcParams::LinearSolver::kLdl ? "SuiteSparse CAMD + LDL (as MA27)"
                                                                : "MUMPS 5.5 (sequential)") +
-      (m.hessian == scara::MpcParams::Hessian::kGaussNewton ? ", Gauss-Newton Hessian"
-       : m.hessian == scara::MpcParams::Hessian::kExact     ? ", exact Hessian"
+      (m.solver.hessian == scara::MpcParams::Hessian::kGaussNewton ? ", Gauss-Newton Hessian"
+       : m.solver.hessian == scara::MpcParams::Hessian::kExact     ? ", exact Hessian"
                                                             : ", L-BFGS");
   scara::Json json{{"machine", {{"cpu", CpuModel()}, {"hardware_threads", std::thread::hardware_concurrency()}}},
                    {"solver", solver},
-                   {"horizon", m.horizon},
-                   {"interval", m.interval},
+                   {"horizon", m.problem.horizon},
+                   {"interval", m.problem.interval},
                    {"sample_period", T},
                    {"seeds", {first_seed, last_seed}},
                    {"runs", scara::Json::array()},
                    {"threaded", scara::Json::array()}};
   std::vector<Variant> variants{{"baseline", true, true, false}, {"current", false, true, true}};
   if (cold) variants.push_back({"cold", false, false, true});
-  std::cout << "NMPC closed-loop solve times, N = " << m.horizon << " x " << m.interval
+  std::cout << "NMPC closed-loop solve times, N = " << m.problem.horizon << " x " << m.problem.interval
             << " s, sample period " << T * 1e3 << " ms, " << solver << ", " << CpuModel() << ", plant seeds "
             << first_seed << "-" << last_seed << "\n\n"
             << std::left << std::setw(14) << "scenario" << std::setw(10) << "config" << std::right
@@ -190,7 +190,7 @@ int main(int argc, char** argv) {
       scenario.duration = std::min(scenario.duration, duration);
       for (const Variant& v : variants) {
         scara::RobotFile rv = r;
-        rv.control.mpc.warm_start = v.warm;
+        rv.control.mpc.solver.warm_start = v.warm;
         scara::internal::SetIpoptTimingStatistics(v.ipopt_timing);
         scara::MpcController mpc(rv);
         if (v.with_overrides) {
@@ -254,7 +254,7 @@ int main(int argc, char** argv) {
         scara::LoadScenario(SCARA_SOURCE_DIR "/experiments/scenarios/" + name + ".yaml", robot);
     scenario.duration = std::min(scenario.duration, duration);
     scara::RobotFile r = robot;
-    r.control.mpc.mode = scara::MpcParams::Mode::kThreaded;
+    r.control.mpc.schedule.mode = scara::MpcParams::Mode::kThreaded;
     scara::MpcController mpc(r);
     for (const auto& [k, v] : ipopt) mpc.solver().SetIpoptOption(k, v);
     const scara::ClosedLoopResult result = scara::RunClosedLoop(r, r.plant, scenario, mpc, friction);

@@ -20,11 +20,11 @@ const scara::RobotFile& Robot() {
 
 scara::MpcParams Params(int horizon, scara::MpcParams::Hessian hessian = scara::MpcParams::Hessian::kGaussNewton) {
   scara::MpcParams p = Robot().control.mpc;
-  p.hessian = hessian;
-  p.interval = 0.75 / horizon;  // the same 0.75 s of horizon at every N
-  p.horizon = horizon;
-  p.max_solve_time = 10.0;
-  p.max_iterations = 500;
+  p.solver.hessian = hessian;
+  p.problem.interval = 0.75 / horizon;  // the same 0.75 s of horizon at every N
+  p.problem.horizon = horizon;
+  p.solver.max_solve_time = 10.0;
+  p.solver.max_iterations = 500;
   return p;
 }
 
@@ -38,14 +38,14 @@ scara::State<double> TiltedState() {
 }
 
 void BM_Step(benchmark::State& st) {
-  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25));
+  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25).problem);
   const scara::State<double> x = TiltedState();
   for (auto _ : st) benchmark::DoNotOptimize(ocp.Step(x, scara::Vec2<double>(1.0, -0.5)));
 }
 BENCHMARK(BM_Step);
 
 void BM_StepWithJacobian(benchmark::State& st) {
-  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25));
+  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25).problem);
   const scara::State<double> x = TiltedState();
   scara::StageJacobian J;
   for (auto _ : st) benchmark::DoNotOptimize(ocp.Step(x, scara::Vec2<double>(1.0, -0.5), &J));
@@ -55,10 +55,10 @@ BENCHMARK(BM_StepWithJacobian);
 // One call of each callback on a fresh point (new_x = true), N = 25; the last: eval_h with the exact Hessian.
 void BM_Callback(benchmark::State& st) {
   const int which = static_cast<int>(st.range(0));
-  const scara::OptimalControlProblem ocp(
-      Robot().model, Robot().workspace,
-      Params(25, which == 5 ? scara::MpcParams::Hessian::kExact : scara::MpcParams::Hessian::kGaussNewton));
-  Ipopt::SmartPtr<scara::internal::OcpNlp> nlp = new scara::internal::OcpNlp(ocp);
+  const scara::MpcParams params =
+      Params(25, which == 5 ? scara::MpcParams::Hessian::kExact : scara::MpcParams::Hessian::kGaussNewton);
+  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, params.problem);
+  Ipopt::SmartPtr<scara::internal::OcpNlp> nlp = new scara::internal::OcpNlp(ocp, params.solver.hessian);
   const scara::State<double> x0 = TiltedState();
   nlp->SetProblem(x0, Eigen::Vector2d(0.45, 0.1), ocp.Terminal(Eigen::Vector2d(0.45, 0.1), scara::Elbow::kPositive));
   Ipopt::Index n, m, nnz_j, nnz_h;
@@ -88,7 +88,7 @@ BENCHMARK(BM_Callback)->DenseRange(0, 5)->Unit(benchmark::kMicrosecond);
 
 // The exact stage Hessian alone (SecondOrderAutoDiff through RK4, residual and path constraints).
 void BM_StageLagrangianHessian(benchmark::State& st) {
-  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25));
+  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25).problem);
   const scara::State<double> x = TiltedState();
   const scara::State<double> nu = scara::State<double>::Constant(0.3);
   for (auto _ : st) {
@@ -108,9 +108,9 @@ void BM_Solve(benchmark::State& st) {
   const bool mumps = st.range(2) == 2;
   scara::MpcParams params =
       Params(N, exact ? scara::MpcParams::Hessian::kExact : scara::MpcParams::Hessian::kGaussNewton);
-  params.linear_solver = mumps ? scara::MpcParams::LinearSolver::kMumps : scara::MpcParams::LinearSolver::kLdl;
-  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, params);
-  scara::NmpcSolver solver(ocp);
+  params.solver.linear_solver = mumps ? scara::MpcParams::LinearSolver::kMumps : scara::MpcParams::LinearSolver::kLdl;
+  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, params.problem);
+  scara::NmpcSolver solver(ocp, params.solver);
   const Eigen::Vector2d p0(0.45, 0.1);
   const scara::State<double> x0 = TiltedState();
   const scara::NmpcSolution first = solver.Solve(x0, p0, 0.0, false);
@@ -119,7 +119,7 @@ void BM_Solve(benchmark::State& st) {
   for (auto _ : st) {
     if (warm) {
       st.PauseTiming();
-      scara::NmpcSolver fresh(ocp);  // rebuilt so that every timed solve starts from the same point
+      scara::NmpcSolver fresh(ocp, params.solver);  // rebuilt so that every timed solve starts from the same point
       fresh.Solve(x0, p0, 0.0, false);
       st.ResumeTiming();
       iterations += fresh.Solve(x1, p0, 0.002, true).iterations;
@@ -139,8 +139,8 @@ BENCHMARK(BM_Solve)->ArgsProduct({{25}, {0, 1}, {1}})->Unit(benchmark::kMillisec
 // The local feedback's gains of one solution (the asynchronous and threaded modes compute them after every
 // usable solve, in the solver's thread): range(0) the ConstraintCurvature (0 none, 1 torque limits, 2 all).
 void BM_PlanFeedbackGains(benchmark::State& st) {
-  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25));
-  scara::NmpcSolver solver(ocp);
+  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25).problem);
+  scara::NmpcSolver solver(ocp, Params(25).solver);
   const Eigen::Vector2d p0(0.45, 0.1);
   const scara::NmpcSolution s = solver.Solve(TiltedState(), p0, 0.0, false);
   if (!scara::Usable(s.status)) st.SkipWithError("the solve failed");

@@ -116,16 +116,16 @@ TEST(IpoptTimers, TheNmpcDeadlineStillStopsASolve) {
   x0.head<2>() = InverseKinematics<double>(robot.model.arm, p0, Elbow::kPositive);
   x0[2] = 0.1;
   MpcParams hurried = robot.control.mpc;
-  hurried.max_solve_time = 1e-5;  // s: shorter than one iteration
-  const OptimalControlProblem late_ocp(robot.model, robot.workspace, hurried);
-  NmpcSolver late(late_ocp);
+  hurried.solver.max_solve_time = 1e-5;  // s: shorter than one iteration
+  const OptimalControlProblem late_ocp(robot.model, robot.workspace, hurried.problem);
+  NmpcSolver late(late_ocp, hurried.solver);
   const NmpcSolution& stopped = late.Solve(x0, p0, 0.0);
   EXPECT_EQ(stopped.status, SolveStatus::kDeadline) << stopped.ipopt_status;
   EXPECT_LT(stopped.iterations, 3);
   MpcParams unhurried = robot.control.mpc;
-  unhurried.max_solve_time = 10.0;
-  const OptimalControlProblem ocp(robot.model, robot.workspace, unhurried);
-  NmpcSolver solver(ocp);
+  unhurried.solver.max_solve_time = 10.0;
+  const OptimalControlProblem ocp(robot.model, robot.workspace, unhurried.problem);
+  NmpcSolver solver(ocp, unhurried.solver);
   const NmpcSolution& solved = solver.Solve(x0, p0, 0.0);
   EXPECT_TRUE(Usable(solved.status)) << solved.ipopt_status;
   EXPECT_GT(solved.solve_time, 0.0);

@@ -78,7 +78,7 @@ StateEstimate EstimateOf(const RobotFile& robot, const State<double>& x) {
 
 TEST(MpcController, PipelinedModeAnswersWithThePlanPreparedForThePredictedState) {
   RobotFile robot = Robot();
-  robot.control.mpc.mode = MpcParams::Mode::kPipelined;
+  robot.control.mpc.schedule.mode = MpcParams::Mode::kPipelined;
   MpcController mpc(robot);
   mpc.Reset();
   const Scenario s = Tilted(robot, 1.0);
@@ -95,8 +95,8 @@ TEST(MpcController, PipelinedModeAnswersWithThePlanPreparedForThePredictedState)
   // The solve was for the state predicted one sample ahead under the first command; an estimate that is
   // exactly that state gets the solve's first torque (the local feedback sees no error).
   const State<double> x1 = mpc.ocp().Integrate(x0, first.tau_rigid_body, T);
-  const OptimalControlProblem reference_ocp(robot.model, robot.workspace, robot.control.mpc);
-  NmpcSolver reference(reference_ocp);
+  const OptimalControlProblem reference_ocp(robot.model, robot.workspace, robot.control.mpc.problem);
+  NmpcSolver reference(reference_ocp, robot.control.mpc.solver);
   const NmpcSolution& expected = reference.Solve(x1, setpoint.p_pivot_W, 0.0);
   ASSERT_TRUE(Usable(expected.status));
   const ControlOutput second = mpc.Compute(EstimateOf(robot, x1), setpoint);
@@ -115,7 +115,7 @@ TEST(MpcController, PipelinedModeAnswersWithThePlanPreparedForThePredictedState)
 
 TEST(MpcController, PipelinedModeBalancesTheFullPlantFromATilt) {
   RobotFile robot = Robot();
-  robot.control.mpc.mode = MpcParams::Mode::kPipelined;
+  robot.control.mpc.schedule.mode = MpcParams::Mode::kPipelined;
   MpcController mpc(robot);
   const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
   const ClosedLoopResult r = RunClosedLoop(robot, robot.plant, Tilted(robot, 4.0), mpc, fc);
@@ -128,8 +128,8 @@ TEST(MpcController, PipelinedModeBalancesTheFullPlantFromATilt) {
 
 TEST(MpcController, AsynchronousModeAppliesTheNewestPlanWithLocalFeedback) {
   RobotFile robot = Robot();
-  robot.control.mpc.mode = MpcParams::Mode::kAsynchronous;
-  robot.control.mpc.solver_period = 0.01;  // 5 samples
+  robot.control.mpc.schedule.mode = MpcParams::Mode::kAsynchronous;
+  robot.control.mpc.schedule.solver_period = 0.01;  // 5 samples
   MpcController mpc(robot);
   const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
   const ClosedLoopResult r = RunClosedLoop(robot, robot.plant, Tilted(robot, 4.0), mpc, fc);
@@ -149,7 +149,7 @@ TEST(MpcController, AsynchronousModeAppliesTheNewestPlanWithLocalFeedback) {
 // simulated time, the solve times are wall clock and not compared.
 TEST(MpcController, AsynchronousSummaryKeepsTheFieldsAndValuesOfTheFixture) {
   RobotFile robot = testing::DefaultRobot();
-  robot.control.mpc.mode = MpcParams::Mode::kAsynchronous;
+  robot.control.mpc.schedule.mode = MpcParams::Mode::kAsynchronous;
   MpcController mpc(robot);
   const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
   Scenario s = LoadScenario(SCARA_SOURCE_DIR "/experiments/scenarios/tilt_recovery.yaml", robot);
@@ -167,8 +167,8 @@ TEST(MpcController, AsynchronousSummaryKeepsTheFieldsAndValuesOfTheFixture) {
 // at about 50 Hz, twice the torque) and the pivot does not settle (0 of 6).
 TEST(MpcController, FollowsEachPlanWithItsOwnGainsAtTheWorkspaceEdge) {
   RobotFile robot = Robot();
-  robot.control.mpc.mode = MpcParams::Mode::kAsynchronous;
-  robot.control.mpc.solver_period = 0.004;
+  robot.control.mpc.schedule.mode = MpcParams::Mode::kAsynchronous;
+  robot.control.mpc.schedule.solver_period = 0.004;
   Scenario s = LoadScenario(SCARA_SOURCE_DIR "/experiments/scenarios/edge_setpoint.yaml", robot);
   s.duration = 3.0;
   const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
@@ -178,7 +178,7 @@ TEST(MpcController, FollowsEachPlanWithItsOwnGainsAtTheWorkspaceEdge) {
   };
   auto run = [&](MpcParams::LocalFeedback feedback) {
     RobotFile r = robot;
-    r.control.mpc.local_feedback = feedback;
+    r.control.mpc.schedule.local_feedback = feedback;
     MpcController mpc(r);
     const ClosedLoopResult result = RunClosedLoop(r, ScenarioPlant(s, r.plant), s, mpc, fc);
     EXPECT_FALSE(result.summary.fell);

@@ -10,7 +10,7 @@ namespace scara::testing {
 // The default robot with a generous solve deadline: solve times are judged in benchmarks/, not here.
 inline RobotFile Robot() {
   RobotFile robot = testing::DefaultRobot();
-  robot.control.mpc.max_solve_time = 5.0;
+  robot.control.mpc.solver.max_solve_time = 5.0;
   return robot;
 }
 

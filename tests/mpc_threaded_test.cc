@@ -19,9 +19,9 @@ using testing::Tilted;
 
 TEST(MpcController, ThreadedModeSolvesBesideThePacedLoopAndBalances) {
   RobotFile robot = Robot();
-  robot.control.mpc.mode = MpcParams::Mode::kThreaded;
-  robot.control.mpc.solver_period = robot.control.sample_period;  // back to back
-  robot.control.mpc.max_plan_age = 0.3;  // room for slow solves (sanitizer builds, a busy machine)
+  robot.control.mpc.schedule.mode = MpcParams::Mode::kThreaded;
+  robot.control.mpc.schedule.solver_period = robot.control.sample_period;  // back to back
+  robot.control.mpc.schedule.max_plan_age = 0.3;  // room for slow solves (sanitizer builds, a busy machine)
   MpcController mpc(robot);
   ASSERT_TRUE(mpc.RequiresRealTime());
   const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
@@ -58,10 +58,10 @@ TEST(MpcController, ThreadedModeSolvesBesideThePacedLoopAndBalances) {
 
 TEST(MpcController, ThreadedModeKeepsSamplingWhileItsSolverStalls) {
   RobotFile robot = Robot();
-  robot.control.mpc.mode = MpcParams::Mode::kThreaded;
+  robot.control.mpc.schedule.mode = MpcParams::Mode::kThreaded;
   // A 0.03 s stall plus the solve fits; a 0.2 s one does not.
-  robot.control.mpc.max_plan_age = 0.15;
-  const double max_age = robot.control.mpc.max_plan_age;
+  robot.control.mpc.schedule.max_plan_age = 0.15;
+  const double max_age = robot.control.mpc.schedule.max_plan_age;
   const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
   {
     // The first three solves each take 0.03 s more: the loop does not wait; it serves the LQR's command

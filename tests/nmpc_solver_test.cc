@@ -2,6 +2,9 @@
 // plan brings the pendulum up within the limits; warm starts need fewer iterations; a problem built to hit
 // the workspace and torque limits keeps them with the constraints active; injected failures and deadlines
 // are reported as not usable.
+#include <cmath>
+#include <vector>
+
 #include <gtest/gtest.h>
 
 #include "scara/model/arm_kinematics.h"
@@ -13,8 +16,8 @@ namespace {
 
 MpcParams Unhurried() {
   MpcParams p = testing::DefaultRobot().control.mpc;
-  p.max_solve_time = 10.0;  // no deadline: these tests are about the solution, not its speed
-  p.max_iterations = 200;
+  p.solver.max_solve_time = 10.0;  // no deadline: these tests are about the solution, not its speed
+  p.solver.max_iterations = 200;
   return p;
 }
 
@@ -29,17 +32,17 @@ State<double> RestOver(const Eigen::Vector2d& p0, double alpha = 0, double beta 
 // A solver on the default problem without a deadline, and the pivot set point the tests use.
 struct Fixture {
   const RobotFile& robot = testing::DefaultRobot();
-  OptimalControlProblem ocp{robot.model, robot.workspace, Unhurried()};
-  NmpcSolver solver{ocp};
+  OptimalControlProblem ocp{robot.model, robot.workspace, Unhurried().problem};
+  NmpcSolver solver{ocp, Unhurried().solver};
   Eigen::Vector2d p0{0.45, 0.1};
 };
 
 TEST(NmpcSolver, UprightRestOverTheSetPointNeedsNoTorque) {
   const RobotFile& robot = testing::DefaultRobot();
   MpcParams tight = Unhurried();
-  tight.tolerance = 1e-9;  // the property is about the optimum itself
-  const OptimalControlProblem ocp(robot.model, robot.workspace, tight);
-  NmpcSolver solver(ocp);
+  tight.solver.tolerance = 1e-9;  // the property is about the optimum itself
+  const OptimalControlProblem ocp(robot.model, robot.workspace, tight.problem);
+  NmpcSolver solver(ocp, tight.solver);
   const Eigen::Vector2d p0(0.45, 0.1);
   // Started from a plan that is far from it (the solution for a tilted start), so that the optimum has to
   // be found: the cold start at rest would already be it.
@@ -76,7 +79,7 @@ TEST(NmpcSolver, RecoversATiltAndWarmStartsNeedFewerIterations) {
   const NmpcSolution warm = solver.Solve(x1, p0, T);
   ASSERT_TRUE(Usable(warm.status)) << warm.ipopt_status;
   EXPECT_TRUE(warm.warm_started);
-  NmpcSolver fresh(ocp);
+  NmpcSolver fresh(ocp, Unhurried().solver);
   const NmpcSolution cold1 = fresh.Solve(x1, p0, 0.0);
   EXPECT_FALSE(cold1.warm_started);
   // (The required 3x fewer warm iterations are judged over whole runs in benchmarks/, not on one solve.)
@@ -94,10 +97,10 @@ TEST(NmpcSolver, RecoversATiltAndWarmStartsNeedFewerIterations) {
 TEST(NmpcSolver, ExactHessianFindsTheGaussNewtonOptimumInFewerIterations) {
   const RobotFile& robot = testing::DefaultRobot();
   MpcParams gn = Unhurried(), exact = Unhurried();
-  gn.tolerance = exact.tolerance = 1e-8;  // compare the optima, not the stopping points
-  exact.hessian = MpcParams::Hessian::kExact;
-  const OptimalControlProblem ocp_gn(robot.model, robot.workspace, gn), ocp_exact(robot.model, robot.workspace, exact);
-  NmpcSolver solver_gn(ocp_gn), solver_exact(ocp_exact);
+  gn.solver.tolerance = exact.solver.tolerance = 1e-8;  // compare the optima, not the stopping points
+  exact.solver.hessian = MpcParams::Hessian::kExact;
+  const OptimalControlProblem ocp_gn(robot.model, robot.workspace, gn.problem), ocp_exact(robot.model, robot.workspace, exact.problem);
+  NmpcSolver solver_gn(ocp_gn, gn.solver), solver_exact(ocp_exact, exact.solver);
   const Eigen::Vector2d p0(robot.workspace.x_max - 0.04, 0.1);
   State<double> x = RestOver(p0);
   x[3] = 0.05;
@@ -127,14 +130,14 @@ TEST(NmpcSolver, TheLdlFactorisationFindsMumpsOptimum) {
                                          std::pair{MpcParams::Hessian::kExact, 0.0},
                                          std::pair{MpcParams::Hessian::kGaussNewton, 1000.0}}) {
     MpcParams ldl = Unhurried();
-    ldl.tolerance = 1e-8;
-    ldl.hessian = hessian;
-    ldl.workspace_penalty = penalty;
+    ldl.solver.tolerance = 1e-8;
+    ldl.solver.hessian = hessian;
+    ldl.problem.workspace_penalty = penalty;
     MpcParams mumps = ldl;
-    ldl.linear_solver = MpcParams::LinearSolver::kLdl;
-    mumps.linear_solver = MpcParams::LinearSolver::kMumps;
-    const OptimalControlProblem ocp_ldl(robot.model, robot.workspace, ldl), ocp_mumps(robot.model, robot.workspace, mumps);
-    NmpcSolver a(ocp_ldl), b(ocp_mumps);
+    ldl.solver.linear_solver = MpcParams::LinearSolver::kLdl;
+    mumps.solver.linear_solver = MpcParams::LinearSolver::kMumps;
+    const OptimalControlProblem ocp_ldl(robot.model, robot.workspace, ldl.problem), ocp_mumps(robot.model, robot.workspace, mumps.problem);
+    NmpcSolver a(ocp_ldl, ldl.solver), b(ocp_mumps, mumps.solver);
     const std::string what = std::string(hessian == MpcParams::Hessian::kExact ? "exact" : "Gauss-Newton") +
                              (penalty > 0 ? ", soft workspace" : "");
     State<double> xi = x;
@@ -153,8 +156,8 @@ TEST(NmpcSolver, TheLdlFactorisationFindsMumpsOptimum) {
 
 TEST(NmpcSolver, KeepsTheWorkspaceAndTorqueLimitsWithThemActive) {
   const RobotFile& robot = testing::DefaultRobot();
-  const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried());
-  NmpcSolver solver(ocp);
+  const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried().problem);
+  NmpcSolver solver(ocp, Unhurried().solver);
   // The set point 4 cm inside the box's x_max and the pendulum tilted toward it (beta > 0: toward +x): to
   // catch it the unconstrained plan takes the pivot 4.7 cm past the set point (measured with a 15 cm margin).
   const Eigen::Vector2d p0(robot.workspace.x_max - 0.04, 0.1);
@@ -197,6 +200,18 @@ TEST(NmpcSolver, InjectedFailuresAndDeadlinesAreNotUsable) {
   EXPECT_TRUE(Usable(solver.Solve(x, p0, 0.0).status));  // and back
 }
 
+TEST(NmpcSolver, RejectsOptionsOutOfRangeAndANegativeDeadline) {
+  Fixture f;
+  for (const auto& edit : std::vector<void (*)(NmpcSolverOptions*)>{
+           [](NmpcSolverOptions* o) { o->max_solve_time = 0; }, [](NmpcSolverOptions* o) { o->max_iterations = 0; },
+           [](NmpcSolverOptions* o) { o->tolerance = -1e-4; }, [](NmpcSolverOptions* o) { o->tolerance = NAN; }}) {
+    NmpcSolverOptions o = Unhurried().solver;
+    edit(&o);
+    EXPECT_THROW(NmpcSolver(f.ocp, o), Error);
+  }
+  EXPECT_THROW(f.solver.Solve(RestOver(f.p0), f.p0, 0.0, true, -1e-3), Error);
+}
+
 TEST(NmpcSolver, ALongRunOfFailuresDoesNotLockItOut) {
   Fixture f;
   NmpcSolver& solver = f.solver;
@@ -218,10 +233,10 @@ TEST(NmpcSolver, ALongRunOfFailuresDoesNotLockItOut) {
 TEST(NmpcSolver, SoftWorkspaceUsesNoSlackWhenTheHardProblemIsFeasible) {
   const RobotFile& robot = testing::DefaultRobot();
   MpcParams p = Unhurried();
-  p.workspace_penalty = 1e3;  // per m (1e4 left the start outside the box unsolved in 200 iterations)
-  const OptimalControlProblem ocp(robot.model, robot.workspace, p);
+  p.problem.workspace_penalty = 1e3;  // per m (1e4 left the start outside the box unsolved in 200 iterations)
+  const OptimalControlProblem ocp(robot.model, robot.workspace, p.problem);
   ASSERT_EQ(ocp.num_slacks(), 3 * ocp.horizon());
-  NmpcSolver solver(ocp);
+  NmpcSolver solver(ocp, p.solver);
   const Eigen::Vector2d p0(robot.workspace.x_max - 0.04, 0.1);  // the edge case of the hard test
   State<double> x = RestOver(p0);
   x[3] = 0.05;

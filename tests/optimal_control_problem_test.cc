@@ -18,7 +18,7 @@ namespace {
 
 OptimalControlProblem DefaultOcp() {
   const RobotFile& robot = testing::DefaultRobot();
-  return OptimalControlProblem(robot.model, robot.workspace, robot.control.mpc);
+  return OptimalControlProblem(robot.model, robot.workspace, robot.control.mpc.problem);
 }
 
 // Central differences of f over the 10 stage variables.

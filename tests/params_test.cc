@@ -263,30 +263,30 @@ TEST(Params, SafeStopAndRealTimeSections) {
 
 TEST(Params, TheMpcBlockIsCheckedLikeTheRest) {
   const RobotFile f = ParseRobotFile(DefaultRobotText(), "scara.yaml");
-  EXPECT_EQ(f.control.mpc.horizon, 25);
-  EXPECT_DOUBLE_EQ(f.control.mpc.interval, 0.03);
-  EXPECT_EQ(f.control.mpc.hessian, MpcParams::Hessian::kGaussNewton);
-  EXPECT_EQ(f.control.mpc.workspace_penalty, 0.0);  // hard
-  EXPECT_TRUE(f.control.mpc.warm_start);
+  EXPECT_EQ(f.control.mpc.problem.horizon, 25);
+  EXPECT_DOUBLE_EQ(f.control.mpc.problem.interval, 0.03);
+  EXPECT_EQ(f.control.mpc.solver.hessian, MpcParams::Hessian::kGaussNewton);
+  EXPECT_EQ(f.control.mpc.problem.workspace_penalty, 0.0);  // hard
+  EXPECT_TRUE(f.control.mpc.solver.warm_start);
   ExpectRejected(Edit("hessian: gauss_newton", "hessian: newton"),
                  {"control\\.mpc\\.hessian", "expected 'gauss_newton', 'exact' or 'lbfgs'"});
-  EXPECT_EQ(ParseRobotFile(Edit("hessian: gauss_newton", "hessian: exact"), "scara.yaml").control.mpc.hessian,
+  EXPECT_EQ(ParseRobotFile(Edit("hessian: gauss_newton", "hessian: exact"), "scara.yaml").control.mpc.solver.hessian,
             MpcParams::Hessian::kExact);
-  EXPECT_EQ(f.control.mpc.linear_solver, MpcParams::LinearSolver::kLdl);
-  EXPECT_EQ(ParseRobotFile(Edit("linear_solver: ldl", "linear_solver: mumps"), "scara.yaml").control.mpc.linear_solver,
+  EXPECT_EQ(f.control.mpc.solver.linear_solver, MpcParams::LinearSolver::kLdl);
+  EXPECT_EQ(ParseRobotFile(Edit("linear_solver: ldl", "linear_solver: mumps"), "scara.yaml").control.mpc.solver.linear_solver,
             MpcParams::LinearSolver::kMumps);
   ExpectRejected(Edit("linear_solver: ldl", "linear_solver: ma27"),
                  {"control\\.mpc\\.linear_solver", "expected 'mumps' or 'ldl'"});
   ExpectRejected(Edit("    linear_solver: ldl", ""), {"missing key 'control\\.mpc\\.linear_solver'"});
-  EXPECT_EQ(f.control.mpc.local_feedback, MpcParams::LocalFeedback::kPlan);
+  EXPECT_EQ(f.control.mpc.schedule.local_feedback, MpcParams::LocalFeedback::kPlan);
   EXPECT_EQ(ParseRobotFile(Edit("local_feedback: plan", "local_feedback: none"), "scara.yaml")
-                .control.mpc.local_feedback,
+                .control.mpc.schedule.local_feedback,
             MpcParams::LocalFeedback::kNone);
   ExpectRejected(
       Edit("local_feedback: plan", "local_feedback: lqr"),
       {"control\\.mpc\\.local_feedback", "expected 'plan', 'plan_constrained', 'equilibrium' or 'none'"});
   ExpectRejected(Edit("    local_feedback: plan", ""), {"missing key 'control\\.mpc\\.local_feedback'"});
-  EXPECT_TRUE(f.control.mpc.delay_compensation);
+  EXPECT_TRUE(f.control.mpc.schedule.delay_compensation);
   ExpectRejected(Edit("delay_compensation: true", "delay_compensation: 1"),
                  {"control\\.mpc\\.delay_compensation", "true or false"});
   ExpectRejected(Edit("    delay_compensation: true", ""),
@@ -298,7 +298,7 @@ TEST(Params, TheMpcBlockIsCheckedLikeTheRest) {
   ExpectRejected(Edit("    tolerance: 1.0e-4", ""), {"missing key 'control\\.mpc\\.tolerance'"});
   ExpectRejected(Edit("max_plan_age: 0.05", "max_plan_age: 0.015"),
                  {"control\\.mpc\\.max_plan_age", "2 control\\.mpc\\.solver_period"});
-  EXPECT_EQ(ParseRobotFile(Edit("mode: synchronous", "mode: threaded"), "scara.yaml").control.mpc.mode,
+  EXPECT_EQ(ParseRobotFile(Edit("mode: synchronous", "mode: threaded"), "scara.yaml").control.mpc.schedule.mode,
             MpcParams::Mode::kThreaded);
   ExpectRejected(Edit("mode: synchronous", "mode: parallel"),
                  {"control\\.mpc\\.mode", "'synchronous', 'pipelined', 'asynchronous' or 'threaded'"});

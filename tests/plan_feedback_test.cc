@@ -17,9 +17,9 @@ namespace {
 
 MpcParams Tight() {
   MpcParams p = testing::DefaultRobot().control.mpc;
-  p.max_solve_time = 10.0;
-  p.max_iterations = 500;
-  p.tolerance = 1e-8;  // differences of solutions divided by the step
+  p.solver.max_solve_time = 10.0;
+  p.solver.max_iterations = 500;
+  p.solver.tolerance = 1e-8;  // differences of solutions divided by the step
   return p;
 }
 
@@ -37,7 +37,7 @@ ControlGain SensitivityByDifferences(const OptimalControlProblem& ocp, const Sta
     State<double> up = x0, down = x0;
     up[i] += h;
     down[i] -= h;
-    NmpcSolver a(ocp), b(ocp);
+    NmpcSolver a(ocp, Tight().solver), b(ocp, Tight().solver);
     const NmpcSolution& su = a.Solve(up, p0, 0.0, false);
     const NmpcSolution& sd = b.Solve(down, p0, 0.0, false);
     EXPECT_TRUE(Usable(su.status) && Usable(sd.status)) << "state entry " << i;
@@ -53,8 +53,8 @@ double RelativeError(const ControlGain& K, const ControlGain& reference) {
 // A problem solved cold from x0 toward p0 (m); the gains of its solution and, by differences, the reference.
 struct Solved {
   Solved(const MpcParams& params, const Eigen::Vector2d& set_point, const State<double>& start)
-      : ocp(testing::DefaultRobot().model, testing::DefaultRobot().workspace, params),
-        solver(ocp),
+      : ocp(testing::DefaultRobot().model, testing::DefaultRobot().workspace, params.problem),
+        solver(ocp, params.solver),
         p0(set_point),
         x0(start),
         s(solver.Solve(x0, p0, 0.0, false)) {}
@@ -122,7 +122,7 @@ TEST(PlanFeedback, WithTheWorkspaceLimitActiveTheBarrierCurvatureMakesItTheConst
 
 TEST(PlanFeedback, WithTheSoftWorkspaceItsSlackCombinesWithTheConstraint) {
   MpcParams soft = Tight();
-  soft.workspace_penalty = 5.0;  // per m: low enough that the plan uses slack (measured: 1.6 mm)
+  soft.problem.workspace_penalty = 5.0;  // per m: low enough that the plan uses slack (measured: 1.6 mm)
   const Solved edge(soft, EdgeSetPoint(), LeaningToTheEdge());
   ASSERT_TRUE(Usable(edge.s.status)) << edge.s.ipopt_status;
   ASSERT_GT(edge.s.workspace_slack, 1e-4);  // m: the slack is in use

@@ -13,7 +13,7 @@ namespace {
 
 struct Fixture {
   const RobotFile& robot = testing::DefaultRobot();
-  OptimalControlProblem ocp{robot.model, robot.workspace, robot.control.mpc};
+  OptimalControlProblem ocp{robot.model, robot.workspace, robot.control.mpc.problem};
   PlanFollower follower{ocp, 1.0};  // s: longer than the horizon, so that only coverage limits it
   double dt = ocp.interval();
 

@@ -22,8 +22,8 @@ double Finite(double v) { return std::isfinite(v) ? v : (v > 0 ? kInfinity : -kI
 
 }  // namespace
 
-OcpNlp::OcpNlp(const OptimalControlProblem& ocp)
-    : ocp_(ocp), N_(ocp.horizon()), F_(N_), dF_(N_), r_(N_), dr_(N_), g_(N_ + 1), dg_(N_ + 1) {}
+OcpNlp::OcpNlp(const OptimalControlProblem& ocp, NmpcSolverOptions::Hessian hessian)
+    : ocp_(ocp), hessian_(hessian), N_(ocp.horizon()), F_(N_), dF_(N_), r_(N_), dr_(N_), g_(N_ + 1), dg_(N_ + 1) {}
 
 void OcpNlp::SetProblem(const State<double>& x0, const Eigen::Vector2d& p0, const TerminalCost& terminal) {
   x0_ = x0;
@@ -279,7 +279,7 @@ bool OcpNlp::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::N
   }
   if (fail_) return false;
   Load(x, new_x);
-  if (ocp_.params().hessian == MpcParams::Hessian::kExact) return ExactHessian(obj_factor, lambda, values);
+  if (hessian_ == NmpcSolverOptions::Hessian::kExact) return ExactHessian(obj_factor, lambda, values);
   EnsureDerivatives();
   int e = 0;
   for (int k = 0; k < N_; ++k) {

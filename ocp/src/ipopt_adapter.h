@@ -15,7 +15,7 @@ namespace scara::internal {
 
 class OcpNlp final : public Ipopt::TNLP {
  public:
-  explicit OcpNlp(const OptimalControlProblem& ocp);
+  OcpNlp(const OptimalControlProblem& ocp, NmpcSolverOptions::Hessian hessian);
 
   // The problem instance of the next solve.
   void SetProblem(const State<double>& x0, const Eigen::Vector2d& p0, const TerminalCost& terminal);
@@ -78,6 +78,7 @@ class OcpNlp final : public Ipopt::TNLP {
   Eigen::Vector3d PathMultipliers(const Ipopt::Number* lambda, int k) const;
 
   const OptimalControlProblem& ocp_;
+  const NmpcSolverOptions::Hessian hessian_;
   const int N_;
   State<double> x0_ = State<double>::Zero();
   Eigen::Vector2d p0_ = Eigen::Vector2d::Zero();

@@ -52,12 +52,13 @@ std::string IpoptStatusName(Ipopt::ApplicationReturnStatus s) {
 }  // namespace
 
 struct NmpcSolver::Impl {
-  explicit Impl(const OptimalControlProblem& problem) : ocp(problem), nlp(new internal::OcpNlp(problem)) {
+  Impl(const OptimalControlProblem& problem, const NmpcSolverOptions& solver_options)
+      : ocp(problem), options(solver_options), nlp(new internal::OcpNlp(problem, solver_options.hessian)) {
     app = IpoptApplicationFactory();
     Ipopt::OptionsList& o = *app->Options();
     o.SetStringValue("sb", "yes");  // no banner
     o.SetIntegerValue("print_level", 0);
-    if (problem.params().linear_solver == MpcParams::LinearSolver::kLdl) {
+    if (options.linear_solver == NmpcSolverOptions::LinearSolver::kLdl) {
       // SuiteSparse's LDL^T behind Ipopt's MA27 interface (kkt_ldlt.h); it asks for exactly the memory it
       // needs, and MA27's usual MC19 scaling is not there.
       internal::RegisterKktLdltAsMa27();
@@ -76,13 +77,13 @@ struct NmpcSolver::Impl {
     o.SetStringValue("nlp_scaling_method", "none");
     o.SetStringValue("fast_step_computation", "yes");
     o.SetStringValue("hessian_approximation",
-                     problem.params().hessian == MpcParams::Hessian::kLimitedMemory ? "limited-memory" : "exact");
-    o.SetNumericValue("tol", problem.params().tolerance);
-    o.SetNumericValue("acceptable_tol", 10 * problem.params().tolerance);
-    o.SetIntegerValue("max_iter", problem.params().max_iterations);
-    o.SetNumericValue("constr_viol_tol", problem.params().tolerance);
+                     options.hessian == NmpcSolverOptions::Hessian::kLimitedMemory ? "limited-memory" : "exact");
+    o.SetNumericValue("tol", options.tolerance);
+    o.SetNumericValue("acceptable_tol", 10 * options.tolerance);
+    o.SetIntegerValue("max_iter", options.max_iterations);
+    o.SetNumericValue("constr_viol_tol", options.tolerance);
     // An acceptable-level result must also keep the constraints to the tolerance (Ipopt's default is 1e-2).
-    o.SetNumericValue("acceptable_constr_viol_tol", problem.params().tolerance);
+    o.SetNumericValue("acceptable_constr_viol_tol", options.tolerance);
     for (const char* push : {"warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push",
                              "warm_start_slack_bound_frac", "warm_start_mult_bound_push"}) {
       o.SetNumericValue(push, 1e-9);
@@ -201,6 +202,7 @@ struct NmpcSolver::Impl {
   }
 
   const OptimalControlProblem& ocp;
+  const NmpcSolverOptions options;
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
   Ipopt::SmartPtr<internal::OcpNlp> nlp;
   bool first = true;            // OptimizeTNLP once, ReOptimizeTNLP after
@@ -221,7 +223,13 @@ struct NmpcSolver::Impl {
   NmpcSolution solution;
 };
 
-NmpcSolver::NmpcSolver(const OptimalControlProblem& ocp) : impl_(std::make_unique<Impl>(ocp)) {}
+NmpcSolver::NmpcSolver(const OptimalControlProblem& ocp, const NmpcSolverOptions& options) {
+  SCARA_THROW_UNLESS(std::isfinite(options.max_solve_time) && options.max_solve_time > 0 &&
+                         options.max_iterations >= 1 && std::isfinite(options.tolerance) && options.tolerance > 0,
+                     "NmpcSolver: max_solve_time > 0 s, max_iterations >= 1 and tolerance > 0 expected, got "
+                         << options.max_solve_time << ", " << options.max_iterations << ", " << options.tolerance);
+  impl_ = std::make_unique<Impl>(ocp, options);
+}
 NmpcSolver::~NmpcSolver() = default;
 
 void NmpcSolver::Reset() { impl_->have_previous = false; }
@@ -254,6 +262,7 @@ void NmpcSolver::SetIpoptOption(const std::string& name, const std::string& valu
 
 const NmpcSolution& NmpcSolver::last() const { return impl_->solution; }
 const OptimalControlProblem& NmpcSolver::ocp() const { return impl_->ocp; }
+const NmpcSolverOptions& NmpcSolver::options() const { return impl_->options; }
 const TerminalCost& NmpcSolver::terminal() const { return impl_->terminal; }
 
 const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vector2d& p0, double shift,
@@ -265,7 +274,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   SCARA_THROW_UNLESS(x0.allFinite() && p0.allFinite() && std::isfinite(shift) && shift >= 0,
                      "NmpcSolver::Solve: the state, the set point and the shift (>= 0 s) must be finite");
   SCARA_THROW_UNLESS(!(max_seconds < 0), "NmpcSolver::Solve: max_seconds must be >= 0 s, got " << max_seconds);
-  const double deadline = std::min(ocp.params().max_solve_time, max_seconds);
+  const double deadline = std::min(m.options.max_solve_time, max_seconds);
   const Elbow elbow = x0[1] >= 0 ? Elbow::kPositive : Elbow::kNegative;
   if (!m.have_terminal || p0 != m.terminal_p0 || elbow != m.terminal_elbow) {
     m.terminal = ocp.Terminal(p0, elbow);
@@ -351,7 +360,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
       s.max_violation = m.Violation(s.z, x0);
       s.workspace_slack = ocp.soft_workspace() ? s.z.tail(ocp.num_slacks()).maxCoeff() : 0.0;
       // Ipopt promises constr_viol_tol (= tolerance) on success; twice that is a violation.
-      if (s.max_violation > 2 * ocp.params().tolerance) s.status = SolveStatus::kConstraintViolation;
+      if (s.max_violation > 2 * m.options.tolerance) s.status = SolveStatus::kConstraintViolation;
     }
   }
   // A usable solution becomes the next warm start, and so does one stopped at its deadline with a finite

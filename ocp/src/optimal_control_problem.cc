@@ -25,7 +25,7 @@ State<T> Rk4(const CoupledModel& model, const State<T>& x, const Vec2<T>& u, dou
 }
 
 template <typename T>
-Eigen::Matrix<T, kStageResiduals, 1> Residual(const ArmParams& arm, const MpcParams& w, const State<T>& x,
+Eigen::Matrix<T, kStageResiduals, 1> Residual(const ArmParams& arm, const OcpParams& w, const State<T>& x,
                                               const Vec2<T>& u, const Eigen::Vector2d& p0) {
   using std::sqrt;
   const double dt = w.interval;
@@ -60,7 +60,7 @@ void Seed(const State<double>& x, const Vec2<double>& u, State<S>* xj, Vec2<S>* 
 }  // namespace
 
 OptimalControlProblem::OptimalControlProblem(const ModelParams& nominal, const WorkspaceParams& workspace,
-                                             const MpcParams& mpc)
+                                             const OcpParams& mpc)
     : model_(nominal), workspace_(workspace), params_(mpc) {
   SCARA_THROW_UNLESS(mpc.horizon >= 2 && mpc.interval > 0 && mpc.rk4_steps >= 1,
                      "OptimalControlProblem: horizon >= 2, interval > 0 s and rk4_steps >= 1 expected, got "

@@ -60,9 +60,9 @@ int RunOnRobotCommand(RobotFile robot, const Scenario& scenario, bool has_scenar
   const RealTimeParams& rt = robot.control.realtime;
   // On a robot a solve takes wall-clock time inside the sample: the synchronous and asynchronous NMPC get the
   // real-time deadline (the pipelined one solves after the answer, until the next state is due: RunOnRobot).
-  if (robot.control.mpc.mode == MpcParams::Mode::kSynchronous ||
-      robot.control.mpc.mode == MpcParams::Mode::kAsynchronous) {
-    robot.control.mpc.max_solve_time = std::min(robot.control.mpc.max_solve_time, rt.mpc_max_solve_time);
+  if (robot.control.mpc.schedule.mode == MpcParams::Mode::kSynchronous ||
+      robot.control.mpc.schedule.mode == MpcParams::Mode::kAsynchronous) {
+    robot.control.mpc.solver.max_solve_time = std::min(robot.control.mpc.solver.max_solve_time, rt.mpc_max_solve_time);
   }
   UdpRobotOptions link;
   link.robot = ParseUdpAddress(url, "--robot");
@@ -163,7 +163,7 @@ std::function<int()> AddRunCommand(CLI::App& app) {
   return [o]() {
     RobotFile robot = LoadRobotFile(o->params);
     if (!o->friction.empty()) robot.control.friction_compensation = LoadFrictionPolygonFile(o->friction);
-    if (!o->mpc_mode.empty()) robot.control.mpc.mode = *ParseEnum<MpcParams::Mode>(o->mpc_mode);
+    if (!o->mpc_mode.empty()) robot.control.mpc.schedule.mode = *ParseEnum<MpcParams::Mode>(o->mpc_mode);
     Scenario scenario = o->scenario.empty() ? DefaultScenario(robot) : LoadScenario(o->scenario, robot);
     if (!o->initial.empty()) {
       const State<double> given = ParseInitialState(o->initial, "--initial", /*defaults=*/scenario.initial);

@@ -18,12 +18,14 @@
 namespace scara {
 
 namespace {
-// The problem's parameters: in the threaded mode a solve that runs past max_plan_age would deliver a plan too
-// old to follow, so that is its deadline too.
-MpcParams ProblemParams(const MpcParams& m) {
-  MpcParams p = m;
-  if (m.mode == MpcParams::Mode::kThreaded) p.max_solve_time = std::min(m.max_solve_time, m.max_plan_age);
-  return p;
+// The solver's options: in the threaded mode a solve that runs past max_plan_age would deliver a plan too old
+// to follow, so that is its deadline too.
+NmpcSolverOptions SolverOptions(const MpcParams& m) {
+  NmpcSolverOptions o = m.solver;
+  if (m.schedule.mode == MpcParams::Mode::kThreaded) {
+    o.max_solve_time = std::min(m.solver.max_solve_time, m.schedule.max_plan_age);
+  }
+  return o;
 }
 }  // namespace
 
@@ -36,7 +38,7 @@ class MpcController::SolverThread {
  public:
   SolverThread(NmpcSolver& solver, const MpcParams& params, double sample_period, int cpu)
       : solver_(solver),
-        follower_(solver.ocp(), params.max_plan_age),
+        follower_(solver.ocp(), params.schedule.max_plan_age),
         params_(params),
         T_(sample_period),
         cpu_(cpu),
@@ -112,7 +114,7 @@ class MpcController::SolverThread {
       {
         std::unique_lock<std::mutex> lock(mutex_);
         wake_.wait(lock, [&] {
-          return stop_ || (has_request_ && request_.t >= last_start + params_.solver_period - 1e-9);
+          return stop_ || (has_request_ && request_.t >= last_start + params_.schedule.solver_period - 1e-9);
         });
         if (stop_) return;
         r = request_;
@@ -125,7 +127,7 @@ class MpcController::SolverThread {
         // the warm start's shift is theirs); the loop takes the plan up from then on.
         State<double> x0 = r.x;
         double ahead = 0.0;
-        if (params_.delay_compensation) {
+        if (params_.schedule.delay_compensation) {
           ahead = std::max(Latency(latencies), have_usable ? last_usable_t0 - r.t : 0.0);
           if (ahead > 0 && !follower_.Predict(previous, last, r.t, r.x, ahead, T_, &x0)) {
             ahead = 0;
@@ -173,7 +175,7 @@ class MpcController::SolverThread {
   double Latency(const std::vector<double>& latencies) const {
     if (latencies.empty()) return 0.0;
     const double samples = std::ceil(Quantile(latencies, 0.5) / T_ - 1e-9);
-    const double most = std::max(1.0, std::floor(0.5 * params_.max_plan_age / T_ + 1e-9));
+    const double most = std::max(1.0, std::floor(0.5 * params_.schedule.max_plan_age / T_ + 1e-9));
     return std::min(std::max(samples, 1.0), most) * T_;
   }
 
@@ -196,9 +198,9 @@ class MpcController::SolverThread {
 
 MpcController::MpcController(const RobotFile& robot)
     : robot_(robot),
-      ocp_(std::make_unique<OptimalControlProblem>(robot.model, robot.workspace, ProblemParams(robot.control.mpc))),
-      solver_(std::make_unique<NmpcSolver>(*ocp_)),
-      follower_(*ocp_, robot.control.mpc.max_plan_age),
+      ocp_(std::make_unique<OptimalControlProblem>(robot.model, robot.workspace, robot.control.mpc.problem)),
+      solver_(std::make_unique<NmpcSolver>(*ocp_, SolverOptions(robot.control.mpc))),
+      follower_(*ocp_, robot.control.mpc.schedule.max_plan_age),
       fallback_(robot.model, robot.control.lqr, robot.control.sample_period) {}
 
 MpcController::~MpcController() { StopThread(); }
@@ -229,7 +231,7 @@ void MpcController::Reset() {
   prepared_ = Plan{};
   // The threaded mode's solver thread starts here rather than in the first sample: creating a thread (under
   // mlockall every page of its stack is faulted in) costs about a sample period.
-  if (robot_.control.mpc.mode == MpcParams::Mode::kThreaded) {
+  if (robot_.control.mpc.schedule.mode == MpcParams::Mode::kThreaded) {
     thread_ = std::make_unique<SolverThread>(*solver_, robot_.control.mpc, robot_.control.sample_period,
                                              solver_cpu_);
   }
@@ -262,11 +264,11 @@ ControlOutput MpcController::FromTorque(const State<double>& x, const Eigen::Vec
 }
 
 ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoint& setpoint) {
-  if (robot_.control.mpc.mode == MpcParams::Mode::kPipelined) return ComputePipelined(estimate, setpoint);
-  if (robot_.control.mpc.mode == MpcParams::Mode::kAsynchronous) return ComputeAsynchronous(estimate, setpoint);
-  if (robot_.control.mpc.mode == MpcParams::Mode::kThreaded) return ComputeThreaded(estimate, setpoint);
+  if (robot_.control.mpc.schedule.mode == MpcParams::Mode::kPipelined) return ComputePipelined(estimate, setpoint);
+  if (robot_.control.mpc.schedule.mode == MpcParams::Mode::kAsynchronous) return ComputeAsynchronous(estimate, setpoint);
+  if (robot_.control.mpc.schedule.mode == MpcParams::Mode::kThreaded) return ComputeThreaded(estimate, setpoint);
   const State<double> x = estimate.AsState();
-  const NmpcSolution& s = solver_->Solve(x, setpoint.p_pivot_W, since_kept_, robot_.control.mpc.warm_start);
+  const NmpcSolution& s = solver_->Solve(x, setpoint.p_pivot_W, since_kept_, robot_.control.mpc.solver.warm_start);
   records_.push_back(MpcSolveRecord::Of(s));
   const bool applied = Usable(s.status);
   since_kept_ = s.kept ? robot_.control.sample_period : since_kept_ + robot_.control.sample_period;
@@ -297,7 +299,7 @@ ControlOutput MpcController::ComputePipelined(const StateEstimate& estimate, con
 }
 
 void MpcController::Prepare(double available_s) {
-  if (robot_.control.mpc.mode != MpcParams::Mode::kPipelined || !request_.valid) return;
+  if (robot_.control.mpc.schedule.mode != MpcParams::Mode::kPipelined || !request_.valid) return;
   request_.valid = false;
   const double T = robot_.control.sample_period;
   // The next sample's state: this sample's estimate under its command for one period on the nominal model
@@ -314,7 +316,7 @@ std::vector<ControlGain> MpcController::LocalGains(const NmpcSolver& solver, con
                                                    const Eigen::Vector2d& p0, const MpcParams& params,
                                                    double T, EquilibriumGain* cache) {
   const OptimalControlProblem& ocp = solver.ocp();
-  switch (params.local_feedback) {
+  switch (params.schedule.local_feedback) {
     case MpcParams::LocalFeedback::kPlan:
       return PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(),
                                ConstraintCurvature::kTorqueLimits);
@@ -358,7 +360,7 @@ bool MpcController::MakePlan(const NmpcSolver& solver, const NmpcSolution& s, do
 MpcSolveRecord MpcController::SolveForPlan(NmpcSolver& solver, const State<double>& x0, const Eigen::Vector2d& p0,
                                            double shift, double max_seconds, double t0, double t_state,
                                            const MpcParams& params, double T, EquilibriumGain* cache, Plan* plan) {
-  const NmpcSolution& s = solver.Solve(x0, p0, shift, params.warm_start, max_seconds);
+  const NmpcSolution& s = solver.Solve(x0, p0, shift, params.solver.warm_start, max_seconds);
   MpcSolveRecord record = MpcSolveRecord::Of(s);
   if (!Usable(s.status) || !MakePlan(solver, s, t0, t_state, p0, params, T, cache, plan, &record)) *plan = Plan{};
   return record;
@@ -368,7 +370,7 @@ ControlOutput MpcController::ComputeAsynchronous(const StateEstimate& estimate, 
   const MpcParams& m = robot_.control.mpc;
   const double now = time_;
   time_ += robot_.control.sample_period;
-  if (pending_.valid && now >= pending_.t_state + m.solver_period - 1e-9) {
+  if (pending_.valid && now >= pending_.t_state + m.schedule.solver_period - 1e-9) {
     active_ = pending_;
     pending_.valid = false;
   }
@@ -377,8 +379,8 @@ ControlOutput MpcController::ComputeAsynchronous(const StateEstimate& estimate, 
     // predicted for then, so that its node 0 is the present when it is first followed.
     const double T = robot_.control.sample_period;
     State<double> x0 = estimate.AsState();
-    const double ahead = m.delay_compensation && follower_.Predict(active_, pending_, now, x0, m.solver_period, T, &x0)
-                             ? m.solver_period
+    const double ahead = m.schedule.delay_compensation && follower_.Predict(active_, pending_, now, x0, m.schedule.solver_period, T, &x0)
+                             ? m.schedule.solver_period
                              : 0.0;
     // The warm start shifts by the time between the node-0 times.
     const double shift = std::isnan(kept_t0_) ? 0.0 : std::max(0.0, now + ahead - kept_t0_);
@@ -389,7 +391,7 @@ ControlOutput MpcController::ComputeAsynchronous(const StateEstimate& estimate, 
     if (plan.valid) pending_ = std::move(plan);
     if (solver_->last().kept) kept_t0_ = now + ahead;
     records_.push_back(record);
-    next_solve_ = now + m.solver_period;
+    next_solve_ = now + m.schedule.solver_period;
   }
   return FollowPlan(now, estimate, setpoint);
 }
@@ -459,7 +461,7 @@ MpcStatistics Summarize(const std::vector<MpcSolveRecord>& records) {
 
 std::optional<MpcRunStatistics> MpcController::SolverStatistics() const {
   MpcRunStatistics s;
-  s.mode = robot_.control.mpc.mode;
+  s.mode = robot_.control.mpc.schedule.mode;
   s.sample_period = robot_.control.sample_period;
   s.solves = Summarize(records_);
   s.fallback_samples = fallbacks_;

@@ -196,17 +196,19 @@ void CheckControl(const ControlParams& c, const Reporter& r) {
   Check(std::isfinite(c.friction_lookahead) && c.friction_lookahead >= 0 && c.friction_lookahead <= 0.1, r,
         "control.friction_lookahead", "must lie in [0, 0.1] s", c.friction_lookahead);
   CheckPolygon(c.friction_compensation, r, "control.friction_compensation");
-  const MpcParams& m = c.mpc;
+  const OcpParams& m = c.mpc.problem;
+  const NmpcSolverOptions& so = c.mpc.solver;
+  const MpcSchedule& sc = c.mpc.schedule;
   Check(m.horizon >= 2 && m.horizon <= 200, r, "control.mpc.horizon", "must lie in [2, 200] intervals", m.horizon);
   Check(std::isfinite(m.interval) && m.interval >= c.sample_period && m.interval <= 0.2, r, "control.mpc.interval",
         "must lie in [control.sample_period, 0.2] s", m.interval);
-  Check(std::isfinite(m.solver_period) && m.solver_period >= c.sample_period && m.solver_period <= m.interval, r,
-        "control.mpc.solver_period", "must lie in [control.sample_period, control.mpc.interval] s", m.solver_period);
+  Check(std::isfinite(sc.solver_period) && sc.solver_period >= c.sample_period && sc.solver_period <= m.interval, r,
+        "control.mpc.solver_period", "must lie in [control.sample_period, control.mpc.interval] s", sc.solver_period);
   Check(m.rk4_steps >= 1 && m.rk4_steps <= 20, r, "control.mpc.rk4_steps", "must lie in [1, 20]", m.rk4_steps);
-  Check(std::isfinite(m.max_plan_age) && m.max_plan_age >= 2 * m.solver_period &&
-            m.max_plan_age <= m.horizon * m.interval,
+  Check(std::isfinite(sc.max_plan_age) && sc.max_plan_age >= 2 * sc.solver_period &&
+            sc.max_plan_age <= m.horizon * m.interval,
         r, "control.mpc.max_plan_age",
-        "must lie in [2 control.mpc.solver_period, control.mpc.horizon * control.mpc.interval] s", m.max_plan_age);
+        "must lie in [2 control.mpc.solver_period, control.mpc.horizon * control.mpc.interval] s", sc.max_plan_age);
   for (const auto& [value, key] :
        {std::pair{m.w_tilt, "tilt"}, std::pair{m.w_tilt_rate, "tilt_rate"}, std::pair{m.w_pivot, "pivot"},
         std::pair{m.w_pivot_velocity, "pivot_velocity"}, std::pair{m.w_joint_rate, "joint_rate"}}) {
@@ -219,12 +221,12 @@ void CheckControl(const ControlParams& c, const Reporter& r) {
         "must lie in (0, 1.5) rad or be 'none'", m.tilt_bound);
   Check(std::isfinite(m.workspace_penalty) && m.workspace_penalty >= 0, r, "control.mpc.workspace_penalty",
         "must be > 0 or 'hard'", m.workspace_penalty);
-  Check(std::isfinite(m.max_solve_time) && m.max_solve_time > 0 && m.max_solve_time <= 1.0, r,
-        "control.mpc.max_solve_time", "must lie in (0, 1] s", m.max_solve_time);
-  Check(m.max_iterations >= 1 && m.max_iterations <= 3000, r, "control.mpc.max_iterations", "must lie in [1, 3000]",
-        m.max_iterations);
-  Check(std::isfinite(m.tolerance) && m.tolerance > 0 && m.tolerance < 1, r, "control.mpc.tolerance",
-        "must lie in (0, 1)", m.tolerance);
+  Check(std::isfinite(so.max_solve_time) && so.max_solve_time > 0 && so.max_solve_time <= 1.0, r,
+        "control.mpc.max_solve_time", "must lie in (0, 1] s", so.max_solve_time);
+  Check(so.max_iterations >= 1 && so.max_iterations <= 3000, r, "control.mpc.max_iterations", "must lie in [1, 3000]",
+        so.max_iterations);
+  Check(std::isfinite(so.tolerance) && so.tolerance > 0 && so.tolerance < 1, r, "control.mpc.tolerance",
+        "must lie in (0, 1)", so.tolerance);
   const SafeStopParams& ss = c.safe_stop;
   for (const auto& [value, key] : {std::pair{ss.max_tilt, "max_tilt"}, std::pair{ss.workspace_margin, "workspace_margin"},
                                    std::pair{ss.joint_limit_margin, "joint_limit_margin"},
@@ -433,30 +435,30 @@ MpcParams ReadMpc(const YamlValue& v) {
                "linear_solver", "mode", "solver_period", "local_feedback", "delay_compensation",
                "max_plan_age", "warm_start", "max_solve_time", "max_iterations", "tolerance"});
   MpcParams m;
-  m.horizon = static_cast<int>(v.At("horizon").Integer());
-  m.interval = v.At("interval").Number();
-  m.rk4_steps = static_cast<int>(v.At("rk4_steps").Integer());
+  m.problem.horizon = static_cast<int>(v.At("horizon").Integer());
+  m.problem.interval = v.At("interval").Number();
+  m.problem.rk4_steps = static_cast<int>(v.At("rk4_steps").Integer());
   const YamlValue w = v.At("weights");
   w.AllowOnly({"tilt", "tilt_rate", "pivot", "pivot_velocity", "joint_rate", "torque"});
-  m.w_tilt = w.At("tilt").Number();
-  m.w_tilt_rate = w.At("tilt_rate").Number();
-  m.w_pivot = w.At("pivot").Number();
-  m.w_pivot_velocity = w.At("pivot_velocity").Number();
-  m.w_joint_rate = w.At("joint_rate").Number();
-  m.w_torque = w.At("torque").Number();
-  m.tilt_bound = v.At("tilt_bound").IsWord("none") ? 0.0 : v.At("tilt_bound").Number();
-  m.workspace_penalty = v.At("workspace_penalty").IsWord("hard") ? 0.0 : v.At("workspace_penalty").Number();
-  m.hessian = ReadChoice<MpcParams::Hessian>(v.At("hessian"));
-  m.linear_solver = ReadChoice<MpcParams::LinearSolver>(v.At("linear_solver"));
-  m.mode = ReadChoice<MpcParams::Mode>(v.At("mode"));
-  m.solver_period = v.At("solver_period").Number();
-  m.local_feedback = ReadChoice<MpcParams::LocalFeedback>(v.At("local_feedback"));
-  m.delay_compensation = v.At("delay_compensation").Bool();
-  m.max_plan_age = v.At("max_plan_age").Number();
-  m.warm_start = v.At("warm_start").Bool();
-  m.max_solve_time = v.At("max_solve_time").Number();
-  m.max_iterations = static_cast<int>(v.At("max_iterations").Integer());
-  m.tolerance = v.At("tolerance").Number();
+  m.problem.w_tilt = w.At("tilt").Number();
+  m.problem.w_tilt_rate = w.At("tilt_rate").Number();
+  m.problem.w_pivot = w.At("pivot").Number();
+  m.problem.w_pivot_velocity = w.At("pivot_velocity").Number();
+  m.problem.w_joint_rate = w.At("joint_rate").Number();
+  m.problem.w_torque = w.At("torque").Number();
+  m.problem.tilt_bound = v.At("tilt_bound").IsWord("none") ? 0.0 : v.At("tilt_bound").Number();
+  m.problem.workspace_penalty = v.At("workspace_penalty").IsWord("hard") ? 0.0 : v.At("workspace_penalty").Number();
+  m.solver.hessian = ReadChoice<MpcParams::Hessian>(v.At("hessian"));
+  m.solver.linear_solver = ReadChoice<MpcParams::LinearSolver>(v.At("linear_solver"));
+  m.schedule.mode = ReadChoice<MpcParams::Mode>(v.At("mode"));
+  m.schedule.solver_period = v.At("solver_period").Number();
+  m.schedule.local_feedback = ReadChoice<MpcParams::LocalFeedback>(v.At("local_feedback"));
+  m.schedule.delay_compensation = v.At("delay_compensation").Bool();
+  m.schedule.max_plan_age = v.At("max_plan_age").Number();
+  m.solver.warm_start = v.At("warm_start").Bool();
+  m.solver.max_solve_time = v.At("max_solve_time").Number();
+  m.solver.max_iterations = static_cast<int>(v.At("max_iterations").Integer());
+  m.solver.tolerance = v.At("tolerance").Number();
   return m;
 }
 

@@ -12,15 +12,15 @@
 int main(int argc, char** argv) {
   if (argc != 2) return 2;
   const scara::RobotFile file = scara::LoadRobotFile(argv[1]);
-  const scara::OptimalControlProblem ocp(file.model, file.workspace, file.control.mpc);
-  scara::NmpcSolver solver(ocp);
+  const scara::OptimalControlProblem ocp(file.model, file.workspace, file.control.mpc.problem);
+  scara::NmpcSolver solver(ocp, file.control.mpc.solver);
   scara::State<double> x0 = scara::State<double>::Zero();
   x0[1] = 1.2;   // elbow, rad
   x0[2] = 0.05;  // alpha, rad
   const Eigen::Vector2d p0 = scara::ForwardKinematics<double>(file.model.arm, x0.head<2>());
   const scara::NmpcSolution& s = solver.Solve(x0, p0, 0.0);
   const double alpha_end = s.z[ocp.state_index(ocp.horizon()) + 2];
-  const bool ok = scara::Usable(s.status) && s.max_violation < 2 * file.control.mpc.tolerance &&
+  const bool ok = scara::Usable(s.status) && s.max_violation < 2 * file.control.mpc.solver.tolerance &&
                   std::abs(alpha_end) < 0.5 * std::abs(x0[2]);
   std::cout << (ok ? "ocp consumer ok" : "ocp consumer FAILED") << " (" << scara::ToString(s.status)
             << ", alpha at the horizon's end " << alpha_end << " rad)\n";

@@ -63,7 +63,7 @@ class MpcController final : public Controller {
   ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) override;
   void Prepare(double available_s) override;
   void Finish() override;
-  bool RequiresRealTime() const override { return robot_.control.mpc.mode == MpcParams::Mode::kThreaded; }
+  bool RequiresRealTime() const override { return robot_.control.mpc.schedule.mode == MpcParams::Mode::kThreaded; }
   std::optional<MpcRunStatistics> SolverStatistics() const override;
 
   // The solves so far (threaded mode: those the solver thread finished before Finish()).

@@ -151,22 +151,17 @@ struct FrictionPolygonParams {
   std::array<std::array<double, 6>, 2> torque{};    // N m
 };
 
-// The receding-horizon NMPC on the full coupled model (ocp/README.md, docs/control.md "NMPC"). Stage cost
-// per second of horizon, integrated over each shooting interval (rectangle rule):
+// The receding-horizon NMPC on the full coupled model (ocp/README.md, docs/control.md "NMPC"), three things
+// kept apart (as Drake's MathematicalProgram and SolverOptions, OCS2's OptimalControlProblem and
+// mpc::Settings): the problem (OcpParams, what OptimalControlProblem is built from), how it is solved
+// (NmpcSolverOptions, NmpcSolver's) and when the controller solves and how it follows the plans between
+// solves (MpcSchedule, MpcController's). The robot file keeps them in one block, control.mpc.
+//
+// The problem. Stage cost per second of horizon, integrated over each shooting interval (rectangle rule):
 //   l = w_tilt |theta|^2 + w_tilt_rate |dtheta|^2 + w_pivot |p - x0|^2 + w_pivot_velocity |dp|^2
 //     + w_joint_rate |dq|^2 + w_torque |tau|^2
 // plus a terminal cost from the Riccati solution of the linearised coupled model at the set point.
-struct MpcParams {
-  enum class Hessian { kGaussNewton, kExact, kLimitedMemory };
-  enum class Mode { kSynchronous, kPipelined, kAsynchronous, kThreaded };
-  // The factorisation of Ipopt's KKT systems: MUMPS (Ipopt's own), or SuiteSparse's CAMD + LDL behind Ipopt's
-  // MA27 interface (ocp/src/kkt_ldlt.h).
-  enum class LinearSolver { kMumps, kLdl };
-  // Asynchronous and threaded modes: the local feedback between solves (docs/control.md "Following a plan"):
-  // the plan's own time-varying LQR (plan_feedback.h; saturated torques get none), the same with every active
-  // constraint's curvature (the solution's sensitivity), the equilibrium LQR of the set point at the sample
-  // period, or none (the plan's torque alone).
-  enum class LocalFeedback { kPlan, kPlanConstrained, kEquilibrium, kNone };
+struct OcpParams {
   int horizon = 25;        // shooting intervals N
   double interval = 0.03;  // s, length of one interval (N * interval is the horizon in seconds)
   int rk4_steps = 1;       // RK4 steps per interval
@@ -179,8 +174,30 @@ struct MpcParams {
   double w_torque = 0.1;          // 1/((N m)^2 s)
   double tilt_bound = 0.4;       // rad, |alpha|, |beta| at every node; 0: none
   double workspace_penalty = 0;  // per m of workspace violation (exact L1 penalty on slacks); 0: hard
+};
+
+// How Ipopt solves it.
+struct NmpcSolverOptions {
+  enum class Hessian { kGaussNewton, kExact, kLimitedMemory };
+  // The factorisation of Ipopt's KKT systems: MUMPS (Ipopt's own), or SuiteSparse's CAMD + LDL behind Ipopt's
+  // MA27 interface (ocp/src/kkt_ldlt.h).
+  enum class LinearSolver { kMumps, kLdl };
   Hessian hessian = Hessian::kGaussNewton;
   LinearSolver linear_solver = LinearSolver::kLdl;
+  bool warm_start = true;        // from the previous solution shifted in time (false: every solve cold)
+  double max_solve_time = 0.5;   // s, wall clock per solve; a later solve is not applied (the LQR's is)
+  int max_iterations = 100;      // Ipopt iterations per solve
+  double tolerance = 1e-4;       // Ipopt tol and constr_viol_tol (acceptable_tol: x 10)
+};
+
+// When the controller solves, and how it follows a plan between solves.
+struct MpcSchedule {
+  enum class Mode { kSynchronous, kPipelined, kAsynchronous, kThreaded };
+  // Pipelined, asynchronous and threaded modes: the local feedback between solves (docs/control.md
+  // "Following a plan"): the plan's own time-varying LQR (plan_feedback.h; saturated torques get none), the
+  // same with every active constraint's curvature (the solution's sensitivity), the equilibrium LQR of the
+  // set point at the sample period, or none (the plan's torque alone).
+  enum class LocalFeedback { kPlan, kPlanConstrained, kEquilibrium, kNone };
   Mode mode = Mode::kSynchronous;
   double solver_period = 0.01;   // s, asynchronous mode: a solve starts this often and its plan is used from
                                  // one solver period later (the time the solver thread is given); threaded
@@ -188,13 +205,20 @@ struct MpcParams {
   LocalFeedback local_feedback = LocalFeedback::kPlan;
   bool delay_compensation = true;  // asynchronous and threaded modes: solve from the state predicted for when
                                    // the plan takes over
-  double max_plan_age = 0.05;    // s, asynchronous and threaded modes: a plan older than this is not followed
-                                 // (the LQR's command is); threaded: also the solve deadline when shorter
-                                 // than max_solve_time
-  bool warm_start = true;        // from the previous solution shifted in time (false: every solve cold)
-  double max_solve_time = 0.5;   // s, wall clock per solve; a later solve is not applied (the LQR's is)
-  int max_iterations = 100;        // Ipopt iterations per solve
-  double tolerance = 1e-4;         // Ipopt tol and constr_viol_tol (acceptable_tol: x 10)
+  double max_plan_age = 0.05;    // s, pipelined, asynchronous and threaded modes: a plan older than this is not
+                                 // followed (the LQR's command is); threaded: also the solve deadline when
+                                 // shorter than max_solve_time
+};
+
+// The robot file's control.mpc block: the three parts.
+struct MpcParams {
+  using Hessian = NmpcSolverOptions::Hessian;
+  using LinearSolver = NmpcSolverOptions::LinearSolver;
+  using Mode = MpcSchedule::Mode;
+  using LocalFeedback = MpcSchedule::LocalFeedback;
+  OcpParams problem;
+  NmpcSolverOptions solver;
+  MpcSchedule schedule;
 };
 
 // The robot file's words for the NMPC's choices (control.mpc.*), also the command line's and the summaries'.

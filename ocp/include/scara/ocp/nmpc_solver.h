@@ -67,8 +67,9 @@ struct EnumNames<InjectedFault> {
 
 class NmpcSolver {
  public:
-  // `ocp` must outlive the solver.
-  explicit NmpcSolver(const OptimalControlProblem& ocp);
+  // `ocp` must outlive the solver. Throws scara::Error for options out of range (a deadline or tolerance
+  // <= 0, no iterations).
+  NmpcSolver(const OptimalControlProblem& ocp, const NmpcSolverOptions& options);
   ~NmpcSolver();
   NmpcSolver(const NmpcSolver&) = delete;
   NmpcSolver& operator=(const NmpcSolver&) = delete;
@@ -78,7 +79,7 @@ class NmpcSolver {
   // that solve),
   // primal and dual; otherwise cold, from x0 held over the horizon with zero torque. Cold as well when the
   // shift reaches past the previous horizon, when the shifted start is not finite, and after 3 unusable warm
-  // solves in a row. A solve that ends after its deadline, the smaller of the problem's max_solve_time and
+  // solves in a row. A solve that ends after its deadline, the smaller of the options' max_solve_time and
   // `max_seconds` (s, wall clock from the call), is kDeadline even if Ipopt converged.
   const NmpcSolution& Solve(const State<double>& x0, const Eigen::Vector2d& p0, double shift,
                             bool warm_start = true,
@@ -97,6 +98,7 @@ class NmpcSolver {
   // The terminal cost of the last solve (its set point's).
   const TerminalCost& terminal() const;
   const OptimalControlProblem& ocp() const;
+  const NmpcSolverOptions& options() const;
 
  private:
   struct Impl;

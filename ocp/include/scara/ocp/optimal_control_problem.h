@@ -57,11 +57,11 @@ struct TerminalCost {
 class OptimalControlProblem {
  public:
   // Throws scara::Error for inconsistent limits or weights.
-  OptimalControlProblem(const ModelParams& nominal, const WorkspaceParams& workspace, const MpcParams& mpc);
+  OptimalControlProblem(const ModelParams& nominal, const WorkspaceParams& workspace, const OcpParams& problem);
 
   int horizon() const { return params_.horizon; }
   double interval() const { return params_.interval; }  // s
-  const MpcParams& params() const { return params_; }
+  const OcpParams& params() const { return params_; }
   const CoupledModel& model() const { return model_; }
   const WorkspaceParams& workspace() const { return workspace_; }
 
@@ -122,7 +122,7 @@ class OptimalControlProblem {
  private:
   CoupledModel model_;
   WorkspaceParams workspace_;
-  MpcParams params_;
+  OcpParams params_;
 };
 
 }  // namespace scara
