@@ -74,7 +74,7 @@ bool OcpNlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* 
     x_l[ocp_.num_trajectory_variables() + i] = 0.0;
     x_u[ocp_.num_trajectory_variables() + i] = kInfinity;
   }
-  for (int i = 0; i < kStateSize * N_; ++i) g_l[i] = g_u[i] = 0.0;
+  for (int i = 0; i < ocp_.dynamics_row(N_); ++i) g_l[i] = g_u[i] = 0.0;
   const Eigen::Vector3d plo = ocp_.path_lower(), phi = ocp_.path_upper();
   for (int k = 1; k <= N_; ++k) {
     for (int i = 0; i < kPathConstraints; ++i) {
@@ -185,7 +185,7 @@ bool OcpNlp::eval_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::I
   EnsureValues();
   Eigen::Map<Eigen::VectorXd> c(g, m);
   for (int k = 0; k < N_; ++k) {
-    c.segment<kStateSize>(kStateSize * k) = point_.segment<kStateSize>(ocp_.state_index(k + 1)) - F_[k];
+    c.segment<kStateSize>(ocp_.dynamics_row(k)) = point_.segment<kStateSize>(ocp_.state_index(k + 1)) - F_[k];
   }
   for (int k = 1; k <= N_; ++k) {
     if (ocp_.soft_workspace()) {
@@ -209,10 +209,10 @@ bool OcpNlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipop
     for (int k = 0; k < N_; ++k) {
       for (int i = 0; i < kStateSize; ++i) {
         for (int j = 0; j < kStageVars; ++j) {
-          iRow[e] = kStateSize * k + i;
+          iRow[e] = ocp_.dynamics_row(k) + i;
           jCol[e++] = ocp_.state_index(k) + j;
         }
-        iRow[e] = kStateSize * k + i;
+        iRow[e] = ocp_.dynamics_row(k) + i;
         jCol[e++] = ocp_.state_index(k + 1) + i;
       }
     }
@@ -311,7 +311,7 @@ bool OcpNlp::ExactHessian(double obj_factor, const Ipopt::Number* lambda, Ipopt:
   // |r|^2 (its curvature included), the path constraints of node k with their multipliers.
   int e = 0;
   for (int k = 0; k < N_; ++k) {
-    const State<double> nu = -Eigen::Map<const State<double>>(lambda + kStateSize * k);
+    const State<double> nu = -Eigen::Map<const State<double>>(lambda + ocp_.dynamics_row(k));
     const Eigen::Vector3d mu = k >= 1 ? PathMultipliers(lambda, k) : Eigen::Vector3d::Zero();
     const StageHessian H = ocp_.StageLagrangianHessian(point_.segment<kStateSize>(ocp_.state_index(k)),
                                                        point_.segment<kControlSize>(ocp_.control_index(k)), p0_,

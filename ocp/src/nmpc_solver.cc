@@ -135,7 +135,7 @@ struct NmpcSolver::Impl {
     for (int j = 0; j <= N; ++j) xs[j] = p.segment<kStateSize>(ocp.state_index(j));
     for (int j = 0; j < N; ++j) {
       us[j] = p.segment<kControlSize>(ocp.control_index(j));
-      ls[j] = prev_lambda.segment<kStateSize>(kStateSize * j);
+      ls[j] = prev_lambda.segment<kStateSize>(ocp.dynamics_row(j));
     }
     for (int j = N; j <= M; ++j) {
       us[j] = (-terminal.K * (xs[j] - terminal.x_ref)).cwiseMax(ocp.control_lower()).cwiseMin(ocp.control_upper());
@@ -157,7 +157,7 @@ struct NmpcSolver::Impl {
         z->segment<kControlSize>(ocp.control_index(k)) = us[j];
         zl->segment<kControlSize>(ocp.control_index(k)) = prev_zl.segment<kControlSize>(ocp.control_index(ju));
         zu->segment<kControlSize>(ocp.control_index(k)) = prev_zu.segment<kControlSize>(ocp.control_index(ju));
-        lambda->segment<kStateSize>(kStateSize * k) = ls[j];
+        lambda->segment<kStateSize>(ocp.dynamics_row(k)) = ls[j];
       }
       if (k >= 1) {
         const int jp = std::min(std::max(j, 1), N);

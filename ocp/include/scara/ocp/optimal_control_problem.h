@@ -79,7 +79,8 @@ class OptimalControlProblem {
   // Constraint rows: the dynamics defects, 8 per interval, then per node k = 1..N its path rows, g (hard) or
   // g - s <= upper and g + s >= lower (soft).
   int num_path_rows() const { return soft_workspace() ? 2 * kPathConstraints : kPathConstraints; }
-  int path_row(int k) const { return kStateSize * horizon() + num_path_rows() * (k - 1); }  // k = 1..N
+  int dynamics_row(int k) const { return kStateSize * k; }                                   // k = 0..N-1
+  int path_row(int k) const { return dynamics_row(horizon()) + num_path_rows() * (k - 1); }  // k = 1..N
   int num_constraints() const { return (kStateSize + num_path_rows()) * horizon(); }
 
   // F(x, u) over one interval, and [dF/dx, dF/du] when `jacobian` is not null (exact, by ceres::Jet).
