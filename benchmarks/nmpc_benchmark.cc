@@ -58,7 +58,7 @@ void BM_Callback(benchmark::State& st) {
   const scara::MpcParams params =
       Params(25, which == 5 ? scara::MpcParams::Hessian::kExact : scara::MpcParams::Hessian::kGaussNewton);
   const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, params.problem);
-  Ipopt::SmartPtr<scara::internal::OcpNlp> nlp = new scara::internal::OcpNlp(ocp, params.solver.hessian);
+  Ipopt::SmartPtr<scara::internal::OcpNlp> nlp = new scara::internal::OcpNlp(ocp, params.solver);
   const scara::State<double> x0 = TiltedState();
   nlp->SetProblem(x0, Eigen::Vector2d(0.45, 0.1), ocp.Terminal(Eigen::Vector2d(0.45, 0.1), scara::Elbow::kPositive));
   Ipopt::Index n, m, nnz_j, nnz_h;

@@ -95,8 +95,9 @@ control:
     mpc_max_solve_time: 0.001          # s, wall clock: the synchronous and asynchronous NMPC's deadline per solve on a robot;
                                        # Ipopt checks it once per iteration, so a solve past it ends at its next iteration, and
                                        # the LQR's command replaces it (the rest of the 2 ms cycle is left for the loop)
-    mpc_prepare_margin: 0.0004         # s: the pipelined NMPC's solve for the next sample ends this long before that sample's
-                                       # state is due (one Ipopt iteration and the loop's own work)
+    mpc_prepare_margin: 0.0001         # s: the pipelined NMPC's solve for the next sample ends this long before that sample's
+                                       # state is due (the loop's own work; a solve does not start an iteration that would
+                                       # not fit)
 
 # The simulated robot.
 plant:

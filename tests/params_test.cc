@@ -254,9 +254,9 @@ TEST(Params, SafeStopAndRealTimeSections) {
                  {"control\\.realtime\\.command_timeout", "control\\.sample_period"});
   ExpectRejected(Edit("mpc_max_solve_time: 0.001", "mpc_max_solve_time: 0.002"),
                  {"control\\.realtime\\.mpc_max_solve_time", "\\(0, control\\.sample_period\\)"});
-  ExpectRejected(Edit("mpc_prepare_margin: 0.0004", "mpc_prepare_margin: -0.001"),
+  ExpectRejected(Edit("mpc_prepare_margin: 0.0001", "mpc_prepare_margin: -0.001"),
                  {"control\\.realtime\\.mpc_prepare_margin", "\\[0, control\\.sample_period\\)"});
-  ExpectRejected(Edit("    mpc_prepare_margin: 0.0004", ""), {"missing key 'control\\.realtime\\.mpc_prepare_margin'"});
+  ExpectRejected(Edit("    mpc_prepare_margin: 0.0001", ""), {"missing key 'control\\.realtime\\.mpc_prepare_margin'"});
   ExpectRejected(Edit("    rest_velocity: 0.02", "    rest_velocity: 0.02\n    rest_speed: 1"),
                  {"unknown key 'control\\.safe_stop\\.rest_speed'"});
 }

@@ -1,5 +1,6 @@
 #include "ipopt_adapter.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace scara::internal {
@@ -22,8 +23,8 @@ double Finite(double v) { return std::isfinite(v) ? v : (v > 0 ? kInfinity : -kI
 
 }  // namespace
 
-OcpNlp::OcpNlp(const OptimalControlProblem& ocp, NmpcSolverOptions::Hessian hessian)
-    : ocp_(ocp), hessian_(hessian), N_(ocp.horizon()), F_(N_), dF_(N_), r_(N_), dr_(N_), g_(N_ + 1), dg_(N_ + 1) {}
+OcpNlp::OcpNlp(const OptimalControlProblem& ocp, const NmpcSolverOptions& options)
+    : ocp_(ocp), hessian_(options.hessian), tolerance_(options.tolerance), N_(ocp.horizon()), F_(N_), dF_(N_), r_(N_), dr_(N_), g_(N_ + 1), dg_(N_ + 1) {}
 
 void OcpNlp::SetProblem(const State<double>& x0, const Eigen::Vector2d& p0, const TerminalCost& terminal) {
   x0_ = x0;
@@ -350,14 +351,21 @@ bool OcpNlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter,
                                    const Ipopt::IpoptData* ip_data, Ipopt::IpoptCalculatedQuantities* ip_cq) {
   iterations_ = iter;
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - solve_start_).count();
-  if (elapsed > max_seconds_) {
+  // Ipopt calls this at every iterate, before its convergence test. Past the deadline the solve stops. Before
+  // it, at an iterate that cannot be converged yet, the next iteration is needed: when the longest
+  // iteration so far (before the first: the set-up and the first evaluation) no longer fits, that iteration
+  // could not make the solve usable and would run past the deadline by up to its length, so the solve stops
+  // now. An iterate may be converged when its constraint violation is within the tolerance and its dual
+  // infeasibility within 100 tolerances (Ipopt scales the dual infeasibility down by at most s_max = 100).
+  longest_iteration_ = std::max(longest_iteration_, elapsed - last_callback_);
+  last_callback_ = elapsed;
+  const bool may_be_converged = inf_pr <= tolerance_ && inf_du <= 100 * tolerance_;
+  if (elapsed > max_seconds_ || (!may_be_converged && elapsed + longest_iteration_ > max_seconds_)) {
     deadline_hit_ = true;
     return false;  // Ipopt stops with User_Requested_Stop
   }
   (void)mode;
   (void)obj_value;
-  (void)inf_pr;
-  (void)inf_du;
   (void)mu;
   (void)d_norm;
   (void)regularization_size;

@@ -15,7 +15,7 @@ namespace scara::internal {
 
 class OcpNlp final : public Ipopt::TNLP {
  public:
-  OcpNlp(const OptimalControlProblem& ocp, NmpcSolverOptions::Hessian hessian);
+  OcpNlp(const OptimalControlProblem& ocp, const NmpcSolverOptions& options);
 
   // The problem instance of the next solve.
   void SetProblem(const State<double>& x0, const Eigen::Vector2d& p0, const TerminalCost& terminal);
@@ -41,6 +41,8 @@ class OcpNlp final : public Ipopt::TNLP {
     iterations_ = 0;
     deadline_hit_ = false;
     callback_seconds_ = 0;
+    last_callback_ = 0;
+    longest_iteration_ = 0;
   }
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
@@ -79,6 +81,7 @@ class OcpNlp final : public Ipopt::TNLP {
 
   const OptimalControlProblem& ocp_;
   const NmpcSolverOptions::Hessian hessian_;
+  const double tolerance_;  // Ipopt's tol and constr_viol_tol
   const int N_;
   State<double> x0_ = State<double>::Zero();
   Eigen::Vector2d p0_ = Eigen::Vector2d::Zero();
@@ -103,6 +106,8 @@ class OcpNlp final : public Ipopt::TNLP {
   int iterations_ = 0;
   bool deadline_hit_ = false;
   double callback_seconds_ = 0;
+  double last_callback_ = 0;      // s after the solve's start, of the last intermediate callback
+  double longest_iteration_ = 0;  // s, between two callbacks, in this solve
 };
 
 }  // namespace scara::internal

@@ -53,7 +53,7 @@ std::string IpoptStatusName(Ipopt::ApplicationReturnStatus s) {
 
 struct NmpcSolver::Impl {
   Impl(const OptimalControlProblem& problem, const NmpcSolverOptions& solver_options)
-      : ocp(problem), options(solver_options), nlp(new internal::OcpNlp(problem, solver_options.hessian)) {
+      : ocp(problem), options(solver_options), nlp(new internal::OcpNlp(problem, solver_options)) {
     app = IpoptApplicationFactory();
     Ipopt::OptionsList& o = *app->Options();
     o.SetStringValue("sb", "yes");  // no banner

@@ -274,8 +274,8 @@ struct RealTimeParams {
   double command_timeout = 0.02;  // s, each command's timeout_us: the robot stops when the next comes later
   double mpc_max_solve_time = 0.001;   // s, wall clock, the synchronous NMPC's deadline per solve on a robot
   // s, the pipelined NMPC: its solve for the next sample ends this long before that sample's state is due
-  // (Ipopt sees its deadline once per iteration, so this covers one iteration and the loop's own work)
-  double mpc_prepare_margin = 0.0004;
+  // (the loop's own work; the solve does not start an iteration that would not fit its deadline)
+  double mpc_prepare_margin = 0.0001;
 };
 
 struct ControlParams {
