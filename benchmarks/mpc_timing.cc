@@ -2,7 +2,8 @@
 // and edge_setpoint, where the workspace constraint is active), over several plant seeds, every solve timed
 // by the wall clock; each seed's run once per configuration, one after the other, so that the configurations
 // are compared on the same machine state:
-//   baseline  Ipopt 3.11's own timing statistics on (ocp/src/ipopt_timers.h), the robot file as given
+//   baseline  Ipopt 3.11's own timing statistics on (ocp/src/ipopt_timers.h), no preparation of the next
+//             solve between samples (control.mpc.prepare_next_solve false), the robot file as given otherwise
 //   current   the project's executables as they run (Ipopt's timers off), the robot file as given, plus
 //             --ipopt options
 // (and, with --cold yes, `current` with every solve cold). Then the threaded mode (the solver in its own
@@ -46,6 +47,7 @@ struct Variant {
   bool ipopt_timing = false;  // Ipopt 3.11's own timers (getrusage, gettimeofday) on
   bool warm = true;
   bool with_overrides = false;  // the --ipopt options apply
+  bool prepare_next_solve = true;  // control.mpc.prepare_next_solve (as the robot file has it when true)
 };
 
 // The solves of one scenario under one configuration, pooled over the seeds.
@@ -168,8 +170,8 @@ int main(int argc, char** argv) {
                    {"seeds", {first_seed, last_seed}},
                    {"runs", scara::Json::array()},
                    {"threaded", scara::Json::array()}};
-  std::vector<Variant> variants{{"baseline", true, true, false}, {"current", false, true, true}};
-  if (cold) variants.push_back({"cold", false, false, true});
+  std::vector<Variant> variants{{"baseline", true, true, false, false}, {"current", false, true, true, true}};
+  if (cold) variants.push_back({"cold", false, false, true, true});
   std::cout << "NMPC closed-loop solve times, N = " << m.problem.horizon << " x " << m.problem.interval
             << " s, sample period " << T * 1e3 << " ms, " << solver << ", " << CpuModel() << ", plant seeds "
             << first_seed << "-" << last_seed << "\n\n"
@@ -191,6 +193,7 @@ int main(int argc, char** argv) {
       for (const Variant& v : variants) {
         scara::RobotFile rv = r;
         rv.control.mpc.solver.warm_start = v.warm;
+        rv.control.mpc.schedule.prepare_next_solve = v.prepare_next_solve && robot.control.mpc.schedule.prepare_next_solve;
         scara::internal::SetIpoptTimingStatistics(v.ipopt_timing);
         scara::MpcController mpc(rv);
         if (v.with_overrides) {

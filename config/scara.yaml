@@ -66,6 +66,8 @@ control:
     delay_compensation: true           # asynchronous and threaded: solve from the state predicted (nominal model, active plan
                                        # followed) for when the plan takes over (a solver_period ahead; threaded: the median
                                        # of the recent solve times); false: from the estimate
+    prepare_next_solve: true           # synchronous and pipelined: after each command, while time is left, the next solve's
+                                       # shifted start and interval Jacobians are prepared (NmpcSolver::PrepareNext)
     max_plan_age: 0.05                 # s, asynchronous and threaded: an older plan is not followed (the LQR's command is);
                                        # threaded: also the solve deadline when shorter than max_solve_time
     warm_start: true                   # from the previous solution shifted in time, primal and dual (false: always cold)

@@ -200,6 +200,40 @@ TEST(NmpcSolver, InjectedFailuresAndDeadlinesAreNotUsable) {
   EXPECT_TRUE(Usable(solver.Solve(x, p0, 0.0).status));  // and back
 }
 
+TEST(NmpcSolver, ThePreparedNextSolveIsTheSameSolve) {
+  // Two solvers through the same sequence of samples, one preparing each next solve in between.
+  const RobotFile& robot = testing::DefaultRobot();
+  const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried().problem);
+  NmpcSolver prepared(ocp, Unhurried().solver), plain(ocp, Unhurried().solver);
+  const Eigen::Vector2d p0(0.45, 0.1);
+  const double T = robot.control.sample_period;
+  EXPECT_FALSE(prepared.PrepareNext(p0, T));  // nothing to start from yet
+  State<double> x = RestOver(p0, 0.05, -0.03);
+  for (int k = 0; k < 6; ++k) {
+    const NmpcSolution& a = prepared.Solve(x, p0, k == 0 ? 0.0 : T);
+    const NmpcSolution& b = plain.Solve(x, p0, k == 0 ? 0.0 : T);
+    ASSERT_TRUE(Usable(a.status) && Usable(b.status)) << k;
+    EXPECT_EQ(a.prepared, k > 0) << k;
+    EXPECT_FALSE(b.prepared);
+    EXPECT_EQ(a.iterations, b.iterations) << k;
+    EXPECT_EQ(a.status, b.status) << k;
+    EXPECT_EQ((a.z - b.z).cwiseAbs().maxCoeff(), 0.0) << k;
+    EXPECT_EQ((a.lambda - b.lambda).cwiseAbs().maxCoeff(), 0.0) << k;
+    // The next sample: the plan's state one sample on, with a measurement error in the tilt rate.
+    x = ocp.Integrate(x, a.u0(), T);
+    x[6] += 0.01 * (k % 2 == 0 ? 1 : -1);
+    EXPECT_TRUE(prepared.PrepareNext(p0, T));
+  }
+  // Prepared for another shift or set point: not used, and the solve is still the plain one's.
+  ASSERT_TRUE(prepared.PrepareNext(p0, 2 * T));
+  const NmpcSolution& c = prepared.Solve(x, p0, T);
+  EXPECT_FALSE(c.prepared);
+  const NmpcSolution& d = plain.Solve(x, p0, T);
+  EXPECT_EQ((c.z - d.z).cwiseAbs().maxCoeff(), 0.0);
+  ASSERT_TRUE(prepared.PrepareNext(Eigen::Vector2d(0.46, 0.1), T));
+  EXPECT_FALSE(prepared.Solve(x, p0, T).prepared);
+}
+
 TEST(NmpcSolver, RejectsOptionsOutOfRangeAndANegativeDeadline) {
   Fixture f;
   for (const auto& edit : std::vector<void (*)(NmpcSolverOptions*)>{

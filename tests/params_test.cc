@@ -286,6 +286,8 @@ TEST(Params, TheMpcBlockIsCheckedLikeTheRest) {
       Edit("local_feedback: plan", "local_feedback: lqr"),
       {"control\\.mpc\\.local_feedback", "expected 'plan', 'plan_constrained', 'equilibrium' or 'none'"});
   ExpectRejected(Edit("    local_feedback: plan", ""), {"missing key 'control\\.mpc\\.local_feedback'"});
+  ExpectRejected(Edit("    prepare_next_solve: true", ""), {"missing key 'control\\.mpc\\.prepare_next_solve'"});
+  ExpectRejected(Edit("prepare_next_solve: true", "prepare_next_solve: 2"), {"control\\.mpc\\.prepare_next_solve"});
   EXPECT_TRUE(f.control.mpc.schedule.delay_compensation);
   ExpectRejected(Edit("delay_compensation: true", "delay_compensation: 1"),
                  {"control\\.mpc\\.delay_compensation", "true or false"});

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "scara/common/error.h"
+
 namespace scara::internal {
 namespace {
 
@@ -24,7 +26,19 @@ double Finite(double v) { return std::isfinite(v) ? v : (v > 0 ? kInfinity : -kI
 }  // namespace
 
 OcpNlp::OcpNlp(const OptimalControlProblem& ocp, const NmpcSolverOptions& options)
-    : ocp_(ocp), hessian_(options.hessian), tolerance_(options.tolerance), N_(ocp.horizon()), F_(N_), dF_(N_), r_(N_), dr_(N_), g_(N_ + 1), dg_(N_ + 1) {}
+    : ocp_(ocp),
+      hessian_(options.hessian),
+      tolerance_(options.tolerance),
+      N_(ocp.horizon()),
+      F_(N_),
+      dF_(N_),
+      r_(N_),
+      dr_(N_),
+      g_(N_ + 1),
+      dg_(N_ + 1),
+      prepared_stages_{std::vector<State<double>>(N_), std::vector<StageJacobian>(N_),
+                       std::vector<Eigen::Matrix<double, kStageResiduals, 1>>(N_), std::vector<ResidualJacobian>(N_),
+                       std::vector<Eigen::Vector3d>(N_ + 1), std::vector<PathJacobian>(N_ + 1)} {}
 
 void OcpNlp::SetProblem(const State<double>& x0, const Eigen::Vector2d& p0, const TerminalCost& terminal) {
   x0_ = x0;
@@ -132,8 +146,50 @@ void OcpNlp::EnsureValues() {
   values_ = true;
 }
 
+void OcpNlp::PrepareDerivatives(const Eigen::VectorXd& z, const Eigen::Vector2d& p0) {
+  const int n = ocp_.num_variables();
+  SCARA_THROW_UNLESS(z.size() == n, "OcpNlp::PrepareDerivatives: " << n << " variables expected, got " << z.size());
+  Stages& p = prepared_stages_;
+  for (int k = 1; k < N_; ++k) {
+    const State<double> xk = z.segment<kStateSize>(ocp_.state_index(k));
+    const Vec2<double> uk = z.segment<kControlSize>(ocp_.control_index(k));
+    p.F[k] = ocp_.Step(xk, uk, &p.dF[k]);
+    p.r[k] = ocp_.StageResidual(xk, uk, p0, &p.dr[k]);
+  }
+  for (int k = 1; k <= N_; ++k) p.g[k] = ocp_.PathConstraint(z.segment<kStateSize>(ocp_.state_index(k)), &p.dg[k]);
+  prepared_point_ = z;
+  prepared_p0_ = p0;
+  prepared_ = true;
+}
+
 void OcpNlp::EnsureDerivatives() {
   if (derivatives_) return;
+  // The prepared stages hold for this point when it differs from the prepared one in x_0 at most (x_0 is
+  // the first kStateSize variables).
+  const int rest = static_cast<int>(point_.size()) - kStateSize;
+  const bool prepared = prepared_ && prepared_p0_ == p0_ && prepared_point_.size() == point_.size() &&
+                        point_.tail(rest) == prepared_point_.tail(rest);
+  prepared_ = false;  // used once, by the first evaluation of the next solve
+  if (prepared) {
+    const Stages& p = prepared_stages_;
+    const State<double> x0 = point_.segment<kStateSize>(ocp_.state_index(0));
+    const Vec2<double> u0 = point_.segment<kControlSize>(ocp_.control_index(0));
+    F_[0] = ocp_.Step(x0, u0, &dF_[0]);
+    r_[0] = ocp_.StageResidual(x0, u0, p0_, &dr_[0]);
+    for (int k = 1; k < N_; ++k) {
+      F_[k] = p.F[k];
+      dF_[k] = p.dF[k];
+      r_[k] = p.r[k];
+      dr_[k] = p.dr[k];
+    }
+    for (int k = 1; k <= N_; ++k) {
+      g_[k] = p.g[k];
+      dg_[k] = p.dg[k];
+    }
+    used_prepared_ = true;
+    values_ = derivatives_ = true;
+    return;
+  }
   for (int k = 0; k < N_; ++k) {
     const State<double> xk = point_.segment<kStateSize>(ocp_.state_index(k));
     const Vec2<double> uk = point_.segment<kControlSize>(ocp_.control_index(k));

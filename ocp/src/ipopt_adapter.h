@@ -27,6 +27,13 @@ class OcpNlp final : public Ipopt::TNLP {
     max_seconds_ = max_seconds;
   }
   void FailEvaluations(bool fail) { fail_ = fail; }
+  // The preparation phase (NmpcSolver::PrepareNext): the derivatives of every stage but the first at `z`, a
+  // next solve's start known before its x_0, toward the set point p0 (m). The next solve's first derivative
+  // evaluation uses them if its point equals z but for x_0 (it then computes stage 0 only); any other point
+  // discards them.
+  void PrepareDerivatives(const Eigen::VectorXd& z, const Eigen::Vector2d& p0);
+  // Whether the last solve's first derivative evaluation used the prepared ones.
+  bool used_prepared() const { return used_prepared_; }
 
   // After a solve.
   const Eigen::VectorXd& z() const { return z_; }
@@ -43,6 +50,7 @@ class OcpNlp final : public Ipopt::TNLP {
     callback_seconds_ = 0;
     last_callback_ = 0;
     longest_iteration_ = 0;
+    used_prepared_ = false;
   }
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
@@ -106,6 +114,19 @@ class OcpNlp final : public Ipopt::TNLP {
   int iterations_ = 0;
   bool deadline_hit_ = false;
   double callback_seconds_ = 0;
+  // What PrepareDerivatives computed at prepared_point_: stages 1..N-1, nodes 1..N.
+  struct Stages {
+    std::vector<State<double>> F;
+    std::vector<StageJacobian> dF;
+    std::vector<Eigen::Matrix<double, kStageResiduals, 1>> r;
+    std::vector<ResidualJacobian> dr;
+    std::vector<Eigen::Vector3d> g;
+    std::vector<PathJacobian> dg;
+  } prepared_stages_;
+  bool prepared_ = false;
+  Eigen::VectorXd prepared_point_;
+  Eigen::Vector2d prepared_p0_ = Eigen::Vector2d::Zero();
+  bool used_prepared_ = false;
   double last_callback_ = 0;      // s after the solve's start, of the last intermediate callback
   double longest_iteration_ = 0;  // s, between two callbacks, in this solve
 };

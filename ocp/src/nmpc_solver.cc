@@ -217,6 +217,11 @@ struct NmpcSolver::Impl {
   TerminalCost terminal;
   double warm_mu_init = 1e-6;
   std::vector<std::pair<std::string, std::string>> overrides;
+  // PrepareNext's start for a solve with prepared_shift toward prepared_p0.
+  bool have_prepared = false;
+  double prepared_shift = 0;
+  Eigen::Vector2d prepared_p0 = Eigen::Vector2d::Zero();
+  Eigen::VectorXd prepared_z, prepared_zl, prepared_zu, prepared_lambda;
   InjectedFault fault = InjectedFault::kNone;
   int fault_count = 0;
   double stall_seconds = 0;
@@ -232,7 +237,32 @@ NmpcSolver::NmpcSolver(const OptimalControlProblem& ocp, const NmpcSolverOptions
 }
 NmpcSolver::~NmpcSolver() = default;
 
-void NmpcSolver::Reset() { impl_->have_previous = false; }
+void NmpcSolver::Reset() {
+  impl_->have_previous = false;
+  impl_->have_prepared = false;
+}
+
+bool NmpcSolver::PrepareNext(const Eigen::Vector2d& p0, double shift) {
+  Impl& m = *impl_;
+  m.have_prepared = false;
+  SCARA_THROW_UNLESS(p0.allFinite() && std::isfinite(shift) && shift >= 0,
+                     "NmpcSolver::PrepareNext: the set point and the shift (>= 0 s) must be finite");
+  // The same rules as Solve's warm start.
+  if (!m.options.warm_start || !m.have_previous || shift >= m.ocp.horizon() * m.ocp.interval() ||
+      m.warm_failures >= Impl::kMaxWarmFailures) {
+    return false;
+  }
+  m.Shift(shift, &m.prepared_z, &m.prepared_zl, &m.prepared_zu, &m.prepared_lambda);
+  if (!(m.prepared_z.allFinite() && m.prepared_zl.allFinite() && m.prepared_zu.allFinite() &&
+        m.prepared_lambda.allFinite())) {
+    return false;
+  }
+  m.nlp->PrepareDerivatives(m.prepared_z, p0);
+  m.prepared_shift = shift;
+  m.prepared_p0 = p0;
+  m.have_prepared = true;
+  return true;
+}
 
 void NmpcSolver::InjectFault(InjectedFault fault, int count, double stall_seconds) {
   SCARA_THROW_UNLESS(count >= 0 && std::isfinite(stall_seconds) && stall_seconds >= 0,
@@ -289,7 +319,14 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   bool warm = warm_start && m.have_previous && shift < N * ocp.interval() &&
               m.warm_failures < Impl::kMaxWarmFailures;
   Eigen::VectorXd z, zl, zu, lambda;
-  if (warm) {
+  const bool use_prepared = warm && warm_start && m.have_prepared && m.prepared_shift == shift && m.prepared_p0 == p0;
+  m.have_prepared = false;
+  if (use_prepared) {
+    z = m.prepared_z;
+    zl = m.prepared_zl;
+    zu = m.prepared_zu;
+    lambda = m.prepared_lambda;
+  } else if (warm) {
     m.Shift(shift, &z, &zl, &zu, &lambda);
     warm = z.allFinite() && zl.allFinite() && zu.allFinite() && lambda.allFinite();
   }
@@ -323,6 +360,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   s.ipopt_status = IpoptStatusName(status);
   s.warm_started = warm;
   s.kept = false;
+  s.prepared = m.nlp->used_prepared();
   s.iterations = m.nlp->iterations();
   s.callback_time = m.nlp->callback_seconds();
   const bool have_point = m.nlp->z().size() == ocp.num_variables();

@@ -229,6 +229,7 @@ void MpcController::Reset() {
   pending_ = Plan{};
   request_ = PrepareRequest{};
   prepared_ = Plan{};
+  prepare_seconds_ = 0;
   // The threaded mode's solver thread starts here rather than in the first sample: creating a thread (under
   // mlockall every page of its stack is faulted in) costs about a sample period.
   if (robot_.control.mpc.schedule.mode == MpcParams::Mode::kThreaded) {
@@ -272,6 +273,7 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
   records_.push_back(MpcSolveRecord::Of(s));
   const bool applied = Usable(s.status);
   since_kept_ = s.kept ? robot_.control.sample_period : since_kept_ + robot_.control.sample_period;
+  request_ = PrepareRequest{true, x, s.u0(), setpoint.p_pivot_W};  // for Prepare: the next solve's set point
   if (!applied) {
     ++fallbacks_;
     return fallback_.Compute(estimate, setpoint);
@@ -299,7 +301,14 @@ ControlOutput MpcController::ComputePipelined(const StateEstimate& estimate, con
 }
 
 void MpcController::Prepare(double available_s) {
-  if (robot_.control.mpc.schedule.mode != MpcParams::Mode::kPipelined || !request_.valid) return;
+  const auto start = std::chrono::steady_clock::now();
+  const MpcParams::Mode mode = robot_.control.mpc.schedule.mode;
+  if (mode == MpcParams::Mode::kSynchronous) {
+    if (request_.valid) PrepareNextSolve(available_s, start);
+    request_.valid = false;
+    return;
+  }
+  if (mode != MpcParams::Mode::kPipelined || !request_.valid) return;
   request_.valid = false;
   const double T = robot_.control.sample_period;
   // The next sample's state: this sample's estimate under its command for one period on the nominal model
@@ -310,6 +319,17 @@ void MpcController::Prepare(double available_s) {
   records_.push_back(record);
   const NmpcSolution& s = solver_->last();
   since_kept_ = s.kept ? T : since_kept_ + T;
+  PrepareNextSolve(available_s, start);
+}
+
+void MpcController::PrepareNextSolve(double available_s, std::chrono::steady_clock::time_point start) {
+  if (!robot_.control.mpc.schedule.prepare_next_solve) return;
+  // Only while it fits before the next sample: with a margin of half again the last preparation's time.
+  const auto now = std::chrono::steady_clock::now();
+  const double left = available_s - std::chrono::duration<double>(now - start).count();
+  if (left < 1.5 * prepare_seconds_) return;
+  solver_->PrepareNext(request_.p0, since_kept_);
+  prepare_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - now).count();
 }
 
 std::vector<ControlGain> MpcController::LocalGains(const NmpcSolver& solver, const NmpcSolution& s,

@@ -433,7 +433,7 @@ E ReadChoice(const YamlValue& v) {
 MpcParams ReadMpc(const YamlValue& v) {
   v.AllowOnly({"horizon", "interval", "rk4_steps", "weights", "tilt_bound", "workspace_penalty", "hessian",
                "linear_solver", "mode", "solver_period", "local_feedback", "delay_compensation",
-               "max_plan_age", "warm_start", "max_solve_time", "max_iterations", "tolerance"});
+               "max_plan_age", "warm_start", "max_solve_time", "max_iterations", "tolerance", "prepare_next_solve"});
   MpcParams m;
   m.problem.horizon = static_cast<int>(v.At("horizon").Integer());
   m.problem.interval = v.At("interval").Number();
@@ -455,6 +455,7 @@ MpcParams ReadMpc(const YamlValue& v) {
   m.schedule.local_feedback = ReadChoice<MpcParams::LocalFeedback>(v.At("local_feedback"));
   m.schedule.delay_compensation = v.At("delay_compensation").Bool();
   m.schedule.max_plan_age = v.At("max_plan_age").Number();
+  m.schedule.prepare_next_solve = v.At("prepare_next_solve").Bool();
   m.solver.warm_start = v.At("warm_start").Bool();
   m.solver.max_solve_time = v.At("max_solve_time").Number();
   m.solver.max_iterations = static_cast<int>(v.At("max_iterations").Integer());

@@ -25,6 +25,7 @@
 // max_plan_age is also the solve deadline (if shorter).
 #pragma once
 
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <optional>
@@ -92,6 +93,10 @@ class MpcController final : public Controller {
 
   ControlOutput FromTorque(const State<double>& x, const Eigen::Vector2d& tau, ControlLaw law) const;
   ControlOutput ComputePipelined(const StateEstimate& estimate, const Setpoint& setpoint);
+  // Synchronous and pipelined: NmpcSolver::PrepareNext for the next sample's solve (toward request_'s set
+  // point, shifted by since_kept_), if prepare_next_solve and it fits in what is left of available_s (s)
+  // since `start`.
+  void PrepareNextSolve(double available_s, std::chrono::steady_clock::time_point start);
   ControlOutput ComputeAsynchronous(const StateEstimate& estimate, const Setpoint& setpoint);
   ControlOutput ComputeThreaded(const StateEstimate& estimate, const Setpoint& setpoint);
   // The active plan at controller time `now` with local feedback, or the LQR when none covers it.
@@ -125,8 +130,8 @@ class MpcController final : public Controller {
   double time_ = 0;          // s, the controller's clock (one sample per Compute)
   double next_solve_ = 0;    // s, asynchronous: when the next solve starts
   Plan active_, pending_;    // pending_: the next plan, followed from its activation (below)
-  // Pipelined: what the last sample left for Prepare (its estimate, command and set point), and the plan
-  // Prepare solved for the next sample.
+  // Synchronous and pipelined: what the last sample left for Prepare (its estimate, command and set point);
+  // pipelined: the plan Prepare solved for the next sample.
   struct PrepareRequest {
     bool valid = false;
     State<double> x = State<double>::Zero();
@@ -134,6 +139,7 @@ class MpcController final : public Controller {
     Eigen::Vector2d p0 = Eigen::Vector2d::Zero();
   } request_;
   Plan prepared_;
+  double prepare_seconds_ = 0;  // s, wall clock of the last NmpcSolver::PrepareNext
   EquilibriumGain equilibrium_gain_;
   long fallbacks_ = 0;
   std::vector<MpcSolveRecord> records_;

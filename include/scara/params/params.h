@@ -205,6 +205,10 @@ struct MpcSchedule {
   LocalFeedback local_feedback = LocalFeedback::kPlan;
   bool delay_compensation = true;  // asynchronous and threaded modes: solve from the state predicted for when
                                    // the plan takes over
+  // Synchronous and pipelined modes: after each sample's command, while time is left before the next,
+  // prepare the next solve (NmpcSolver::PrepareNext: its shifted start and every interval Jacobian but the
+  // first), so that the solve itself evaluates only stage 0 at its first point.
+  bool prepare_next_solve = true;
   double max_plan_age = 0.05;    // s, pipelined, asynchronous and threaded modes: a plan older than this is not
                                  // followed (the LQR's command is); threaded: also the solve deadline when
                                  // shorter than max_solve_time

@@ -48,6 +48,8 @@ struct NmpcSolution {
   // The next warm start shifts from this solution: a usable one, or one stopped at its deadline with a
   // finite point (not applied, but the next solve goes on from where it stopped instead of from scratch).
   bool kept = false;
+  // The warm start and its first derivatives came from PrepareNext.
+  bool prepared = false;
   Eigen::Vector2d u0() const { return z.segment<kControlSize>(kStateSize); }
   PrimalDualPoint primal_dual() const { return {z, z_lower, z_upper, lambda}; }
 };
@@ -84,6 +86,13 @@ class NmpcSolver {
   const NmpcSolution& Solve(const State<double>& x0, const Eigen::Vector2d& p0, double shift,
                             bool warm_start = true,
                             double max_seconds = std::numeric_limits<double>::infinity());
+  // The preparation phase of the next solve, between solves (the real-time iteration's split): its warm
+  // start, the kept solution shifted by `shift` s, and the interval Jacobians of every stage but the first
+  // there (they do not depend on the next x_0). A next Solve toward the same p0 (m) with the same shift
+  // starts from them and evaluates only stage 0 at its first point, with the same result as without the
+  // preparation (NmpcSolution::prepared says it was used); any other Solve ignores them. Does nothing
+  // without a kept solution to start from. Returns whether it prepared.
+  bool PrepareNext(const Eigen::Vector2d& p0, double shift);
   // Forgets the previous solution (the next solve is cold).
   void Reset();
   void InjectFault(InjectedFault fault, int count, double stall_seconds = 0.1);
