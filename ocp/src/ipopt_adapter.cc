@@ -30,15 +30,8 @@ OcpNlp::OcpNlp(const OptimalControlProblem& ocp, const NmpcSolverOptions& option
       hessian_(options.hessian),
       tolerance_(options.tolerance),
       N_(ocp.horizon()),
-      F_(N_),
-      dF_(N_),
-      r_(N_),
-      dr_(N_),
-      g_(N_ + 1),
-      dg_(N_ + 1),
-      prepared_stages_{std::vector<State<double>>(N_), std::vector<StageJacobian>(N_),
-                       std::vector<Eigen::Matrix<double, kStageResiduals, 1>>(N_), std::vector<ResidualJacobian>(N_),
-                       std::vector<Eigen::Vector3d>(N_ + 1), std::vector<PathJacobian>(N_ + 1)} {}
+      at_(N_),
+      prepared_stages_(N_) {}
 
 void OcpNlp::SetProblem(const State<double>& x0, const Eigen::Vector2d& p0, const TerminalCost& terminal) {
   x0_ = x0;
@@ -139,10 +132,10 @@ void OcpNlp::Load(const Ipopt::Number* x, bool new_x) {
 void OcpNlp::EnsureValues() {
   if (values_) return;
   for (int k = 0; k < N_; ++k) {
-    F_[k] = ocp_.Step(point_.segment<kStateSize>(ocp_.state_index(k)),
+    at_.F[k] = ocp_.Step(point_.segment<kStateSize>(ocp_.state_index(k)),
                       point_.segment<kControlSize>(ocp_.control_index(k)));
   }
-  for (int k = 1; k <= N_; ++k) g_[k] = ocp_.PathConstraint(point_.segment<kStateSize>(ocp_.state_index(k)));
+  for (int k = 1; k <= N_; ++k) at_.g[k] = ocp_.PathConstraint(point_.segment<kStateSize>(ocp_.state_index(k)));
   values_ = true;
 }
 
@@ -171,21 +164,11 @@ void OcpNlp::EnsureDerivatives() {
                         point_.tail(rest) == prepared_point_.tail(rest);
   prepared_ = false;  // used once, by the first evaluation of the next solve
   if (prepared) {
-    const Stages& p = prepared_stages_;
+    at_ = prepared_stages_;  // the same sizes: copies, no allocation
     const State<double> x0 = point_.segment<kStateSize>(ocp_.state_index(0));
     const Vec2<double> u0 = point_.segment<kControlSize>(ocp_.control_index(0));
-    F_[0] = ocp_.Step(x0, u0, &dF_[0]);
-    r_[0] = ocp_.StageResidual(x0, u0, p0_, &dr_[0]);
-    for (int k = 1; k < N_; ++k) {
-      F_[k] = p.F[k];
-      dF_[k] = p.dF[k];
-      r_[k] = p.r[k];
-      dr_[k] = p.dr[k];
-    }
-    for (int k = 1; k <= N_; ++k) {
-      g_[k] = p.g[k];
-      dg_[k] = p.dg[k];
-    }
+    at_.F[0] = ocp_.Step(x0, u0, &at_.dF[0]);
+    at_.r[0] = ocp_.StageResidual(x0, u0, p0_, &at_.dr[0]);
     used_prepared_ = true;
     values_ = derivatives_ = true;
     return;
@@ -193,11 +176,11 @@ void OcpNlp::EnsureDerivatives() {
   for (int k = 0; k < N_; ++k) {
     const State<double> xk = point_.segment<kStateSize>(ocp_.state_index(k));
     const Vec2<double> uk = point_.segment<kControlSize>(ocp_.control_index(k));
-    F_[k] = ocp_.Step(xk, uk, &dF_[k]);
-    r_[k] = ocp_.StageResidual(xk, uk, p0_, &dr_[k]);
+    at_.F[k] = ocp_.Step(xk, uk, &at_.dF[k]);
+    at_.r[k] = ocp_.StageResidual(xk, uk, p0_, &at_.dr[k]);
   }
   for (int k = 1; k <= N_; ++k) {
-    g_[k] = ocp_.PathConstraint(point_.segment<kStateSize>(ocp_.state_index(k)), &dg_[k]);
+    at_.g[k] = ocp_.PathConstraint(point_.segment<kStateSize>(ocp_.state_index(k)), &at_.dg[k]);
   }
   values_ = derivatives_ = true;
 }
@@ -227,7 +210,7 @@ bool OcpNlp::eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipo
   Eigen::Map<Eigen::VectorXd> grad(grad_f, n);
   grad.setZero();
   for (int k = 0; k < N_; ++k) {
-    grad.segment<kStageVars>(ocp_.state_index(k)) += 2.0 * dr_[k].transpose() * r_[k];
+    grad.segment<kStageVars>(ocp_.state_index(k)) += 2.0 * at_.dr[k].transpose() * at_.r[k];
   }
   const State<double> e = point_.segment<kStateSize>(ocp_.state_index(N_)) - terminal_.x_ref;
   grad.segment<kStateSize>(ocp_.state_index(N_)) += terminal_.P * e;
@@ -242,15 +225,15 @@ bool OcpNlp::eval_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::I
   EnsureValues();
   Eigen::Map<Eigen::VectorXd> c(g, m);
   for (int k = 0; k < N_; ++k) {
-    c.segment<kStateSize>(ocp_.dynamics_row(k)) = point_.segment<kStateSize>(ocp_.state_index(k + 1)) - F_[k];
+    c.segment<kStateSize>(ocp_.dynamics_row(k)) = point_.segment<kStateSize>(ocp_.state_index(k + 1)) - at_.F[k];
   }
   for (int k = 1; k <= N_; ++k) {
     if (ocp_.soft_workspace()) {
       const Eigen::Vector3d s = point_.segment<kPathConstraints>(ocp_.slack_index(k));
-      c.segment<kPathConstraints>(ocp_.path_row(k)) = g_[k] - s;
-      c.segment<kPathConstraints>(ocp_.path_row(k) + kPathConstraints) = g_[k] + s;
+      c.segment<kPathConstraints>(ocp_.path_row(k)) = at_.g[k] - s;
+      c.segment<kPathConstraints>(ocp_.path_row(k) + kPathConstraints) = at_.g[k] + s;
     } else {
-      c.segment<kPathConstraints>(ocp_.path_row(k)) = g_[k];
+      c.segment<kPathConstraints>(ocp_.path_row(k)) = at_.g[k];
     }
   }
   (void)n;
@@ -294,14 +277,14 @@ bool OcpNlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipop
   int e = 0;
   for (int k = 0; k < N_; ++k) {
     for (int i = 0; i < kStateSize; ++i) {
-      for (int j = 0; j < kStageVars; ++j) values[e++] = -dF_[k](i, j);
+      for (int j = 0; j < kStageVars; ++j) values[e++] = -at_.dF[k](i, j);
       values[e++] = 1.0;
     }
   }
   for (int k = 1; k <= N_; ++k) {
     for (int r = 0; r < ocp_.num_path_rows(); ++r) {
       const int i = r % kPathConstraints;
-      for (int j = 0; j < 2; ++j) values[e++] = dg_[k](i, j);
+      for (int j = 0; j < 2; ++j) values[e++] = at_.dg[k](i, j);
       if (ocp_.soft_workspace()) values[e++] = r < kPathConstraints ? -1.0 : 1.0;
     }
   }
@@ -340,7 +323,7 @@ bool OcpNlp::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::N
   EnsureDerivatives();
   int e = 0;
   for (int k = 0; k < N_; ++k) {
-    const StageHessian H = 2.0 * obj_factor * dr_[k].transpose() * dr_[k];
+    const StageHessian H = 2.0 * obj_factor * at_.dr[k].transpose() * at_.dr[k];
     for (int i = 0; i < kStageVars; ++i) {
       for (int j = 0; j <= i; ++j) values[e++] = H(i, j);
     }

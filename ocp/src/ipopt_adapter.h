@@ -100,29 +100,27 @@ class OcpNlp final : public Ipopt::TNLP {
   std::chrono::steady_clock::time_point solve_start_;
   double max_seconds_ = 1e9;
 
-  Eigen::VectorXd point_;
-  bool values_ = false, derivatives_ = false;
-  std::vector<State<double>> F_;
-  std::vector<StageJacobian> dF_;
-  std::vector<Eigen::Matrix<double, kStageResiduals, 1>> r_;
-  std::vector<ResidualJacobian> dr_;
-  std::vector<Eigen::Vector3d> g_;
-  std::vector<PathJacobian> dg_;
-
-  Eigen::VectorXd z_, zl_, zu_, lambda_;
-  double objective_ = 0;
-  int iterations_ = 0;
-  bool deadline_hit_ = false;
-  double callback_seconds_ = 0;
-  // What PrepareDerivatives computed at prepared_point_: stages 1..N-1, nodes 1..N.
+  // Each stage's evaluations at one point: F_k and its Jacobian, the residual r_k and its Jacobian
+  // (k = 0..N-1), the path constraints g_k and their Jacobian (k = 0..N, node 0's unused).
   struct Stages {
+    explicit Stages(int N) : F(N), dF(N), r(N), dr(N), g(N + 1), dg(N + 1) {}
     std::vector<State<double>> F;
     std::vector<StageJacobian> dF;
     std::vector<Eigen::Matrix<double, kStageResiduals, 1>> r;
     std::vector<ResidualJacobian> dr;
     std::vector<Eigen::Vector3d> g;
     std::vector<PathJacobian> dg;
-  } prepared_stages_;
+  };
+  Eigen::VectorXd point_;
+  bool values_ = false, derivatives_ = false;
+  Stages at_;  // at point_
+
+  Eigen::VectorXd z_, zl_, zu_, lambda_;
+  double objective_ = 0;
+  int iterations_ = 0;
+  bool deadline_hit_ = false;
+  double callback_seconds_ = 0;
+  Stages prepared_stages_;  // PrepareDerivatives' at prepared_point_: stages 1..N-1, nodes 1..N
   bool prepared_ = false;
   Eigen::VectorXd prepared_point_;
   Eigen::Vector2d prepared_p0_ = Eigen::Vector2d::Zero();
