@@ -172,6 +172,19 @@ struct NmpcSolver::Impl {
     }
   }
 
+  // Warm only from a plan that still covers the present (a shift past its horizon extrapolates the unstable
+  // pendulum open loop), and not after kMaxWarmFailures unusable warm solves in a row: then cold, so that a
+  // run of failures cannot lock the MPC out.
+  bool CanWarmStart(double shift) const {
+    return have_previous && shift < ocp.horizon() * ocp.interval() && warm_failures < kMaxWarmFailures;
+  }
+  // The warm start `shift` s after the kept solution; false when it is not finite.
+  bool ShiftedStart(double shift, Eigen::VectorXd* z, Eigen::VectorXd* zl, Eigen::VectorXd* zu,
+                    Eigen::VectorXd* lambda) const {
+    Shift(shift, z, zl, zu, lambda);
+    return z->allFinite() && zl->allFinite() && zu->allFinite() && lambda->allFinite();
+  }
+
   // Largest violation of the dynamics, the path constraints and the bounds by z.
   double Violation(const Eigen::VectorXd& z, const State<double>& x0) const {
     const int N = ocp.horizon();
@@ -247,14 +260,8 @@ bool NmpcSolver::PrepareNext(const Eigen::Vector2d& p0, double shift) {
   m.have_prepared = false;
   SCARA_THROW_UNLESS(p0.allFinite() && std::isfinite(shift) && shift >= 0,
                      "NmpcSolver::PrepareNext: the set point and the shift (>= 0 s) must be finite");
-  // The same rules as Solve's warm start.
-  if (!m.options.warm_start || !m.have_previous || shift >= m.ocp.horizon() * m.ocp.interval() ||
-      m.warm_failures >= Impl::kMaxWarmFailures) {
-    return false;
-  }
-  m.Shift(shift, &m.prepared_z, &m.prepared_zl, &m.prepared_zu, &m.prepared_lambda);
-  if (!(m.prepared_z.allFinite() && m.prepared_zl.allFinite() && m.prepared_zu.allFinite() &&
-        m.prepared_lambda.allFinite())) {
+  if (!m.options.warm_start || !m.CanWarmStart(shift) ||
+      !m.ShiftedStart(shift, &m.prepared_z, &m.prepared_zl, &m.prepared_zu, &m.prepared_lambda)) {
     return false;
   }
   m.nlp->PrepareDerivatives(m.prepared_z, p0);
@@ -313,22 +320,17 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
     m.have_terminal = true;
   }
   m.nlp->SetProblem(x0, p0, m.terminal);
-  // Warm only from a plan that still covers the present (a shift past its horizon extrapolates the unstable
-  // pendulum open loop), that shifts to finite values, and not after kMaxWarmFailures unusable warm solves in
-  // a row: then cold, so that a run of failures cannot lock the MPC out.
-  bool warm = warm_start && m.have_previous && shift < N * ocp.interval() &&
-              m.warm_failures < Impl::kMaxWarmFailures;
+  bool warm = warm_start && m.CanWarmStart(shift);
   Eigen::VectorXd z, zl, zu, lambda;
-  const bool use_prepared = warm && warm_start && m.have_prepared && m.prepared_shift == shift && m.prepared_p0 == p0;
+  const bool use_prepared = warm && m.have_prepared && m.prepared_shift == shift && m.prepared_p0 == p0;
   m.have_prepared = false;
-  if (use_prepared) {
+  if (use_prepared) {  // PrepareNext's start, finite by construction
     z = m.prepared_z;
     zl = m.prepared_zl;
     zu = m.prepared_zu;
     lambda = m.prepared_lambda;
   } else if (warm) {
-    m.Shift(shift, &z, &zl, &zu, &lambda);
-    warm = z.allFinite() && zl.allFinite() && zu.allFinite() && lambda.allFinite();
+    warm = m.ShiftedStart(shift, &z, &zl, &zu, &lambda);
   }
   if (!warm) {
     z = Eigen::VectorXd::Zero(ocp.num_variables());
