@@ -124,6 +124,7 @@ add_library(scara
   src/runtime/robot_server.cc
   src/ident/polygon_fit.cc
   src/ident/inertia_identification.cc
+  src/ident/arm_session.cc
   src/ident/friction_measurement.cc
   src/ident/friction_identification.cc
   src/report/json.cc

@@ -7,7 +7,10 @@ include(GoogleTest)
 
 # Every test carries one label, its cost tier (scripts/test runs them tier by tier):
 #   unit         milliseconds to a second each: the maths, the parsers, the solvers on one problem
-#   integration  closed loops and identification campaigns: seconds each
+#   integration  closed loops: seconds each
+#   campaign     identification campaigns and long closed loops, whose cost is simulated time: tens of seconds
+#                under the sanitizers, so release build only (their code runs under the sanitizers in the cli
+#                tier's `identify friction` and in the integration tier's shorter loops)
 #   realtime     on the wall clock (paced loops, solver threads): run alone, never under the sanitizers
 #   cli          the command line end to end
 #   install      the installed package used by a separate project
@@ -75,11 +78,12 @@ scara_test(udp_robot_test unit)
 scara_test(safe_stop_test unit)
 
 scara_test(closed_loop_test integration COST 5)
-scara_test(friction_identification_test integration ONE_PROCESS COST 150)
 scara_test(inertia_identification_test integration COST 8)
-scara_test(mpc_controller_test integration COST 60)
+scara_test(mpc_controller_test integration COST 50)
 
 if(NOT SCARA_SANITIZE)
+  scara_test(friction_identification_test campaign ONE_PROCESS COST 20)
+  scara_test(mpc_workspace_edge_test campaign COST 15)
   scara_test(mpc_threaded_test realtime)
   scara_test(robot_loopback_test realtime)
 endif()

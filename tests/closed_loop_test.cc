@@ -140,7 +140,9 @@ TEST(ClosedLoop, SafeStopBrakesTheArmToRestAndEndsTheRunOnlyWhenArmed) {
   ASSERT_GT(stopped.log.size(), 10u);
   for (const LogRow& row : stopped.log) {
     // Braking opposes the (estimated) motion and stays within the limits.
-    if (std::fabs(row.x_estimate[4]) > 0.05) EXPECT_LT(row.tau[0] * row.x_estimate[4], 0.0) << row.t;
+    if (std::fabs(row.x_estimate[4]) > 0.05) {
+      EXPECT_LT(row.tau[0] * row.x_estimate[4], 0.0) << row.t;
+    }
     EXPECT_LE(row.tau.cwiseAbs().maxCoeff(), 40.0);
     EXPECT_EQ(row.law, ControlLaw::kUnset);  // no controller command once the stop began
   }

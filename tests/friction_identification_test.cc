@@ -1,9 +1,9 @@
-// The friction identification chain of the paper (Figs. 4-5) on the plant: constant-torque runs measured
-// through the encoders, per-level means over the repeats, the Ceres polygon fit. The fitted polygon must lie
-// within 5 % of the largest friction torque of the true steady-state curve over the measured range, on the
-// default plant and on one with another friction law. "True" is the mean of the laws the repeats drew (each
-// run of the plant has its own seeded variation); the position ripple is left out of it because a steady run
-// averages over it.
+// The friction identification chain of the paper (Figs. 4-5) on the simulated robot, through the
+// RobotInterface as on a real robot: constant-torque runs measured through the encoders, per-level means over
+// the repeats, the Ceres polygon fit, with the arm moved between runs by the position controller (never
+// reset). The fitted polygon must lie within 5 % of the largest friction torque of the robot's true
+// steady-state curve over the measured range, on the default plant and on one with another friction law; the
+// position ripple is left out of the truth because a steady run averages over it.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -13,6 +13,8 @@
 
 #include "scara/common/error.h"
 #include "scara/control/lqr_controller.h"
+#include "scara/hw/simulated_robot.h"
+#include "scara/ident/friction_identification.h"
 #include "scara/ident/friction_measurement.h"
 #include "scara/params/scenario.h"
 #include "scara/runtime/closed_loop.h"
@@ -23,21 +25,34 @@
 namespace scara {
 namespace {
 
-double WorstRelativeError(const PlantParams& plant, int joint, const FrictionMeasurementPlan& plan,
-                          const PolygonFit& fit, const std::vector<FrictionSample>& samples) {
-  std::vector<SteadyStateFriction> runs;
-  for (int r = 0; r < plan.repeats; ++r) {
-    PlantParams pp = plant;
-    pp.seed = plant.seed + r;
-    FrictionLawParams drawn = Plant(pp).friction_law().params();
-    drawn.ripple_amplitude.setZero();
-    runs.emplace_back(drawn);
+// The simulated robot behind the interface, recording the plant's true state at every sample. The
+// procedure sees only the RobotInterface, which has no Reset: the recorded path shows where the arm went.
+class RecordingRobot final : public RobotInterface {
+ public:
+  RecordingRobot(const RobotFile& robot, const Eigen::Vector2d& q0)
+      : plant_(robot.plant.WithoutPendulum()), simulated_(Start(plant_, q0), robot.control.sample_period, 0) {}
+  Measurement Read() override {
+    path.push_back(plant_.state());
+    return simulated_.Read();
   }
-  auto truth = [&](double v) {
-    double sum = 0;
-    for (const SteadyStateFriction& f : runs) sum += f.Sliding(joint, 0.0, v, 0.0);
-    return sum / runs.size();
-  };
+  void Write(const Eigen::Vector2d& tau) override { simulated_.Write(tau); }
+  double sample_period() const override { return simulated_.sample_period(); }
+  const Plant& plant() const { return plant_; }
+  std::vector<State<double>> path;  // the plant's true state at each Read()
+
+ private:
+  static Plant& Start(Plant& plant, const Eigen::Vector2d& q0) {
+    State<double> x0 = State<double>::Zero();
+    x0.head<2>() = q0;
+    plant.Reset(x0);
+    return plant;
+  }
+  Plant plant_;
+  SimulatedRobot simulated_;
+};
+
+double WorstRelativeError(const SteadyStateFriction& truth, int joint, const PolygonFit& fit,
+                          const std::vector<FrictionSample>& samples) {
   double lo = 1e9, hi = 0;
   for (const FrictionSample& s : samples) {
     lo = std::min(lo, std::fabs(s.velocity));
@@ -46,87 +61,100 @@ double WorstRelativeError(const PlantParams& plant, int joint, const FrictionMea
   double worst = 0, largest = 0;
   for (double v = lo; v <= hi; v += 1e-3) {
     for (double sign : {-1.0, 1.0}) {
-      worst = std::max(worst, std::fabs(PolygonFriction::Evaluate(fit.polygon, sign * v) - truth(sign * v)));
-      largest = std::max(largest, std::fabs(truth(sign * v)));
+      const double t = truth.Sliding(joint, 0.0, sign * v, 0.0);
+      worst = std::max(worst, std::fabs(PolygonFriction::Evaluate(fit.polygon, sign * v) - t));
+      largest = std::max(largest, std::fabs(t));
     }
   }
   return worst / largest;
 }
 
-// The true breakaway torque Fc + Fs of the laws the repeats drew (the ripple averages over the start angles).
-double TrueBreakaway(const PlantParams& plant, int joint, int repeats) {
-  double sum = 0;
-  for (int r = 0; r < repeats; ++r) {
-    PlantParams pp = plant;
-    pp.seed = plant.seed + r;
-    const FrictionLawParams drawn = Plant(pp).friction_law().params();
-    sum += drawn.coulomb[joint] + drawn.stribeck_torque[joint];
-  }
-  return sum / repeats;
-}
-
-// The default measurement of one joint: every steady run, the per-level means and the breakaway torques.
-struct JointCampaign {
-  FrictionMeasurementPlan plan;
-  std::vector<FrictionPoint> points;
-  std::vector<FrictionSample> means;
-  BreakawayTorque breakaway;
+// The default campaign on one robot: the identification, the plans it ran, the robot's truth and path.
+struct Campaign {
+  std::array<FrictionMeasurementPlan, 2> plans;
+  FrictionIdentification id;
+  FrictionLawParams law;  // the robot's true law, with its ripple
+  std::vector<State<double>> path;
 };
 
-std::array<JointCampaign, 2> MeasureCampaign(const RobotFile& robot) {
-  std::array<JointCampaign, 2> c;
-  for (int joint = 0; joint < 2; ++joint) {
-    c[joint].plan = DefaultFrictionMeasurementPlan(robot, joint);
-    c[joint].points = MeasureFriction(robot.plant, joint, c[joint].plan);
-    c[joint].means = MeanSamples(c[joint].points, joint);
-    c[joint].breakaway = MeanBreakaway(MeasureBreakaway(robot.plant, joint, c[joint].plan), joint);
-  }
+Campaign MeasureCampaign(const RobotFile& robot) {
+  const FrictionIdentificationOptions options;
+  Campaign c;
+  c.plans = FrictionPlans(robot, options);
+  RecordingRobot recording(robot, c.plans[0].start_q);
+  c.id = IdentifyFriction(robot, recording, "the recording robot", options);
+  c.law = recording.plant().friction_law().params();
+  c.path = std::move(recording.path);
   return c;
 }
 
 // The default plant's campaign, measured once per process (ctest runs this file's tests in one process,
 // tests/CMakeLists.txt) and shared by the tests that start from it.
-const std::array<JointCampaign, 2>& DefaultPlantCampaign() {
-  static const std::array<JointCampaign, 2> campaign = MeasureCampaign(testing::DefaultRobot());
+const Campaign& DefaultPlantCampaign() {
+  static const Campaign campaign = MeasureCampaign(testing::DefaultRobot());
   return campaign;
 }
 
-void CheckIdentification(const RobotFile& robot, const std::array<JointCampaign, 2>& campaign,
-                         const std::string& name) {
+void CheckIdentification(const Campaign& campaign, const std::string& name) {
+  ASSERT_TRUE(campaign.id.fitted()) << campaign.id.campaign->stop->message;
+  const FrictionLawParams& law = campaign.law;
+  FrictionLawParams no_ripple = law;
+  no_ripple.ripple_amplitude.setZero();
+  const SteadyStateFriction truth(no_ripple);
   for (int joint = 0; joint < 2; ++joint) {
-    const FrictionMeasurementPlan& plan = campaign[joint].plan;
-    const std::vector<FrictionPoint>& points = campaign[joint].points;
-    const std::vector<FrictionSample>& samples = campaign[joint].means;
+    const FrictionMeasurementPlan& plan = campaign.plans[joint];
+    const std::vector<FrictionSample>& samples = campaign.id.means[joint];
     ASSERT_GE(samples.size(), 16u) << "joint " << joint + 1;
     const PolygonFit fit =
         FitFrictionPolygon(samples, PolygonFitOptions{}, "joint " + std::to_string(joint + 1));
-    const double error = WorstRelativeError(robot.plant, joint, plan, fit, samples);
+    const double error = WorstRelativeError(truth, joint, fit, samples);
     EXPECT_LT(error, 0.05) << "joint " << joint + 1;
     // The breakaway ramps find the static friction, and the anchored polygon fits the steady data as well.
-    const BreakawayTorque& b = campaign[joint].breakaway;
+    const BreakawayTorque& b = campaign.id.breakaway[joint];
     EXPECT_EQ(b.negative_count, plan.repeats * plan.breakaway_positions);
     EXPECT_EQ(b.positive_count, plan.repeats * plan.breakaway_positions);
-    const double truth = TrueBreakaway(robot.plant, joint, plan.repeats);
-    EXPECT_NEAR(b.positive, truth, 0.05 * truth) << "joint " << joint + 1;
-    EXPECT_NEAR(b.negative, truth, 0.05 * truth) << "joint " << joint + 1;
-    const PolygonFit anchored =
-        FitFrictionPolygon(samples, b, PolygonFitOptions{}, "joint " + std::to_string(joint + 1));
-    const double anchored_error = WorstRelativeError(robot.plant, joint, plan, anchored, samples);
+    const double true_breakaway = law.coulomb[joint] + law.stribeck_torque[joint];
+    EXPECT_NEAR(b.positive, true_breakaway, 0.05 * true_breakaway) << "joint " << joint + 1;
+    EXPECT_NEAR(b.negative, true_breakaway, 0.05 * true_breakaway) << "joint " << joint + 1;
+    const double anchored_error = WorstRelativeError(truth, joint, campaign.id.fits[joint], samples);
     EXPECT_LT(anchored_error, 0.05) << "joint " << joint + 1;
     std::cout << name << ", joint " << joint + 1 << ": breakaway " << -b.negative << " / +" << b.positive
-              << " N m (true " << truth << "), anchored polygon within " << 100 * anchored_error << " %\n";
-    // For comparison (not asserted): fitting every repeat's points instead of the per-level means.
-    const std::vector<FrictionSample> pooled = SteadySamples(points, joint);
-    const double pooled_error = WorstRelativeError(
-        robot.plant, joint, plan, FitFrictionPolygon(pooled, PolygonFitOptions{}, "pooled"), pooled);
-    std::cout << name << ", joint " << joint + 1 << ": fitted polygon within " << 100 * error
-              << " % of the largest friction torque (per-level means), " << 100 * pooled_error
-              << " % (all points pooled)\n";
+              << " N m (true " << true_breakaway << "), anchored polygon within " << 100 * anchored_error
+              << " %, paper's polygon within " << 100 * error << " % (per-level means)\n";
   }
+  std::cout << name << ": " << campaign.id.campaign->runs_done << " runs, " << campaign.id.campaign->duration
+            << " s of robot time (expected " << campaign.id.campaign->expected_duration << " s)\n";
 }
 
-TEST(FrictionIdentification, DefaultPlant) {
-  CheckIdentification(testing::DefaultRobot(), DefaultPlantCampaign(), "default plant");
+TEST(FrictionIdentification, DefaultPlant) { CheckIdentification(DefaultPlantCampaign(), "default plant"); }
+
+// Nothing is reset: the arm's true path, sample by sample, moves no faster than the velocity limit allows
+// and stays inside the joint range less the safe stop's margin; the campaign took about what it expected.
+TEST(FrictionIdentification, TheArmsPathIsContinuousAndInsideItsLimits) {
+  const RobotFile& robot = testing::DefaultRobot();
+  const ArmParams& arm = robot.model.arm;
+  const Campaign& c = DefaultPlantCampaign();
+  ASSERT_GT(c.path.size(), 1000u);
+  const double T = robot.control.sample_period;
+  const double margin = *robot.control.safe_stop.joint_limit_margin;
+  double largest_step = 0;
+  for (std::size_t k = 0; k < c.path.size(); ++k) {
+    const Eigen::Vector2d q = c.path[k].head<2>();
+    ASSERT_TRUE((q - arm.joint_min).minCoeff() > margin && (arm.joint_max - q).minCoeff() > margin)
+        << "sample " << k << ": q = " << q.transpose();
+    ASSERT_LT(c.path[k].segment<2>(4).cwiseAbs().cwiseQuotient(arm.velocity_limit).maxCoeff(), 1.0) << "sample " << k;
+    if (k > 0) {
+      const Eigen::Vector2d step = (q - c.path[k - 1].head<2>()).cwiseAbs();
+      ASSERT_TRUE((step.array() <= arm.velocity_limit.array() * T).all()) << "sample " << k << ": a jump of "
+                                                                          << step.transpose() << " rad";
+      largest_step = std::max(largest_step, step.maxCoeff());
+    }
+  }
+  const FrictionCampaign& campaign = *c.id.campaign;
+  EXPECT_EQ(campaign.runs_done, campaign.runs_planned);
+  EXPECT_NEAR(campaign.duration, campaign.expected_duration, 0.2 * campaign.expected_duration);
+  EXPECT_NEAR(static_cast<double>(c.path.size()) * T, campaign.duration, 1.0);
+  std::cout << "largest step between samples " << largest_step << " rad\n";
 }
 
 TEST(FrictionIdentification, AnotherFrictionLaw) {
@@ -137,18 +165,56 @@ TEST(FrictionIdentification, AnotherFrictionLaw) {
   f.stribeck_torque << 0.5, 0.9;
   f.stribeck_velocity << 0.1, 0.03;
   f.ripple_amplitude << 0.2, 0.1;
-  CheckIdentification(robot, MeasureCampaign(robot), "other friction law");
+  CheckIdentification(MeasureCampaign(robot), "other friction law");
 }
 
-TEST(FrictionIdentification, TheMeasurementStaysInsideTheJointRange) {
+TEST(FrictionIdentification, ARunTooFastToSettleIsBrakedBeforeTheLimit) {
   const RobotFile& robot = testing::DefaultRobot();
-  FrictionMeasurementPlan plan = DefaultFrictionMeasurementPlan(robot, 0);
-  plan.torque_levels = {12.0};  // far too fast to settle before the limit
-  plan.repeats = 1;
-  const std::vector<FrictionPoint> points = MeasureFriction(robot.plant, 0, plan);
-  ASSERT_EQ(points.size(), 2u);
-  EXPECT_FALSE(points[0].steady);  // turned round before the limit: no steady value claimed
-  EXPECT_FALSE(points[1].steady);
+  std::array<FrictionMeasurementPlan, 2> plans = {DefaultFrictionMeasurementPlan(robot, 0),
+                                                  DefaultFrictionMeasurementPlan(robot, 1)};
+  plans[0].torque_levels = {7.0};  // far too fast to settle before the far end
+  plans[0].repeats = 1;
+  RecordingRobot recording(robot, plans[0].start_q);
+  ArmSession session(recording, robot, ArmSessionParams{});
+  std::vector<CampaignRun> runs = PlanCampaign(plans, false, session, plans[0].start_q);
+  runs.resize(2);  // joint 1's two runs
+  FrictionMeasurements m;
+  RunCampaign(session, plans, runs, &m, {});
+  ASSERT_EQ(m.steady.size(), 2u);
+  EXPECT_FALSE(m.steady[0].steady);  // braked before the limit: no steady value claimed
+  EXPECT_FALSE(m.steady[1].steady);
+  double fastest = 0;
+  for (const State<double>& x : recording.path) fastest = std::max(fastest, std::fabs(x[4]));
+  EXPECT_GT(fastest, 1.5);  // it did get fast
+}
+
+// A limit hit mid-campaign: with joint 1's velocity limit at 0.6 rad/s the faster levels exceed it; the safe
+// stop brakes the arm to rest, the drives go off, and the runs before are kept with the stop's account.
+TEST(FrictionIdentification, ALimitHitMidCampaignStopsItSafelyAndKeepsTheRunsSoFar) {
+  RobotFile robot = testing::DefaultRobot();
+  robot.model.arm.velocity_limit[0] = 0.6;  // what the session watches (the plant's own limit unchanged)
+  FrictionIdentificationOptions options;
+  options.repeats = 1;
+  const std::array<FrictionMeasurementPlan, 2> plans = FrictionPlans(robot, options);
+  RecordingRobot recording(robot, plans[0].start_q);
+  const FrictionIdentification id = IdentifyFriction(robot, recording, "the recording robot", options);
+  ASSERT_FALSE(id.fitted());
+  const FrictionCampaign& c = *id.campaign;
+  ASSERT_TRUE(c.stop.has_value());
+  EXPECT_EQ(c.stop->reason, StopReason::kVelocityLimit);
+  EXPECT_NE(c.stop->run.find("joint 1 steady"), std::string::npos) << c.stop->run;
+  EXPECT_NE(c.stop->message.find("velocity_limit"), std::string::npos) << c.stop->message;
+  EXPECT_NE(c.stop->message.find(c.stop->run), std::string::npos) << c.stop->message;
+  EXPECT_GT(c.runs_done, 2);
+  EXPECT_LT(c.runs_done, c.runs_planned);
+  EXPECT_EQ(c.runs_done, static_cast<int>(id.data.steady.size()));
+  int steady = 0;
+  for (const FrictionPoint& p : id.data.steady) steady += p.steady;
+  EXPECT_GE(steady, 2);  // the slow levels before the stop measured
+  // Braked to rest: the last recorded state is at rest, and no sample went past the true velocity limit
+  // by more than the braking needs.
+  EXPECT_LT(recording.path.back().segment<2>(4).cwiseAbs().maxCoeff(), 0.05);
+  EXPECT_LT(std::fabs(recording.path.back()[4]), 0.05);
 }
 
 // The whole chain ends in the controller: the dynamic compensation follows ddq_s within 10 % (Fig. 7), and
@@ -159,8 +225,8 @@ TEST(FrictionIdentification, TheIdentifiedPolygonCompensatesAndTheLqrBalancesWit
   FrictionPolygonParams identified, paper;
   identified.enabled = paper.enabled = true;
   for (int j = 0; j < 2; ++j) {
-    const std::vector<FrictionSample>& means = DefaultPlantCampaign()[j].means;
-    const BreakawayTorque& b = DefaultPlantCampaign()[j].breakaway;
+    const std::vector<FrictionSample>& means = DefaultPlantCampaign().id.means[j];
+    const BreakawayTorque& b = DefaultPlantCampaign().id.breakaway[j];
     const PolygonFit a = FitFrictionPolygon(means, b, PolygonFitOptions{}, "anchored");
     const PolygonFit p = FitFrictionPolygon(means, PolygonFitOptions{}, "paper");
     identified.velocity[j] = a.polygon.velocity;

@@ -93,6 +93,19 @@ TEST(SafeStop, JointLimitMargin) {
   EXPECT_EQ(stop.Check(At(robot, q).m, At(robot, q).e), StopReason::kJointLimit);
 }
 
+TEST(SafeStop, VelocityLimit) {
+  const RobotFile robot = Robot();
+  const ArmParams& arm = robot.model.arm;
+  SafeStop stop(robot.control.safe_stop, arm, robot.workspace);
+  Sample s = At(robot, Inside(robot));
+  s.e.dq = Eigen::Vector2d(-arm.velocity_limit[0] + 0.01, arm.velocity_limit[1] - 0.01);
+  EXPECT_EQ(stop.Check(s.m, s.e), StopReason::kNone);
+  s.e.dq[1] = arm.velocity_limit[1] + 0.01;
+  EXPECT_EQ(stop.Check(s.m, s.e), StopReason::kVelocityLimit);
+  s.e.dq = Eigen::Vector2d(-arm.velocity_limit[0] - 0.01, 0.0);
+  EXPECT_EQ(stop.Check(s.m, s.e), StopReason::kVelocityLimit);
+}
+
 TEST(SafeStop, WorkspaceMargin) {
   RobotFile robot = Robot();
   robot.control.safe_stop.max_joint_step.reset();

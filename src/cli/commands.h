@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "scara/control/controller.h"
+#include "scara/hw/udp_robot.h"
 #include "scara/model/scalar.h"
 #include "scara/params/params.h"
 
@@ -42,6 +43,10 @@ bool DrawPlots(const std::string& script, const std::vector<std::string>& args);
 // `option` and the bad entry otherwise, or when the list is empty.
 std::vector<double> ParseNumberList(const std::string& text, const std::string& option, double min,
                                     double max_exclusive, const std::string& unit);
+
+// The link to the robot at `url` (udp://HOST:PORT, named --robot in errors) with the robot file's sample
+// period, watchdog and command timeout (control.realtime).
+UdpRobotOptions RobotLinkOptions(const RobotFile& robot, const std::string& url);
 
 // The controller called `name` (lqr or mpc), or scara::Error naming --controller.
 std::unique_ptr<Controller> MakeController(const std::string& name, const RobotFile& robot);

@@ -1,6 +1,9 @@
-// `scara-balance identify friction` and `identify inertia`: the identification experiments on the plant (or,
-// for friction, a recorded measurement file), their fits, a parameter file the controllers read, and with
-// --plots the data, a JSON summary and the figures (docs/identification.md).
+// `scara-balance identify friction` and `identify inertia`: the identification experiments on a robot (the
+// simulated robot of a robot file, or with --robot a robot over the link) or, for friction, a recorded
+// measurement file; their fits, a parameter file the controllers read, and with --plots the data, a JSON
+// summary and the figures (docs/identification.md).
+#include <unistd.h>
+
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -13,6 +16,8 @@
 #include "scara/io/csv.h"
 #include "scara/params/params.h"
 #include "scara/report/json.h"
+#include "scara/runtime/realtime.h"
+#include "scara/runtime/robot_run.h"
 
 namespace scara::cli {
 namespace {
@@ -20,24 +25,36 @@ namespace {
 std::function<int()> AddIdentifyFriction(CLI::App& cmd) {
   struct Options {
     std::string params = "config/scara.yaml";
+    std::string robot;
+    bool rearm = false;
     std::string measurements;
     std::string output;
     std::string plots;
     std::string polygon = "anchored";
     double sticking_velocity = PolygonFitOptions{}.sticking_velocity;
-    int repeats = 3;
+    FrictionIdentificationOptions plan;
   };
   auto o = std::make_shared<Options>();
   CLI::App* fr = cmd.add_subcommand(
       "friction",
-      "Constant-torque friction runs and breakaway ramps on the plant (Fig. 4), or a recorded measurement "
+      "Constant-torque friction runs and breakaway ramps on the robot (Fig. 4), or a recorded measurement "
       "file, and a Ceres fit of the 5-segment polygon (Fig. 5)");
-  CLI::Option* params = fr->add_option("--params", o->params, "Robot parameter file (YAML); its plant is measured")
-                            ->capture_default_str();
+  CLI::Option* params =
+      fr->add_option("--params", o->params,
+                     "Robot parameter file (YAML): the limits, safe stop and sample period; without --robot its "
+                     "simulated robot is measured")
+          ->capture_default_str();
+  CLI::Option* robot = fr->add_option(
+      "--robot", o->robot,
+      "Measure the robot over the robot link, udp://HOST:PORT (the pendulum taken off: robot-server "
+      "--no-pendulum); the campaign runs on the wall clock");
+  fr->add_flag("--rearm", o->rearm, "With --robot: ask the robot to clear a latched safe torque off first")
+      ->needs(robot);
   fr->add_option("--measurements", o->measurements,
                  "Fit this friction measurement file (CSV, as written to --plots DIR/measurements.csv) instead "
-                 "of measuring the plant")
-      ->excludes(params);
+                 "of measuring")
+      ->excludes(params)
+      ->excludes(robot);
   fr->add_option(
         "--output", o->output,
         "Friction file to write (YAML with friction_compensation: joint1/joint2 polygons), usable as "
@@ -54,18 +71,68 @@ std::function<int()> AddIdentifyFriction(CLI::App& cmd) {
   fr->add_option("--sticking-velocity", o->sticking_velocity,
                  "rad/s, anchored polygon: where the middle segment reaches the breakaway torque")
       ->capture_default_str();
-  fr->add_option("--repeats", o->repeats, "Runs of the plant per joint (each with its own friction variation)")
+  fr->add_option("--repeats", o->plan.repeats, "Runs per torque level and direction, and per breakaway start angle")
+      ->capture_default_str();
+  fr->add_option("--levels", o->plan.levels, "Constant torque levels per joint (from just above the Coulomb level "
+                                             "of plant.friction to what gives about 1 rad/s)")
+      ->capture_default_str();
+  fr->add_option("--breakaway-positions", o->plan.breakaway_positions,
+                 "Breakaway start angles per joint, direction and repeat, spread over the joint range")
+      ->capture_default_str();
+  fr->add_option("--breakaway-ramp", o->plan.breakaway_ramp, "N m/s, the breakaway torque ramp")
       ->capture_default_str();
   return [o]() {
-    FrictionIdentificationOptions options;
+    FrictionIdentificationOptions options = o->plan;
     options.polygon = *ParseEnum<PolygonKind>(o->polygon);
     options.fit.sticking_velocity = o->sticking_velocity;
-    options.repeats = o->repeats;
-    const FrictionIdentification id =
-        o->measurements.empty()
-            ? IdentifyFriction(LoadRobotFile(o->params), options)
-            : FitFrictionMeasurements(ReadFrictionMeasurements(o->measurements), o->measurements, options);
+    FrictionIdentification id;
+    if (!o->measurements.empty()) {
+      id = FitFrictionMeasurements(ReadFrictionMeasurements(o->measurements), o->measurements, options);
+    } else {
+      const RobotFile robot = LoadRobotFile(o->params);
+      // Progress: one line per run on stderr on a robot or a terminal; the estimate before the first run.
+      const bool lines = !o->robot.empty() || isatty(STDERR_FILENO);
+      options.progress = [lines](const RunProgress& p) {
+        if (p.index == 0) {
+          std::cout << std::fixed << std::setprecision(1) << "identify friction: " << p.total
+                    << " runs, expected " << p.remaining / 60 << " min of robot time" << std::endl;
+        }
+        if (lines) {
+          std::cerr << std::fixed << std::setprecision(0) << "[" << p.index + 1 << "/" << p.total << "] " << p.run
+                    << "; " << p.elapsed << " s elapsed, about " << p.remaining << " s left" << std::endl;
+        }
+      };
+      options.session.interrupt = &InstallStopSignals();
+      if (o->robot.empty()) {
+        id = IdentifyFriction(robot, options);
+      } else {
+        UdpRobot link(RobotLinkOptions(robot, o->robot));
+        // The same real-time setup as `run --robot` (control.realtime): the robot is the clock.
+        const RealTimeSetup setup = SetUpRealTime(robot.control.realtime.priority, robot.control.realtime.loop_cpu);
+        for (const std::string& w : setup.warnings) std::cerr << "identify friction: warning: " << w << "\n";
+        try {
+          link.Connect(o->rearm);
+        } catch (const RobotLinkLost& e) {
+          std::cerr << "scara-balance: error: " << e.what() << "\n";
+          return ExitCode(StopReason::kLinkLost);
+        }
+        id = IdentifyFriction(robot, link, o->robot, options);
+      }
+    }
     OutputFiles files;
+    if (!id.fitted()) {
+      // Stopped: the runs measured so far are kept (in --plots, or beside --output), and no friction file.
+      const std::string path = o->plots.empty() ? o->output + ".measurements.csv" : o->plots + "/measurements.csv";
+      if (!o->plots.empty()) std::filesystem::create_directories(o->plots);
+      WriteFrictionMeasurements(files.Add(path), id.data);
+      if (!o->plots.empty()) WriteJson(files.Add(o->plots + "/summary.json"), ToJson(id));
+      files.Commit();
+      const FrictionCampaign& c = *id.campaign;
+      std::cerr << "identify friction: " << c.stop->message << "\n"
+                << "identify friction: " << c.runs_done << " of " << c.runs_planned << " runs written to " << path
+                << " (refit with --measurements once complete); no friction file written\n";
+      return ExitCode(c.stop->reason);
+    }
     WriteFrictionFile(files.Add(o->output), id);
     if (!o->plots.empty()) {
       std::filesystem::create_directories(o->plots);
@@ -75,6 +142,12 @@ std::function<int()> AddIdentifyFriction(CLI::App& cmd) {
       WriteJson(files.Add(o->plots + "/summary.json"), ToJson(id));
     }
     files.Commit();
+    if (id.campaign) {
+      std::cout << std::fixed << std::setprecision(1) << "campaign on " << id.campaign->robot << ": "
+                << id.campaign->runs_done << " runs, " << id.campaign->duration << " s of robot time, "
+                << id.campaign->wall_time << " s on the wall clock\n";
+    }
+    std::cout.unsetf(std::ios::floatfield);
     for (int j = 0; j < 2; ++j) {
       std::cout << std::setprecision(4) << "joint " << j + 1 << ": " << id.means[j].size()
                 << " torque levels fitted, rms residual " << id.fits[j].rms_residual << " N m";

@@ -42,6 +42,7 @@ std::function<int()> AddRobotServerCommand(CLI::App& app) {
     std::string faults;
     long long fault_seed = -1;
     bool ideal = false;
+    bool no_pendulum = false;
     int priority = 0;
     int cpu = -1;
   };
@@ -72,6 +73,9 @@ std::function<int()> AddRobotServerCommand(CLI::App& app) {
   cmd->add_option("--log", o->log, "Write one CSV row per sample here");
   cmd->add_option("--summary", o->summary, "Write the summary JSON here (default: standard output)");
   cmd->add_flag("--ideal", o->ideal, "The ideal plant (no friction, elasticity or sensor effects)");
+  cmd->add_flag("--no-pendulum", o->no_pendulum,
+                "The arm alone, the pendulum taken off (identification: `identify friction --robot`); the "
+                "scenario's joint angles are the start pose, its tilt is ignored");
   cmd->add_option("--priority", o->priority,
                   "SCHED_FIFO priority of the robot's loop (0: ordinary scheduler)")
       ->check(CLI::Range(0, 99))
@@ -79,7 +83,13 @@ std::function<int()> AddRobotServerCommand(CLI::App& app) {
   cmd->add_option("--cpu", o->cpu, "CPU to pin the robot's loop to (-1: any)")->capture_default_str();
   return [o]() {
     const RobotFile robot = LoadRobotFile(o->params);
-    const Scenario scenario = o->scenario.empty() ? DefaultScenario(robot) : LoadScenario(o->scenario, robot);
+    Scenario scenario = o->scenario.empty() ? DefaultScenario(robot) : LoadScenario(o->scenario, robot);
+    if (o->no_pendulum) {
+      scenario.initial.segment<2>(2).setZero();
+      scenario.initial.segment<2>(6).setZero();
+      scenario.initial.segment<2>(4).setZero();
+      SCARA_THROW_UNLESS(scenario.pushes.empty(), "--no-pendulum: the scenario's pushes act on the pendulum's tip");
+    }
     SCARA_THROW_UNLESS(std::isfinite(o->duration) && o->duration > 0 && o->duration <= 3600,
                        "--duration: must lie in (0, 3600] s, got " << o->duration);
     SCARA_THROW_UNLESS(std::isfinite(o->wait) && o->wait > 0, "--wait: must be > 0 s, got " << o->wait);
@@ -93,7 +103,8 @@ std::function<int()> AddRobotServerCommand(CLI::App& app) {
     if (o->fault_seed >= 0) options.faults->seed = static_cast<std::uint64_t>(o->fault_seed);
     options.link.sample_period = robot.control.sample_period;
     options.workspace = robot.workspace;
-    const PlantParams plant = ScenarioPlant(scenario, o->ideal ? robot.plant.Ideal() : robot.plant);
+    PlantParams plant = ScenarioPlant(scenario, o->ideal ? robot.plant.Ideal() : robot.plant);
+    if (o->no_pendulum) plant = plant.WithoutPendulum();
     options.link.torque_limit = plant.model.arm.torque_limit;
     const RealTimeSetup rt = SetUpRealTime(o->priority, o->cpu);
     for (const std::string& w : rt.warnings) std::cerr << "robot-server: warning: " << w << "\n";

@@ -52,6 +52,20 @@ void InjectSolverFault(const std::string& spec, Controller& controller) {
   mpc->solver().InjectFault(*kind, static_cast<int>(count[0]), stall);
 }
 
+}  // namespace
+
+UdpRobotOptions RobotLinkOptions(const RobotFile& robot, const std::string& url) {
+  const RealTimeParams& rt = robot.control.realtime;
+  UdpRobotOptions link;
+  link.robot = ParseUdpAddress(url, "--robot");
+  link.sample_period = robot.control.sample_period;
+  link.watchdog_samples = rt.watchdog_samples;
+  link.timeout_us = static_cast<std::uint32_t>(std::llround(rt.command_timeout * 1e6));
+  return link;
+}
+
+namespace {
+
 // `run --robot`: the real-time runner on the robot at `url`.
 int RunOnRobotCommand(RobotFile robot, const Scenario& scenario, bool has_scenario,
                       const std::string& controller_name, const std::string& solver_fault,
@@ -64,11 +78,7 @@ int RunOnRobotCommand(RobotFile robot, const Scenario& scenario, bool has_scenar
       robot.control.mpc.schedule.mode == MpcParams::Mode::kAsynchronous) {
     robot.control.mpc.solver.max_solve_time = std::min(robot.control.mpc.solver.max_solve_time, rt.mpc_max_solve_time);
   }
-  UdpRobotOptions link;
-  link.robot = ParseUdpAddress(url, "--robot");
-  link.sample_period = robot.control.sample_period;
-  link.watchdog_samples = rt.watchdog_samples;
-  link.timeout_us = static_cast<std::uint32_t>(std::llround(rt.command_timeout * 1e6));
+  const UdpRobotOptions link = RobotLinkOptions(robot, url);
   std::unique_ptr<Controller> controller = MakeController(controller_name, robot);
   if (auto* mpc = dynamic_cast<MpcController*>(controller.get())) mpc->SetSolverThreadCpu(rt.solver_cpu);
   InjectSolverFault(solver_fault, *controller);

@@ -28,6 +28,9 @@ StopReason SafeStop::Check(const Measurement& m, const StateEstimate& e) {
   } else if (p.joint_limit_margin && ((e.q - arm_.joint_min).minCoeff() < *p.joint_limit_margin ||
                                       (arm_.joint_max - e.q).minCoeff() < *p.joint_limit_margin)) {
     r = StopReason::kJointLimit;
+  } else if ((arm_.velocity_limit.array() > 0).all() &&
+             (e.dq.cwiseAbs() - arm_.velocity_limit).maxCoeff() > 0) {
+    r = StopReason::kVelocityLimit;
   } else if (p.workspace_margin) {
     double violation = 0;
     InWorkspace(workspace_, e.p_pivot_W, &violation);

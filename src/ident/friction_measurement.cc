@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
+#include <limits>
+#include <sstream>
 
 #include "scara/common/error.h"
 #include "scara/io/csv.h"
-#include "scara/plant/plant.h"
+#include "scara/model/arm_dynamics.h"
 
 namespace scara {
 
@@ -17,128 +19,226 @@ FrictionMeasurementPlan DefaultFrictionMeasurementPlan(const RobotFile& robot, i
   const double lo = f.enabled ? f.coulomb[joint] + 0.15 * f.viscous[joint] : 0.2;
   const double hi = f.enabled ? f.coulomb[joint] + 1.0 * f.viscous[joint] : 2.0;
   for (int i = 0; i < 14; ++i) plan.torque_levels.push_back(lo + (hi - lo) * i / 13.0);
+  if (f.enabled) {
+    // A constant torque brings the joint to its steady speed with the time constant M_jj / (dF/dv) of the
+    // viscous slope; three of them leave 5 % of the start's mismatch.
+    const double m = ArmMassMatrix<double>(robot.model.arm, Vec2<double>(plan.start_q))(joint, joint);
+    plan.settle_time = std::max(plan.settle_time, 3.0 * m / f.viscous[joint]);
+    plan.expected_coulomb = f.coulomb[joint];
+    plan.expected_viscous = f.viscous[joint];
+    plan.expected_breakaway = f.coulomb[joint] + f.stribeck_torque[joint];
+  }
   return plan;
 }
 
-std::vector<FrictionPoint> MeasureFriction(const PlantParams& plant_params, int joint,
-                                           const FrictionMeasurementPlan& plan) {
-  SCARA_THROW_UNLESS(joint == 0 || joint == 1, "MeasureFriction: joint must be 0 or 1, got " << joint);
-  SCARA_THROW_UNLESS(!plan.torque_levels.empty() && plan.repeats >= 1,
-                     "MeasureFriction: the plan needs torque levels and at least one repeat");
-  const ArmParams& arm = plant_params.model.arm;
-  const int other = 1 - joint;
-  const double T = 0.002;  // s, the hold loop's sample period
-  std::vector<FrictionPoint> out;
-  for (int r = 0; r < plan.repeats; ++r) {
-    PlantParams pp = plant_params.WithoutPendulum();
-    pp.seed = plant_params.seed + static_cast<std::uint64_t>(r);
-    Plant plant(pp);
-    for (double level : plan.torque_levels) {
-      for (double dir : {1.0, -1.0}) {
-        // Start at the end of the range the run moves away from.
-        State<double> x0 = State<double>::Zero();
-        x0.head<2>() = plan.start_q;
-        x0[joint] =
-            dir > 0 ? arm.joint_min[joint] + plan.limit_margin : arm.joint_max[joint] - plan.limit_margin;
-        plant.Reset(x0);
-        const double q_hold = plan.start_q[other];
-        const double far =
-            dir > 0 ? arm.joint_max[joint] - plan.limit_margin : arm.joint_min[joint] + plan.limit_margin;
-        const long n_kick = std::lround(plan.kick_duration / T);
-        const long n_settle = std::lround(plan.settle_time / T);
-        const long n_total = n_settle + std::lround(plan.average_time / T);
-        double q_prev_other = q_hold, q_start = 0, t_start = 0;
-        bool reached = false, hit_limit = false;
-        for (long k = 0; k < n_total; ++k) {
-          const Measurement m = plant.Read();
-          const double q = m.q_encoder[joint];
-          if ((dir > 0 && q >= far) || (dir < 0 && q <= far)) {
-            hit_limit = true;
-            break;
-          }
-          if (k == n_settle) {
-            q_start = q;
-            t_start = m.t;
-            reached = true;
-          }
-          const double dq_other = (m.q_encoder[other] - q_prev_other) / T;
-          q_prev_other = m.q_encoder[other];
-          Eigen::Vector2d tau;
-          tau[joint] = dir * (k < n_kick ? std::max(level, plan.kick_torque_factor * level) : level);
-          tau[other] = -plan.hold_stiffness * (m.q_encoder[other] - q_hold) - plan.hold_damping * dq_other;
-          plant.Advance(tau, T);
-        }
-        FrictionPoint p;
-        p.joint = joint;
-        p.repeat = r;
-        p.position = x0[joint];
-        p.torque = dir * level;
-        if (reached && !hit_limit) {
-          const Measurement m = plant.Read();
-          p.velocity = (m.q_encoder[joint] - q_start) / (m.t - t_start);
-          p.steady = std::fabs(p.velocity) > 1e-3;
-        }
-        out.push_back(p);
-      }
-    }
+void ValidatePlan(const FrictionMeasurementPlan& plan, const ArmParams& arm, int joint) {
+  SCARA_THROW_UNLESS(joint == 0 || joint == 1, "friction measurement: joint must be 0 or 1, got " << joint);
+  const std::string what = "friction measurement, joint " + std::to_string(joint + 1) + ": ";
+  SCARA_THROW_UNLESS(!plan.torque_levels.empty(), what << "the plan needs at least one torque level");
+  for (double level : plan.torque_levels) {
+    SCARA_THROW_UNLESS(std::isfinite(level) && level > 0 && level <= arm.torque_limit[joint],
+                       what << "a torque level must lie in (0, " << arm.torque_limit[joint]
+                            << "] N m (the torque limit), got " << level);
   }
-  return out;
+  SCARA_THROW_UNLESS(plan.repeats >= 1, what << "repeats must be >= 1, got " << plan.repeats);
+  SCARA_THROW_UNLESS(plan.kick_duration >= 0 && plan.kick_torque_factor >= 1 && plan.settle_time > 0 &&
+                         plan.average_time > 0,
+                     what << "the kick must be >= 0 s at >= 1 times the level, settle and average times > 0 s");
+  SCARA_THROW_UNLESS(plan.limit_margin > 0 && 2 * plan.limit_margin < arm.joint_max[joint] - arm.joint_min[joint],
+                     what << "limit_margin must lie in (0, half the joint range), got " << plan.limit_margin << " rad");
+  SCARA_THROW_UNLESS(plan.breakaway_positions >= 1 && plan.breakaway_ramp > 0 && plan.breakaway_first_motion > 0 &&
+                         plan.breakaway_confirm > plan.breakaway_first_motion,
+                     what << "the breakaway needs start positions, a positive ramp and "
+                             "0 < breakaway_first_motion < breakaway_confirm");
 }
 
-std::vector<BreakawayPoint> MeasureBreakaway(const PlantParams& plant_params, int joint,
-                                             const FrictionMeasurementPlan& plan) {
-  SCARA_THROW_UNLESS(joint == 0 || joint == 1, "MeasureBreakaway: joint must be 0 or 1, got " << joint);
-  SCARA_THROW_UNLESS(plan.breakaway_positions >= 1 && plan.repeats >= 1 && plan.breakaway_ramp > 0 &&
-                         plan.breakaway_first_motion > 0 &&
-                         plan.breakaway_confirm > plan.breakaway_first_motion,
-                     "MeasureBreakaway: the plan needs start positions, repeats, a positive ramp and "
-                     "0 < breakaway_first_motion < breakaway_confirm");
-  const ArmParams& arm = plant_params.model.arm;
-  const int other = 1 - joint;
-  const double T = 0.002;  // s, the hold loop's sample period
-  const long n_max = std::lround(std::ceil(arm.torque_limit[joint] / (plan.breakaway_ramp * T)));
-  std::vector<BreakawayPoint> out;
-  for (int r = 0; r < plan.repeats; ++r) {
-    PlantParams pp = plant_params.WithoutPendulum();
-    pp.seed = plant_params.seed + static_cast<std::uint64_t>(r);
-    Plant plant(pp);
-    const double lo = arm.joint_min[joint] + plan.limit_margin;
-    const double hi = arm.joint_max[joint] - plan.limit_margin;
-    for (int i = 0; i < plan.breakaway_positions; ++i) {
-      for (double dir : {1.0, -1.0}) {
-        State<double> x0 = State<double>::Zero();
-        x0.head<2>() = plan.start_q;
-        x0[joint] = lo + (hi - lo) * (i + 0.5) / plan.breakaway_positions;
-        plant.Reset(x0);
-        const double q0 = plant.Read().q_encoder[joint];
-        const double q_hold = plan.start_q[other];
-        double q_prev_other = q_hold;
-        BreakawayPoint p;
-        p.joint = joint;
-        p.repeat = r;
-        p.position = x0[joint];
-        for (long k = 0; k < n_max; ++k) {
-          const Measurement m = plant.Read();
-          const double moved = std::fabs(m.q_encoder[joint] - q0);
-          if (moved > plan.breakaway_confirm) {
-            p.moved = true;
-            break;
-          }
-          const double tau_k = dir * plan.breakaway_ramp * T * static_cast<double>(k);
-          // Still at rest at this sample: the joint broke away under a torque no smaller than this one.
-          if (moved <= plan.breakaway_first_motion) p.torque = tau_k;
-          const double dq_other = (m.q_encoder[other] - q_prev_other) / T;
-          q_prev_other = m.q_encoder[other];
-          Eigen::Vector2d tau;
-          tau[joint] = tau_k;
-          tau[other] = -plan.hold_stiffness * (m.q_encoder[other] - q_hold) - plan.hold_damping * dq_other;
-          plant.Advance(tau, T);
+std::string CampaignRun::Describe(int repeats) const {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(2) << "joint " << joint + 1 << " ";
+  if (kind == Kind::kSteady) {
+    s << "steady " << (direction > 0 ? "+" : "-") << level << " N m";
+  } else {
+    s << "breakaway " << (direction > 0 ? "+" : "-") << " at " << position << " rad";
+  }
+  s << ", repeat " << repeat + 1 << "/" << repeats;
+  return s.str();
+}
+
+std::vector<CampaignRun> PlanCampaign(const std::array<FrictionMeasurementPlan, 2>& plans, bool with_breakaway,
+                                      const ArmSession& session, const Eigen::Vector2d& from) {
+  const ArmParams& arm = session.arm();
+  for (int j = 0; j < 2; ++j) ValidatePlan(plans[j], arm, j);
+  const double T = session.sample_period();
+  std::vector<CampaignRun> runs;
+  Eigen::Vector2d at = from;  // where the arm is expected to be when each run begins its move
+  auto add = [&](CampaignRun r, double run_time, double end_angle) {
+    // The brake: about half a second to rest, then the rest time.
+    r.expected_duration = session.MoveDuration(at, r.start) + run_time + 0.5 + session.rest_time();
+    at = r.start;
+    at[r.joint] = end_angle;
+    runs.push_back(r);
+  };
+  for (int joint = 0; joint < 2; ++joint) {
+    const FrictionMeasurementPlan& plan = plans[joint];
+    const int other = 1 - joint;
+    const double lo = arm.joint_min[joint] + plan.limit_margin, hi = arm.joint_max[joint] - plan.limit_margin;
+    for (int r = 0; r < plan.repeats; ++r) {
+      for (double level : plan.torque_levels) {
+        for (double dir : {1.0, -1.0}) {
+          CampaignRun run;
+          run.kind = CampaignRun::Kind::kSteady;
+          run.joint = joint;
+          run.repeat = r;
+          run.direction = dir;
+          run.level = level;
+          run.position = dir > 0 ? lo : hi;
+          run.start[joint] = run.position;
+          run.start[other] = plan.start_q[other];
+          // The run ends where it got to after settle + average, or at the far end when it is fast.
+          const double run_time = plan.settle_time + plan.average_time;
+          const double v = plan.expected_viscous > 0
+                               ? std::max(0.0, (level - plan.expected_coulomb) / plan.expected_viscous)
+                               : std::numeric_limits<double>::infinity();
+          const double travel = std::min(v * run_time, hi - lo);
+          add(run, std::min(run_time, v > 0 ? (hi - lo) / v : run_time), run.position + dir * travel);
         }
-        out.push_back(p);
+      }
+    }
+    if (!with_breakaway) continue;
+    const double ramp_torque =
+        plan.expected_breakaway > 0 ? std::min(plan.expected_breakaway, arm.torque_limit[joint]) : arm.torque_limit[joint];
+    for (int r = 0; r < plan.repeats; ++r) {
+      for (int i = 0; i < plan.breakaway_positions; ++i) {
+        for (double dir : {1.0, -1.0}) {
+          CampaignRun run;
+          run.kind = CampaignRun::Kind::kBreakaway;
+          run.joint = joint;
+          run.repeat = r;
+          run.direction = dir;
+          run.position = lo + (hi - lo) * (i + 0.5) / plan.breakaway_positions;
+          run.start[joint] = run.position;
+          run.start[other] = plan.start_q[other];
+          add(run, ramp_torque / plan.breakaway_ramp + T, run.position);
+        }
       }
     }
   }
-  return out;
+  return runs;
+}
+
+double ExpectedDuration(const std::vector<CampaignRun>& runs) {
+  double d = 0;
+  for (const CampaignRun& r : runs) d += r.expected_duration;
+  return d;
+}
+
+FrictionPoint MeasureSteady(ArmSession& session, const FrictionMeasurementPlan& plan, const CampaignRun& run) {
+  const ArmParams& arm = session.arm();
+  const int joint = run.joint;
+  const double T = session.sample_period();
+  const double dir = run.direction;
+  session.MoveTo(run.start);
+  const double far =
+      dir > 0 ? arm.joint_max[joint] - plan.limit_margin : arm.joint_min[joint] + plan.limit_margin;
+  const long n_kick = std::lround(plan.kick_duration / T);
+  const long n_settle = std::lround(plan.settle_time / T);
+  const long n_total = n_settle + std::lround(plan.average_time / T);
+  FrictionPoint p;
+  p.joint = joint;
+  p.repeat = run.repeat;
+  p.position = session.last().q[joint];
+  p.torque = dir * run.level;
+  double q_start = 0, t_start = 0, q_end = 0, t_end = 0;
+  bool reached = false, hit_limit = false;
+  for (long k = 0; k <= n_total; ++k) {
+    const ArmSample& s = session.Read();
+    const double q = s.q[joint];
+    Eigen::Vector2d tau = session.PositionTorque(s, run.start);  // holds the other joint
+    const double stop_at = q + dir * session.StoppingDistance(s, joint);
+    if ((dir > 0 && stop_at >= far) || (dir < 0 && stop_at <= far)) {
+      hit_limit = true;
+      tau[joint] = 0;
+      session.Write(tau);
+      break;
+    }
+    if (k == n_settle) {
+      q_start = q;
+      t_start = s.t;
+      reached = true;
+    }
+    q_end = q;
+    t_end = s.t;
+    tau[joint] = dir * (k < n_kick ? std::max(run.level, plan.kick_torque_factor * run.level) : run.level);
+    session.Write(tau);
+  }
+  session.Brake();
+  if (reached && !hit_limit && t_end > t_start) {
+    p.velocity = (q_end - q_start) / (t_end - t_start);
+    p.steady = std::fabs(p.velocity) > 1e-3;
+  }
+  return p;
+}
+
+BreakawayPoint MeasureBreakaway(ArmSession& session, const FrictionMeasurementPlan& plan, const CampaignRun& run) {
+  const ArmParams& arm = session.arm();
+  const int joint = run.joint;
+  const double T = session.sample_period();
+  const long n_max = std::lround(std::ceil(arm.torque_limit[joint] / (plan.breakaway_ramp * T)));
+  session.MoveTo(run.start);
+  BreakawayPoint p;
+  p.joint = joint;
+  p.repeat = run.repeat;
+  p.position = session.last().q[joint];
+  const double q0 = p.position;
+  for (long k = 0; k < n_max; ++k) {
+    const ArmSample& s = session.Read();
+    Eigen::Vector2d tau = session.PositionTorque(s, run.start);  // holds the other joint
+    const double moved = std::fabs(s.q[joint] - q0);
+    if (moved > plan.breakaway_confirm) {
+      p.moved = true;
+      tau[joint] = 0;
+      session.Write(tau);
+      break;
+    }
+    const double tau_k = run.direction * plan.breakaway_ramp * T * static_cast<double>(k);
+    // Still at rest at this sample: the joint broke away under a torque no smaller than this one.
+    if (moved <= plan.breakaway_first_motion) p.torque = tau_k;
+    tau[joint] = tau_k;
+    session.Write(tau);
+  }
+  session.Brake();
+  return p;
+}
+
+void RunCampaign(ArmSession& session, const std::array<FrictionMeasurementPlan, 2>& plans,
+                 const std::vector<CampaignRun>& runs, FrictionMeasurements* out,
+                 const ProgressCallback& progress) {
+  SCARA_THROW_UNLESS(out != nullptr, "RunCampaign: no output");
+  const double remaining_total = ExpectedDuration(runs);
+  double expected_done = 0;
+  double t0 = 0;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const CampaignRun& run = runs[i];
+    const FrictionMeasurementPlan& plan = plans[run.joint];
+    const std::string name = run.Describe(plan.repeats);
+    session.SetRun(name);
+    if (i == 0) t0 = session.last().t;
+    if (progress) {
+      RunProgress p;
+      p.run = name;
+      p.index = static_cast<int>(i);
+      p.total = static_cast<int>(runs.size());
+      p.elapsed = session.last().t - t0;
+      p.remaining = remaining_total - expected_done;
+      progress(p);
+    }
+    if (run.kind == CampaignRun::Kind::kSteady) {
+      out->steady.push_back(MeasureSteady(session, plan, run));
+    } else {
+      out->breakaway.push_back(MeasureBreakaway(session, plan, run));
+    }
+    expected_done += run.expected_duration;
+  }
 }
 
 BreakawayTorque MeanBreakaway(const std::vector<BreakawayPoint>& points, int joint) {

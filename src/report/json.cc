@@ -258,7 +258,26 @@ Json ToJson(const FrictionIdentification& id) {
                           {"torque", Json(f.polygon.torque)},
                           {"torque_std", Json(f.torque_std)}});
   }
-  return Json{{"source", id.source}, {"polygon", ToString(id.polygon)}, {"joints", std::move(joints)}};
+  Json out{{"source", id.source}, {"polygon", ToString(id.polygon)}};
+  if (id.campaign) {
+    const FrictionCampaign& c = *id.campaign;
+    Json campaign{{"robot", c.robot},
+                  {"runs_planned", c.runs_planned},
+                  {"runs_done", c.runs_done},
+                  {"expected_duration", c.expected_duration},
+                  {"duration", c.duration},
+                  {"wall_time", c.wall_time}};
+    if (c.stop) {
+      campaign["stop"] = Json{{"reason", ToString(c.stop->reason)},
+                              {"time", c.stop->time},
+                              {"run", c.stop->run},
+                              {"message", c.stop->message}};
+    }
+    out["campaign"] = std::move(campaign);
+  }
+  out["fitted"] = id.fitted();
+  out["joints"] = std::move(joints);
+  return out;
 }
 
 Json ToJson(const InertiaIdentification& id) {

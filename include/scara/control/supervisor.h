@@ -1,8 +1,9 @@
 // The last stage before the hardware interface, for every controller. Supervisor keeps the joint torques
 // inside the torque limits; SafeStop, armed whenever the loop runs on a robot, watches each sample for a
-// reason to stop (the pendulum fallen, the pivot out of the workspace, a joint near its limit, an implausible
-// sensor reading) and then takes over from the controller: it brakes the joints to rest within the torque
-// limits and asks the drives off (a stop category 1: controlled stop, then torque off).
+// reason to stop (the pendulum fallen, the pivot out of the workspace, a joint near its limit or faster than
+// its velocity limit, an implausible sensor reading) and then takes over from the controller: it brakes the
+// joints to rest within the torque limits and asks the drives off (a stop category 1: controlled stop, then
+// torque off).
 #pragma once
 
 #include <optional>
@@ -39,6 +40,7 @@ enum class StopReason {
   kTilt,             // the estimated tilt beyond control.safe_stop.max_tilt: the pendulum has fallen
   kWorkspace,        // the estimated pivot beyond the workspace by more than workspace_margin
   kJointLimit,       // an encoder angle within joint_limit_margin of its limit
+  kVelocityLimit,    // an estimated joint rate beyond the arm's velocity_limit
   kSensorFault,      // a non-finite estimate, or a reading that jumped more than max_*_step in one sample
   kRobotStopped,     // the robot reported safe torque off (its watchdog or a limit)
   kLinkLost,         // no valid state for control.realtime.watchdog_samples samples
@@ -47,12 +49,13 @@ enum class StopReason {
 };
 template <>
 struct EnumNames<StopReason> {
-  static constexpr std::array<std::pair<StopReason, const char*>, 10> kNames{
+  static constexpr std::array<std::pair<StopReason, const char*>, 11> kNames{
       {{StopReason::kNone, "none"},
        {StopReason::kDuration, "duration"},
        {StopReason::kTilt, "tilt"},
        {StopReason::kWorkspace, "workspace"},
        {StopReason::kJointLimit, "joint_limit"},
+       {StopReason::kVelocityLimit, "velocity_limit"},
        {StopReason::kSensorFault, "sensor_fault"},
        {StopReason::kRobotStopped, "robot_stopped"},
        {StopReason::kLinkLost, "link_lost"},
