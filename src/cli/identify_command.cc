@@ -171,6 +171,8 @@ std::function<int()> AddIdentifyInertia(CLI::App& cmd) {
     std::string plots;
     std::string noise = "0,1e-4,1e-3,3e-3,1e-2";
     double duration = ExcitationOptions{}.duration;
+    std::string robot;
+    bool rearm = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* in = cmd.add_subcommand(
@@ -178,7 +180,16 @@ std::function<int()> AddIdentifyInertia(CLI::App& cmd) {
       "Base inertial parameters of the arm (incl. reflected rotor inertia) from an exciting trajectory on the "
       "plant, by Ceres least squares; compared with the plant's true values, and their error against angle "
       "noise");
-  in->add_option("--params", o->params, "Robot parameter file (YAML); its plant is measured")->capture_default_str();
+  in->add_option("--params", o->params,
+                 "Robot parameter file (YAML): the nominal model, limits and safe stop; without --robot its "
+                 "simulated robot is measured, and its plant's values are the comparison")
+      ->capture_default_str();
+  CLI::Option* robot = in->add_option(
+      "--robot", o->robot,
+      "Drive the robot over the robot link, udp://HOST:PORT (the pendulum taken off: robot-server "
+      "--no-pendulum); the sweep then adds its noise to the encoders only (no exact angles)");
+  in->add_flag("--rearm", o->rearm, "With --robot: ask the robot to clear a latched safe torque off first")
+      ->needs(robot);
   in->add_option("--output", o->output, "YAML file for the identified base parameters (from the encoders)")
       ->required();
   in->add_option("--plots", o->plots,
@@ -195,8 +206,24 @@ std::function<int()> AddIdentifyInertia(CLI::App& cmd) {
     const RobotFile robot = LoadRobotFile(o->params);
     ExcitationOptions excitation;
     excitation.duration = o->duration;
-    const InertiaIdentification id =
-        IdentifyInertia(robot, excitation, InertiaFitOptions{}, /*sweep_noise=*/!o->plots.empty(), noise);
+    InertiaIdentification id;
+    if (o->robot.empty()) {
+      id = IdentifyInertia(robot, excitation, InertiaFitOptions{}, /*sweep_noise=*/!o->plots.empty(), noise);
+    } else {
+      UdpRobot link(RobotLinkOptions(robot, o->robot));
+      const RealTimeSetup setup = SetUpRealTime(robot.control.realtime.priority, robot.control.realtime.loop_cpu);
+      for (const std::string& w : setup.warnings) std::cerr << "identify inertia: warning: " << w << "\n";
+      try {
+        link.Connect(o->rearm);
+        id = IdentifyInertia(robot, link, o->robot, excitation, InertiaFitOptions{}, !o->plots.empty(), noise);
+      } catch (const RobotLinkLost& e) {
+        std::cerr << "scara-balance: error: " << e.what() << "\n";
+        return ExitCode(StopReason::kLinkLost);
+      } catch (const IdentificationStopped& e) {
+        std::cerr << "identify inertia: " << e.what() << "; nothing written\n";
+        return ExitCode(e.reason());
+      }
+    }
     OutputFiles files;
     WriteInertiaFile(files.Add(o->output), id);
     if (!o->plots.empty()) {

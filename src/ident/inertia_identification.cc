@@ -1,5 +1,6 @@
 #include "scara/ident/inertia_identification.h"
 
+#include <chrono>
 #include <cmath>
 #include <iomanip>
 #include <numbers>
@@ -10,8 +11,6 @@
 
 #include "scara/common/error.h"
 #include "scara/control/dynamic_compensation.h"
-#include "scara/control/supervisor.h"
-#include "scara/estimation/estimator.h"
 #include "scara/hw/simulated_robot.h"
 #include "scara/model/arm_dynamics.h"
 #include "scara/plant/plant.h"
@@ -94,15 +93,12 @@ ArmParams ArmWithBaseParameters(const ArmParams& geometry, const Eigen::Vector4d
   return ArmWithBaseParametersUnchecked(geometry, theta);
 }
 
-ExcitationRecord RecordExcitation(const RobotFile& robot, const PlantParams& plant_params,
-                                  const ExcitationOptions& o, const AngleSensing& sensing) {
+ExcitationRecord RecordExcitation(ArmSession& session, const RobotFile& robot, const ExcitationOptions& o) {
   const ArmParams& arm = robot.model.arm;
   SCARA_THROW_UNLESS(o.duration > 0 && o.base_frequency > 0 && o.harmonics >= 1 && o.tracking_bandwidth > 0 &&
                          o.speed_fraction > 0 && o.speed_fraction <= 1,
                      "excitation: duration, base_frequency, harmonics and tracking_bandwidth must be > 0 and "
                      "speed_fraction in (0, 1]");
-  SCARA_THROW_UNLESS(sensing.angle_noise_std >= 0 && std::isfinite(sensing.angle_noise_std),
-                     "excitation: angle_noise_std must be >= 0 rad, got " << sensing.angle_noise_std);
   const double w0 = 2 * std::numbers::pi * o.base_frequency;
   // Fourier coefficients (seeded), f_j(t) = sum_k a_jk sin(k w0 t) + b_jk cos(k w0 t), scaled to the
   // amplitude and the speed bound over one period.
@@ -157,44 +153,106 @@ ExcitationRecord RecordExcitation(const RobotFile& robot, const PlantParams& pla
     }
   };
 
-  const double T = robot.control.sample_period;
-  Plant plant(plant_params.WithoutPendulum());
-  State<double> x0 = State<double>::Zero();
-  x0.head<2>() = o.center;
-  plant.Reset(x0);
-  SimulatedRobot hw(plant, T, 0);
-  Estimator estimator(robot.control.estimation, robot.model, T);
   const std::shared_ptr<const FrictionModel> friction =
       MakeFrictionCompensationModel(robot.control.friction_compensation);
   const ArmTrackingController tracking(robot.model, *friction, robot.control.friction_lookahead,
                                        o.tracking_bandwidth);
-  Supervisor supervisor(arm);
-  std::mt19937_64 noise_rng(sensing.seed);
-  std::normal_distribution<double> n01;
-
+  session.SetRun("the excitation's move to its centre");
+  session.MoveTo(o.center);
+  session.SetRun("the excitation");
   ExcitationRecord rec;
-  rec.sample_period = T;
-  const long n = std::lround(o.duration / T);
+  rec.sample_period = session.sample_period();
+  const long n = std::lround(o.duration / rec.sample_period);
   rec.q.reserve(n);
   rec.tau.reserve(n);
+  const double t0 = session.last().t + rec.sample_period;
   for (long k = 0; k < n; ++k) {
-    const Measurement m = hw.Read();
-    Eigen::Vector2d q_sensed = sensing.quantized ? m.q_encoder : plant.motor_angle();
-    if (sensing.angle_noise_std > 0) {
-      for (int j = 0; j < 2; ++j) q_sensed[j] += sensing.angle_noise_std * n01(noise_rng);
-    }
-    const StateEstimate e = estimator.Update(m, Eigen::Vector2d::Zero());
+    const ArmSample& s = session.Read();
     Eigen::Vector2d q_ref, dq_ref, ddq_ref;
-    reference(plant.time(), &q_ref, &dq_ref, &ddq_ref);
-    const Eigen::Vector2d tau = supervisor.Limit(tracking.Compute(e.q, e.dq, q_ref, dq_ref, ddq_ref).tau);
-    hw.Write(tau);
-    SCARA_THROW_UNLESS(!plant.halted(), "excitation: the plant halted at t = "
-                                            << plant.time() << " s"
-                                            << (plant.events().empty() ? "" : ": " + plant.events().back().Describe()));
-    rec.q.push_back(q_sensed);
+    reference(s.t - t0, &q_ref, &dq_ref, &ddq_ref);
+    const Eigen::Vector2d tau = tracking.Compute(s.q, s.dq, q_ref, dq_ref, ddq_ref)
+                                    .tau.cwiseMax(-arm.torque_limit)
+                                    .cwiseMin(arm.torque_limit);
+    session.Write(tau);
+    rec.t.push_back(s.t);
+    rec.q.push_back(s.q);
     rec.tau.push_back(tau);
   }
+  session.Brake();
   return rec;
+}
+
+namespace {
+
+// The simulated robot, recording the plant's true motor-side angle over the gear ratio at every Read(): the
+// exact angles a noise-free study needs, which no real robot delivers.
+class ExactAngleRecorder final : public RobotInterface {
+ public:
+  explicit ExactAngleRecorder(SimulatedRobot& simulated) : simulated_(simulated) {}
+  Measurement Read() override {
+    const Measurement m = simulated_.Read();
+    t.push_back(m.t);
+    exact.push_back(simulated_.plant().motor_angle());
+    return m;
+  }
+  void Write(const Eigen::Vector2d& tau) override { simulated_.Write(tau); }
+  double sample_period() const override { return simulated_.sample_period(); }
+  std::vector<double> t;                // s, of each Read()
+  std::vector<Eigen::Vector2d> exact;   // rad, at each Read()
+
+ private:
+  SimulatedRobot& simulated_;
+};
+
+// The excitation recorded on the simulated robot of `plant_params` (arm at rest at the trajectory's centre,
+// pendulum off), with the exact angles of the samples the record holds.
+ExcitationRecord RecordOnSimulatedRobot(const RobotFile& robot, const PlantParams& plant_params,
+                                        const ExcitationOptions& o, std::vector<Eigen::Vector2d>* exact) {
+  Plant plant(plant_params.WithoutPendulum());
+  State<double> x0 = State<double>::Zero();
+  x0.head<2>() = o.center;
+  plant.Reset(x0);
+  SimulatedRobot simulated(plant, robot.control.sample_period, 0);
+  ExactAngleRecorder recorder(simulated);
+  ArmSession session(recorder, robot, ArmSessionParams{});
+  ExcitationRecord rec = RecordExcitation(session, robot, o);
+  if (exact) {
+    exact->clear();
+    std::size_t i = 0;
+    for (double t : rec.t) {
+      while (i < recorder.t.size() && recorder.t[i] != t) ++i;
+      SCARA_THROW_UNLESS(i < recorder.t.size(), "excitation: no exact angle at t = " << t << " s");
+      exact->push_back(recorder.exact[i]);
+    }
+  }
+  return rec;
+}
+
+}  // namespace
+
+ExcitationRecord WithSensing(const ExcitationRecord& encoder, const std::vector<Eigen::Vector2d>* exact,
+                             const AngleSensing& sensing) {
+  SCARA_THROW_UNLESS(sensing.angle_noise_std >= 0 && std::isfinite(sensing.angle_noise_std),
+                     "excitation: angle_noise_std must be >= 0 rad, got " << sensing.angle_noise_std);
+  SCARA_THROW_UNLESS(sensing.quantized || (exact && exact->size() == encoder.q.size()),
+                     "excitation: exact angles are known only on the simulated robot");
+  ExcitationRecord rec = encoder;
+  if (!sensing.quantized) rec.q = *exact;
+  if (sensing.angle_noise_std > 0) {
+    std::mt19937_64 noise_rng(sensing.seed);
+    std::normal_distribution<double> n01;
+    for (Eigen::Vector2d& q : rec.q) {
+      for (int j = 0; j < 2; ++j) q[j] += sensing.angle_noise_std * n01(noise_rng);
+    }
+  }
+  return rec;
+}
+
+ExcitationRecord RecordExcitation(const RobotFile& robot, const PlantParams& plant_params,
+                                  const ExcitationOptions& o, const AngleSensing& sensing) {
+  std::vector<Eigen::Vector2d> exact;
+  const ExcitationRecord encoder = RecordOnSimulatedRobot(robot, plant_params, o, &exact);
+  return WithSensing(encoder, &exact, sensing);
 }
 
 InertiaFit FitBaseParameters(const ExcitationRecord& rec, const ArmParams& geometry,
@@ -311,9 +369,9 @@ double InertiaIdentification::SweepCase::WorstRelativeError(const Eigen::Vector4
   return (fit.theta - truth).cwiseQuotient(truth).cwiseAbs().maxCoeff();
 }
 
-InertiaIdentification IdentifyInertia(const RobotFile& robot, const ExcitationOptions& excitation,
-                                      const InertiaFitOptions& fit_options, bool sweep_noise,
-                                      const std::vector<double>& noise_levels) {
+namespace {
+
+void CheckIdentifyInertia(const ExcitationOptions& excitation, const std::vector<double>& noise_levels) {
   SCARA_THROW_UNLESS(std::isfinite(excitation.duration) && excitation.duration >= 5 && excitation.duration <= 600,
                      "inertia identification: the excitation's duration (--duration) must lie in [5, 600] s, got "
                          << excitation.duration);
@@ -321,26 +379,63 @@ InertiaIdentification IdentifyInertia(const RobotFile& robot, const ExcitationOp
     SCARA_THROW_UNLESS(std::isfinite(n) && n >= 0 && n < 0.1,
                        "inertia identification: noise levels (--noise) must lie in [0, 0.1) rad, got " << n);
   }
+}
+
+// The fit of the record as sensed, and the sweep over the same record (with exact angles where known).
+InertiaIdentification FitRecord(const RobotFile& robot, const std::string& robot_name,
+                                const ExcitationOptions& excitation, const InertiaFitOptions& fit_options,
+                                bool sweep_noise, const std::vector<double>& noise_levels,
+                                const ExcitationRecord& encoder, const std::vector<Eigen::Vector2d>* exact) {
   InertiaIdentification id;
-  id.source = robot.path;
+  id.source = robot_name;
   id.duration = excitation.duration;
   id.true_theta = ArmBaseParameters(robot.plant.model.arm);
   id.nominal_theta = ArmBaseParameters(robot.model.arm);
-  auto identify = [&](const AngleSensing& sensing) {
-    return FitBaseParameters(RecordExcitation(robot, robot.plant, excitation, sensing), robot.model.arm,
-                             fit_options, robot.path + " excitation");
-  };
-  id.fit = identify(AngleSensing{});
+  const std::string what = robot_name + " excitation";
+  id.fit = FitBaseParameters(encoder, robot.model.arm, fit_options, what);
   if (sweep_noise) {
-    AngleSensing exact;
-    exact.quantized = false;
-    id.noise_sweep.push_back({"exact", 0.0, identify(exact)});
+    if (exact) {
+      AngleSensing s;
+      s.quantized = false;
+      id.noise_sweep.push_back({"exact", 0.0, FitBaseParameters(WithSensing(encoder, exact, s), robot.model.arm,
+                                                                 fit_options, what)});
+    }
     for (double n : noise_levels) {
       AngleSensing s;
       s.angle_noise_std = n;
-      id.noise_sweep.push_back({"encoder", n, identify(s)});
+      id.noise_sweep.push_back(
+          {"encoder", n, FitBaseParameters(WithSensing(encoder, nullptr, s), robot.model.arm, fit_options, what)});
     }
   }
+  return id;
+}
+
+}  // namespace
+
+InertiaIdentification IdentifyInertia(const RobotFile& robot, RobotInterface& arm, const std::string& robot_name,
+                                      const ExcitationOptions& excitation, const InertiaFitOptions& fit_options,
+                                      bool sweep_noise, const std::vector<double>& noise_levels) {
+  CheckIdentifyInertia(excitation, noise_levels);
+  const auto wall_start = std::chrono::steady_clock::now();
+  ArmSession session(arm, robot, ArmSessionParams{});
+  const ExcitationRecord encoder = RecordExcitation(session, robot, excitation);
+  session.TorqueOff();
+  InertiaIdentification id =
+      FitRecord(robot, robot_name, excitation, fit_options, sweep_noise, noise_levels, encoder, nullptr);
+  id.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return id;
+}
+
+InertiaIdentification IdentifyInertia(const RobotFile& robot, const ExcitationOptions& excitation,
+                                      const InertiaFitOptions& fit_options, bool sweep_noise,
+                                      const std::vector<double>& noise_levels) {
+  CheckIdentifyInertia(excitation, noise_levels);
+  const auto wall_start = std::chrono::steady_clock::now();
+  std::vector<Eigen::Vector2d> exact;
+  const ExcitationRecord encoder = RecordOnSimulatedRobot(robot, robot.plant, excitation, &exact);
+  InertiaIdentification id = FitRecord(robot, "the simulated robot of " + robot.path, excitation, fit_options,
+                                       sweep_noise, noise_levels, encoder, &exact);
+  id.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return id;
 }
 
@@ -352,7 +447,7 @@ void List(std::ostream& out, const Eigen::Ref<const Eigen::VectorXd>& v) {
 
 void WriteInertiaFile(std::ostream& y, const InertiaIdentification& id) {
   y << std::setprecision(8)
-    << "# Base inertial parameters identified by `scara-balance identify inertia` on the plant of " << id.source
+    << "# Base inertial parameters identified by `scara-balance identify inertia` on " << id.source
     << "\n# (kg m^2): theta = (I1 + m1 lc1^2 + m2 l1^2 + n1^2 Jr1, I2 + m2 lc2^2, m2 l1 lc2, n2^2 Jr2).\n"
     << "base_parameters: {theta: [";
   List(y, id.fit.theta);

@@ -287,8 +287,9 @@ Json ToJson(const InertiaIdentification& id) {
                          {"noise", k.noise},
                          {"worst_relative_error", k.WorstRelativeError(id.true_theta)}});
   }
-  return Json{{"params", id.source},
+  return Json{{"robot", id.source},
               {"duration", id.duration},
+              {"wall_time", id.wall_time},
               {"true_theta", VectorJson(id.true_theta)},
               {"nominal_theta", VectorJson(id.nominal_theta)},
               {"identified_theta", VectorJson(id.fit.theta)},

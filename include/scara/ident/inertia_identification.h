@@ -23,6 +23,8 @@
 
 #include <Eigen/Core>
 
+#include "scara/hw/robot_interface.h"
+#include "scara/ident/arm_session.h"
 #include "scara/params/params.h"
 
 namespace scara {
@@ -48,6 +50,7 @@ struct ExcitationOptions {
 // What the identification sees: per sample (period T) the joint angle and the applied joint torque.
 struct ExcitationRecord {
   double sample_period = 0;  // s
+  std::vector<double> t;             // s, robot clock of each sample
   std::vector<Eigen::Vector2d> q;    // rad, motor-side angle over the gear ratio
   std::vector<Eigen::Vector2d> tau;  // N m, joint side, as applied (after the torque limits)
 };
@@ -60,8 +63,16 @@ struct AngleSensing {
   std::uint64_t seed = 11;
 };
 
-// Drives the plant (pendulum taken off) along the exciting trajectory. Throws scara::Error when the
-// trajectory leaves the joint range or the plant halts.
+// Drives the arm behind `session` (pendulum off) to the trajectory's centre, then along the trajectory from
+// rest, tracked by computed torque on the nominal model; records the encoder angles and the torques written;
+// brakes to rest at the end. Throws scara::Error when the trajectory leaves the joint range, and
+// IdentificationStopped when the safe stop ends it.
+ExcitationRecord RecordExcitation(ArmSession& session, const RobotFile& robot, const ExcitationOptions& options);
+// `encoder` as `sensing` says: the exact angles `exact` (one per sample; known only on a simulated robot)
+// instead of the encoders', plus seeded white noise.
+ExcitationRecord WithSensing(const ExcitationRecord& encoder, const std::vector<Eigen::Vector2d>* exact,
+                             const AngleSensing& sensing);
+// On the simulated robot of `plant` (at rest at the trajectory's centre), sensed as `sensing` says.
 ExcitationRecord RecordExcitation(const RobotFile& robot, const PlantParams& plant,
                                   const ExcitationOptions& options, const AngleSensing& sensing);
 
@@ -93,7 +104,8 @@ InertiaFit FitBaseParameters(const ExcitationRecord& record, const ArmParams& ge
 // `scara-balance identify inertia` as a library call: the fit from the encoders as they are, the plant's
 // true and the nominal base parameters for comparison, and optionally the fit's error against angle noise.
 struct InertiaIdentification {
-  std::string source;  // the robot file whose plant was driven
+  std::string source;  // the robot driven: "the simulated robot of FILE" or udp://HOST:PORT
+  double wall_time = 0;  // s, the excitation on the wall clock
   double duration = 0;  // s, of the exciting trajectory
   Eigen::Vector4d true_theta = Eigen::Vector4d::Zero();     // kg m^2, the plant's
   Eigen::Vector4d nominal_theta = Eigen::Vector4d::Zero();  // kg m^2, the controllers' model's
@@ -107,9 +119,15 @@ struct InertiaIdentification {
   std::vector<SweepCase> noise_sweep;  // empty unless asked for
 };
 
-// Drives the plant of `robot` along the exciting trajectory and fits; with `sweep_noise`, also once on the
-// exact angles and once per level of `noise_levels` (rad, each in [0, 0.1)). Throws scara::Error as
-// RecordExcitation and FitBaseParameters do, and for a duration outside [5, 600] s or a bad noise level.
+// Drives the robot behind `arm` (`robot` gives its limits, safe stop, nominal model, and the plant whose
+// true values are reported for comparison) along the exciting trajectory and fits; with `sweep_noise`, also
+// once per level of `noise_levels` (rad, each in [0, 0.1)) added to the same record's encoder angles. Throws
+// scara::Error as RecordExcitation and FitBaseParameters do, for a duration outside [5, 600] s or a bad
+// noise level, and IdentificationStopped when the safe stop ends the excitation.
+InertiaIdentification IdentifyInertia(const RobotFile& robot, RobotInterface& arm, const std::string& robot_name,
+                                      const ExcitationOptions& excitation, const InertiaFitOptions& fit,
+                                      bool sweep_noise, const std::vector<double>& noise_levels);
+// The same on the simulated robot of `robot`, where the sweep also fits the exact (noise-free) angles.
 InertiaIdentification IdentifyInertia(const RobotFile& robot, const ExcitationOptions& excitation,
                                       const InertiaFitOptions& fit, bool sweep_noise,
                                       const std::vector<double>& noise_levels);
