@@ -14,7 +14,7 @@
 
 #include "scara/common/error.h"
 #include "scara/control/supervisor.h"
-#include "scara/estimation/estimator.h"
+#include "scara/estimation/estimator.h"  // StateEstimate, for the safe stop
 #include "scara/hw/robot_interface.h"
 #include "scara/params/params.h"
 
@@ -55,7 +55,8 @@ class IdentificationStopped : public Error {
 struct ArmSample {
   double t = 0;                                  // s, robot clock
   Eigen::Vector2d q = Eigen::Vector2d::Zero();   // rad, encoder angles
-  Eigen::Vector2d dq = Eigen::Vector2d::Zero();  // rad/s, filtered difference (estimation.joint_rate_cutoff)
+  Eigen::Vector2d dq = Eigen::Vector2d::Zero();  // rad/s, filtered difference over the time stamps
+                                                 // (control.estimation.joint_rate_cutoff)
   Measurement measurement;                       // as read (the tilt readings are ignored)
 };
 
@@ -106,7 +107,7 @@ class ArmSession {
   ArmSessionParams params_;
   SafeStopParams stop_params_;
   SafeStop safe_stop_;
-  FilteredDifference joint_rate_;
+  double rate_cutoff_;  // Hz
   ArmSample sample_;
   bool have_sample_ = false;
   bool answered_ = true;
