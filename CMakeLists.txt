@@ -111,13 +111,14 @@ add_library(scara
   src/hw/udp_robot.cc
   src/hw/udp_socket.cc
   src/estimation/estimator.cc
+  src/estimation/savitzky_golay.cc
   src/control/dynamic_compensation.cc
   src/control/lqr_controller.cc
   src/control/supervisor.cc
   src/control/plan_follower.cc
   src/control/mpc_controller.cc
   src/runtime/closed_loop.cc
-  src/runtime/compensation_experiment.cc
+  src/ident/compensation_experiment.cc
   src/runtime/experiments.cc
   src/runtime/realtime.cc
   src/runtime/robot_run.cc

@@ -23,9 +23,11 @@ def main():
     dev = {c["friction"]: c["mean_relative_deviation"] for c in summary["cases"]}
     window = [r for r in rows if 2.0 <= r["t"] <= 5.0]
     t = [r["t"] for r in window]
-    cases = [("none", "no friction compensation"), ("polygon", "friction polygon"),
-             ("true_law", "plant's true friction law")]
-    fig, ax = plt.subplots(2, 3, figsize=(15, 7), sharex=True)
+    titles = {"none": "no friction compensation", "polygon": "friction polygon",
+              "true_law": "plant's true friction law"}
+    # The cases the run had (on a robot over the link there is no true law to compare with).
+    cases = [(key, titles[key]) for key in ("none", "polygon", "true_law") if key in dev]
+    fig, ax = plt.subplots(2, len(cases), figsize=(5 * len(cases), 7), sharex=True, squeeze=False)
     for j in (1, 2):
         for c, (key, title) in enumerate(cases):
             a = ax[j - 1, c]

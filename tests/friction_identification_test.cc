@@ -18,7 +18,7 @@
 #include "scara/ident/friction_measurement.h"
 #include "scara/params/scenario.h"
 #include "scara/runtime/closed_loop.h"
-#include "scara/runtime/compensation_experiment.h"
+#include "scara/ident/compensation_experiment.h"
 #include "scara/plant/plant.h"
 #include "test_util.h"
 
@@ -37,8 +37,13 @@ class RecordingRobot final : public RobotInterface {
   }
   void Write(const Eigen::Vector2d& tau) override { simulated_.Write(tau); }
   double sample_period() const override { return simulated_.sample_period(); }
+  // The robot's own stop latched from the Read() numbered safe_torque_off_from on (0: never).
+  bool safe_torque_off() const override {
+    return safe_torque_off_from > 0 && path.size() >= safe_torque_off_from;
+  }
   const Plant& plant() const { return plant_; }
   std::vector<State<double>> path;  // the plant's true state at each Read()
+  std::size_t safe_torque_off_from = 0;
 
  private:
   static Plant& Start(Plant& plant, const Eigen::Vector2d& q0) {
@@ -215,6 +220,23 @@ TEST(FrictionIdentification, ALimitHitMidCampaignStopsItSafelyAndKeepsTheRunsSoF
   // by more than the braking needs.
   EXPECT_LT(recording.path.back().segment<2>(4).cwiseAbs().maxCoeff(), 0.05);
   EXPECT_LT(std::fabs(recording.path.back()[4]), 0.05);
+}
+
+// The robot's own safe torque off (its watchdog tripped, say) mid-campaign: the session stops at that sample
+// with the reason, keeping the runs before it.
+TEST(FrictionIdentification, TheRobotsOwnStopEndsTheCampaign) {
+  const RobotFile& robot = testing::DefaultRobot();
+  FrictionIdentificationOptions options;
+  options.repeats = 1;
+  RecordingRobot recording(robot, FrictionPlans(robot, options)[0].start_q);
+  recording.safe_torque_off_from = 20000;  // 40 s into the campaign
+  const FrictionIdentification id = IdentifyFriction(robot, recording, "the recording robot", options);
+  ASSERT_FALSE(id.fitted());
+  EXPECT_EQ(id.campaign->stop->reason, StopReason::kRobotStopped);
+  EXPECT_NEAR(id.campaign->stop->time, 20000 * robot.control.sample_period, 0.01);
+  EXPECT_EQ(recording.path.size(), 20000u);  // nothing read after the stop
+  EXPECT_GT(id.campaign->runs_done, 2);
+  EXPECT_NE(id.campaign->stop->message.find("safe torque off"), std::string::npos) << id.campaign->stop->message;
 }
 
 // The whole chain ends in the controller: the dynamic compensation follows ddq_s within 10 % (Fig. 7), and

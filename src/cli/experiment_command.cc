@@ -10,7 +10,9 @@
 #include "scara/io/csv.h"
 #include "scara/params/params.h"
 #include "scara/report/json.h"
-#include "scara/runtime/compensation_experiment.h"
+#include "scara/ident/compensation_experiment.h"
+#include "scara/runtime/realtime.h"
+#include "scara/runtime/robot_run.h"
 #include "scara/runtime/experiments.h"
 
 namespace scara::cli {
@@ -27,13 +29,22 @@ std::function<int()> AddCompensationExperiment(CLI::App& cmd) {
     std::string plots;
     double duration = CompensationExperimentOptions{}.duration;
     std::string amplitude, frequency;
+    std::string robot;
+    bool rearm = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* c = cmd.add_subcommand(
       "compensation",
       "Accuracy of the dynamic compensation (Fig. 7): the arm alone follows a demanded acceleration through "
-      "eq. 13 without friction compensation, with the polygon, and with the plant's true friction law");
+      "eq. 13 without friction compensation, with the polygon, and (simulated robot) with the plant's true "
+      "friction law");
   c->add_option("--params", o->params, "Robot parameter file (YAML)")->capture_default_str();
+  CLI::Option* robot_option = c->add_option(
+      "--robot", o->robot,
+      "Drive the robot over the robot link, udp://HOST:PORT (the pendulum taken off: robot-server "
+      "--no-pendulum): the cases none and polygon");
+  c->add_flag("--rearm", o->rearm, "With --robot: ask the robot to clear a latched safe torque off first")
+      ->needs(robot_option);
   c->add_option("--friction", o->friction,
                 "Friction file (from `identify friction`) for the polygon case instead of "
                 "control.friction_compensation");
@@ -57,7 +68,24 @@ std::function<int()> AddCompensationExperiment(CLI::App& cmd) {
                          name << ": expected two positive values (joint 1, joint 2), got '" << *text << "'");
       *target = Eigen::Vector2d(v[0], v[1]);
     }
-    const CompensationComparison c = CompareFrictionCompensations(robot, o->friction, options);
+    CompensationComparison c;
+    if (o->robot.empty()) {
+      c = CompareFrictionCompensations(robot, o->friction, options);
+    } else {
+      UdpRobot link(RobotLinkOptions(robot, o->robot));
+      const RealTimeSetup setup = SetUpRealTime(robot.control.realtime.priority, robot.control.realtime.loop_cpu);
+      for (const std::string& w : setup.warnings) std::cerr << "experiment compensation: warning: " << w << "\n";
+      try {
+        link.Connect(o->rearm);
+        c = CompareFrictionCompensations(robot, link, o->robot, o->friction, options, nullptr);
+      } catch (const RobotLinkLost& e) {
+        std::cerr << "scara-balance: error: " << e.what() << "\n";
+        return ExitCode(StopReason::kLinkLost);
+      } catch (const IdentificationStopped& e) {
+        std::cerr << "experiment compensation: " << e.what() << "; nothing written\n";
+        return ExitCode(e.reason());
+      }
+    }
     std::filesystem::create_directories(o->plots);
     OutputFiles files;
     WriteCompensationCsv(files.Add(o->plots + "/compensation.csv"), c);

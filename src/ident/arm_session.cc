@@ -67,6 +67,17 @@ const ArmSample& ArmSession::Read() {
   have_sample_ = true;
   if (safe_stop_.braking()) return sample_;  // Stop() reads on its own terms
   if (params_.interrupt && params_.interrupt->load()) Stop(StopReason::kInterrupted, "interrupted");
+  if (robot_.safe_torque_off()) {
+    // The robot's own stop: its drives are off already, so there is nothing to brake.
+    robot_.TorqueOff();
+    answered_ = true;
+    std::ostringstream message;
+    message.precision(4);
+    message << "identification stopped during " << run_ << " at t = " << m.t
+            << " s: robot_stopped, the robot reports safe torque off (its watchdog or a limit); the drives are "
+               "off";
+    throw IdentificationStopped(StopReason::kRobotStopped, m.t, run_, message.str());
+  }
   StateEstimate e;
   e.t = m.t;
   e.q = sample_.q;

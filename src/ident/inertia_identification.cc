@@ -11,6 +11,7 @@
 
 #include "scara/common/error.h"
 #include "scara/control/dynamic_compensation.h"
+#include "scara/estimation/savitzky_golay.h"
 #include "scara/hw/simulated_robot.h"
 #include "scara/model/arm_dynamics.h"
 #include "scara/plant/plant.h"
@@ -33,22 +34,6 @@ ArmParams ArmWithBaseParametersUnchecked(const ArmParams& geometry, const Eigen:
   arm.rotor_inertia[0] = 0.0;
   arm.rotor_inertia[1] = theta[3] / (geometry.gear_ratio[1] * geometry.gear_ratio[1]);
   return arm;
-}
-
-// Savitzky-Golay (cubic) coefficients of the value, first and second derivative at the window's centre.
-Eigen::Matrix<double, 3, Eigen::Dynamic> SavitzkyGolay(int half_window, double h) {
-  const int n = 2 * half_window + 1;
-  Eigen::MatrixXd A(n, 4);
-  for (int i = 0; i < n; ++i) {
-    const double x = (i - half_window) * h;
-    A.row(i) << 1.0, x, x * x, x * x * x;
-  }
-  const Eigen::MatrixXd P = (A.transpose() * A).ldlt().solve(A.transpose());  // 4 x n
-  Eigen::Matrix<double, 3, Eigen::Dynamic> C(3, n);
-  C.row(0) = P.row(0);
-  C.row(1) = P.row(1);
-  C.row(2) = 2.0 * P.row(2);
-  return C;
 }
 
 struct TorqueResidual {

@@ -310,8 +310,11 @@ Json ToJson(const CompensationComparison& c) {
                          {"max_tracking_error", VectorJson(r.max_tracking_error)}});
   }
   std::ostringstream metric;
-  metric << "mean |ddq - ddq_s| / mean |ddq_s| per joint, after " << c.options.settle_time << " s";
+  metric << "mean |ddq - ddq_s| / mean |ddq_s| per joint, after " << c.options.settle_time
+         << " s; ddq from the encoders and ddq_s smoothed by the same Savitzky-Golay window of "
+         << 2 * c.options.acceleration_half_window + 1 << " samples";
   return Json{{"params", c.params},
+              {"robot", c.robot},
               {"friction_file", c.friction_file},
               {"duration", c.options.duration},
               {"metric", metric.str()},

@@ -26,6 +26,10 @@ class RobotInterface {
   virtual void TorqueOff() { Write(Eigen::Vector2d::Zero()); }
   // The sample period, s.
   virtual double sample_period() const = 0;
+  // True when the last sample read reported the drives held off by the robot's own safety (a latched safe
+  // torque off: its watchdog or a limit), so that torques written are not applied; false for a robot without
+  // such a latch.
+  virtual bool safe_torque_off() const { return false; }
 };
 
 }  // namespace scara

@@ -58,6 +58,7 @@ class UdpRobot final : public RobotInterface {
   // Answers the state read last with enable = 0: zero torque, drives off.
   void TorqueOff() override;
   double sample_period() const override { return options_.sample_period; }
+  bool safe_torque_off() const override { return (stats_.last_flags & link::kSafeTorqueOff) != 0; }
 
   // The flags of the last state read (link::kSafeTorqueOff, ...).
   std::uint16_t state_flags() const { return stats_.last_flags; }

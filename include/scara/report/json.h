@@ -13,7 +13,7 @@
 #include "scara/ident/friction_identification.h"
 #include "scara/ident/inertia_identification.h"
 #include "scara/runtime/closed_loop.h"
-#include "scara/runtime/compensation_experiment.h"
+#include "scara/ident/compensation_experiment.h"
 #include "scara/runtime/experiments.h"
 #include "scara/runtime/robot_run.h"
 #include "scara/runtime/robot_server.h"
