@@ -85,11 +85,19 @@ CompensationResult RunCompensationExperiment(ArmSession& session, const RobotFil
     q_ref.push_back(qr);
   }
   session.Brake();
-  // The real acceleration from the encoders (zero-phase Savitzky-Golay), compared with the demand smoothed by
-  // the same window, so that both see the same filter.
+  // The real acceleration from the encoders (zero-phase Savitzky-Golay second derivative), compared with the
+  // demand through the same filter: ddq_s summed twice (its second difference is ddq_s exactly; the unknown
+  // offset and slope are a line, which the cubic filter's second derivative maps to 0), then the same window.
   const int w = o.acceleration_half_window;
   r.ddq = SavitzkyGolayFilter(q, w, T, 2);
-  const std::vector<Eigen::Vector2d> ddq_s = SavitzkyGolayFilter(r.ddq_desired, w, T, 0);
+  std::vector<Eigen::Vector2d> q_s(r.ddq_desired.size());
+  Eigen::Vector2d v = Eigen::Vector2d::Zero(), p = Eigen::Vector2d::Zero();
+  for (std::size_t k = 0; k < q_s.size(); ++k) {
+    q_s[k] = p;
+    v += r.ddq_desired[k] * T;
+    p += v * T;
+  }
+  const std::vector<Eigen::Vector2d> ddq_s = SavitzkyGolayFilter(q_s, w, T, 2);
   Eigen::Vector2d abs_dev = Eigen::Vector2d::Zero(), abs_des = Eigen::Vector2d::Zero(),
                   sq_dev = Eigen::Vector2d::Zero();
   r.max_tracking_error.setZero();
