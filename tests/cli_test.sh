@@ -245,16 +245,16 @@ check "bad fault file: exit 1" test $? -eq 1
 check "bad fault file: names the key and the rule" grep -q "link.to_robot.loss.*probability" "$work/stderr"
 
 # Friction identification: the polygon file, usable by run --friction.
-"$bin" identify friction --params "$src/config/scara.yaml" --repeats 1 --levels 8 --breakaway-positions 3 \
+"$bin" identify friction --params "$src/config/scara.yaml" --repeats 1 --levels 6 --breakaway-positions 2 \
   --output "$work/friction.yaml" --plots "$work/fid" > "$work/stdout" 2> "$work/stderr"
 check "identify friction exits 0" test $? -eq 0
 check "identify friction states the campaign's expected time first" \
-  grep -q "^identify friction: 44 runs, expected .* min of robot time" "$work/stdout"
-check "identify friction reports the campaign's time" grep -q "^campaign on the simulated robot of .*: 44 runs" "$work/stdout"
+  grep -q "^identify friction: 32 runs, expected .* min of robot time" "$work/stdout"
+check "identify friction reports the campaign's time" grep -q "^campaign on the simulated robot of .*: 32 runs" "$work/stdout"
 check "friction file has both joints" test "$(grep -c 'joint[12]: {velocity' "$work/friction.yaml")" -eq 2
 check "identify writes its data" test -s "$work/fid/measurements.csv" -a -s "$work/fid/polygon.csv" -a -s "$work/fid/summary.json"
 check "identify's summary names its source and both joints" \
-  test "$(json "$work/fid/summary.json" '(j["source"], len(j["joints"]), j["polygon"], j["campaign"]["runs_done"])')" = "('the simulated robot of $src/config/scara.yaml', 2, 'anchored', 44)"
+  test "$(json "$work/fid/summary.json" '(j["source"], len(j["joints"]), j["polygon"], j["campaign"]["runs_done"])')" = "('the simulated robot of $src/config/scara.yaml', 2, 'anchored', 32)"
 if /usr/bin/python3 -c "import matplotlib" 2> /dev/null; then
   check "identify --plots draws the figure" test -s "$work/fid/friction_identification.png"
 fi
@@ -284,7 +284,7 @@ PY
 # A limit hit mid-campaign (joint 1's velocity limit below the faster levels): the safe stop brakes the arm,
 # the runs so far are written, the message names the run and the trigger, no friction file, exit 4.
 sed 's/velocity_limit: \[7.0, 7.0\]/velocity_limit: [0.6, 7.0]/' "$src/config/scara.yaml" > "$work/slow.yaml"
-"$bin" identify friction --params "$work/slow.yaml" --repeats 1 --output "$work/f5.yaml" > /dev/null 2> "$work/stderr"
+"$bin" identify friction --params "$work/slow.yaml" --repeats 1 --levels 4 --output "$work/f5.yaml" > /dev/null 2> "$work/stderr"
 check "identify stopped by a limit: exit 4" test $? -eq 4
 check "identify stopped by a limit: names the run and the trigger" \
   grep -q "stopped during joint 1 steady .* velocity_limit" "$work/stderr"

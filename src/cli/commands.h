@@ -48,6 +48,15 @@ std::vector<double> ParseNumberList(const std::string& text, const std::string& 
 // period, watchdog and command timeout (control.realtime).
 UdpRobotOptions RobotLinkOptions(const RobotFile& robot, const std::string& url);
 
+// `--robot udp://HOST:PORT` and `--rearm` for a command that drives the arm alone (`what`, e.g. "Measure");
+// returns the --robot option.
+CLI::Option* AddArmRobotOptions(CLI::App& cmd, std::string* robot, bool* rearm, const std::string& what);
+// Connects to the arm robot at `url` with the real-time setup of `run --robot` (control.realtime) and runs
+// `procedure` on it. Returns 0, or the exit code of a lost link or of a stop (IdentificationStopped), with
+// the message on stderr prefixed by `command`.
+int OnArmRobot(const RobotFile& robot, const std::string& url, bool rearm, const std::string& command,
+               const std::function<void(RobotInterface&)>& procedure);
+
 // The controller called `name` (lqr or mpc), or scara::Error naming --controller.
 std::unique_ptr<Controller> MakeController(const std::string& name, const RobotFile& robot);
 

@@ -39,12 +39,7 @@ std::function<int()> AddCompensationExperiment(CLI::App& cmd) {
       "eq. 13 without friction compensation, with the polygon, and (simulated robot) with the plant's true "
       "friction law");
   c->add_option("--params", o->params, "Robot parameter file (YAML)")->capture_default_str();
-  CLI::Option* robot_option = c->add_option(
-      "--robot", o->robot,
-      "Drive the robot over the robot link, udp://HOST:PORT (the pendulum taken off: robot-server "
-      "--no-pendulum): the cases none and polygon");
-  c->add_flag("--rearm", o->rearm, "With --robot: ask the robot to clear a latched safe torque off first")
-      ->needs(robot_option);
+  AddArmRobotOptions(*c, &o->robot, &o->rearm, "Drive (the cases none and polygon)");
   c->add_option("--friction", o->friction,
                 "Friction file (from `identify friction`) for the polygon case instead of "
                 "control.friction_compensation");
@@ -72,19 +67,10 @@ std::function<int()> AddCompensationExperiment(CLI::App& cmd) {
     if (o->robot.empty()) {
       c = CompareFrictionCompensations(robot, o->friction, options);
     } else {
-      UdpRobot link(RobotLinkOptions(robot, o->robot));
-      const RealTimeSetup setup = SetUpRealTime(robot.control.realtime.priority, robot.control.realtime.loop_cpu);
-      for (const std::string& w : setup.warnings) std::cerr << "experiment compensation: warning: " << w << "\n";
-      try {
-        link.Connect(o->rearm);
-        c = CompareFrictionCompensations(robot, link, o->robot, o->friction, options, nullptr);
-      } catch (const RobotLinkLost& e) {
-        std::cerr << "scara-balance: error: " << e.what() << "\n";
-        return ExitCode(StopReason::kLinkLost);
-      } catch (const IdentificationStopped& e) {
-        std::cerr << "experiment compensation: " << e.what() << "; nothing written\n";
-        return ExitCode(e.reason());
-      }
+      const int code = OnArmRobot(robot, o->robot, o->rearm, "experiment compensation", [&](RobotInterface& arm) {
+        c = CompareFrictionCompensations(robot, arm, o->robot, o->friction, options, nullptr);
+      });
+      if (code != 0) return code;
     }
     std::filesystem::create_directories(o->plots);
     OutputFiles files;

@@ -44,12 +44,7 @@ std::function<int()> AddIdentifyFriction(CLI::App& cmd) {
                      "Robot parameter file (YAML): the limits, safe stop and sample period; without --robot its "
                      "simulated robot is measured")
           ->capture_default_str();
-  CLI::Option* robot = fr->add_option(
-      "--robot", o->robot,
-      "Measure the robot over the robot link, udp://HOST:PORT (the pendulum taken off: robot-server "
-      "--no-pendulum); the campaign runs on the wall clock");
-  fr->add_flag("--rearm", o->rearm, "With --robot: ask the robot to clear a latched safe torque off first")
-      ->needs(robot);
+  CLI::Option* robot = AddArmRobotOptions(*fr, &o->robot, &o->rearm, "Measure");
   fr->add_option("--measurements", o->measurements,
                  "Fit this friction measurement file (CSV, as written to --plots DIR/measurements.csv) instead "
                  "of measuring")
@@ -106,17 +101,10 @@ std::function<int()> AddIdentifyFriction(CLI::App& cmd) {
       if (o->robot.empty()) {
         id = IdentifyFriction(robot, options);
       } else {
-        UdpRobot link(RobotLinkOptions(robot, o->robot));
-        // The same real-time setup as `run --robot` (control.realtime): the robot is the clock.
-        const RealTimeSetup setup = SetUpRealTime(robot.control.realtime.priority, robot.control.realtime.loop_cpu);
-        for (const std::string& w : setup.warnings) std::cerr << "identify friction: warning: " << w << "\n";
-        try {
-          link.Connect(o->rearm);
-        } catch (const RobotLinkLost& e) {
-          std::cerr << "scara-balance: error: " << e.what() << "\n";
-          return ExitCode(StopReason::kLinkLost);
-        }
-        id = IdentifyFriction(robot, link, o->robot, options);
+        // A stop mid-campaign returns with the runs so far (handled below), not through OnArmRobot.
+        const int code = OnArmRobot(robot, o->robot, o->rearm, "identify friction",
+                                    [&](RobotInterface& arm) { id = IdentifyFriction(robot, arm, o->robot, options); });
+        if (code != 0) return code;
       }
     }
     OutputFiles files;
@@ -184,12 +172,7 @@ std::function<int()> AddIdentifyInertia(CLI::App& cmd) {
                  "Robot parameter file (YAML): the nominal model, limits and safe stop; without --robot its "
                  "simulated robot is measured, and its plant's values are the comparison")
       ->capture_default_str();
-  CLI::Option* robot = in->add_option(
-      "--robot", o->robot,
-      "Drive the robot over the robot link, udp://HOST:PORT (the pendulum taken off: robot-server "
-      "--no-pendulum); the sweep then adds its noise to the encoders only (no exact angles)");
-  in->add_flag("--rearm", o->rearm, "With --robot: ask the robot to clear a latched safe torque off first")
-      ->needs(robot);
+  AddArmRobotOptions(*in, &o->robot, &o->rearm, "Drive");
   in->add_option("--output", o->output, "YAML file for the identified base parameters (from the encoders)")
       ->required();
   in->add_option("--plots", o->plots,
@@ -210,19 +193,11 @@ std::function<int()> AddIdentifyInertia(CLI::App& cmd) {
     if (o->robot.empty()) {
       id = IdentifyInertia(robot, excitation, InertiaFitOptions{}, /*sweep_noise=*/!o->plots.empty(), noise);
     } else {
-      UdpRobot link(RobotLinkOptions(robot, o->robot));
-      const RealTimeSetup setup = SetUpRealTime(robot.control.realtime.priority, robot.control.realtime.loop_cpu);
-      for (const std::string& w : setup.warnings) std::cerr << "identify inertia: warning: " << w << "\n";
-      try {
-        link.Connect(o->rearm);
-        id = IdentifyInertia(robot, link, o->robot, excitation, InertiaFitOptions{}, !o->plots.empty(), noise);
-      } catch (const RobotLinkLost& e) {
-        std::cerr << "scara-balance: error: " << e.what() << "\n";
-        return ExitCode(StopReason::kLinkLost);
-      } catch (const IdentificationStopped& e) {
-        std::cerr << "identify inertia: " << e.what() << "; nothing written\n";
-        return ExitCode(e.reason());
-      }
+      // On a robot the sweep adds its noise to the encoders only (no exact angles there).
+      const int code = OnArmRobot(robot, o->robot, o->rearm, "identify inertia", [&](RobotInterface& arm) {
+        id = IdentifyInertia(robot, arm, o->robot, excitation, InertiaFitOptions{}, !o->plots.empty(), noise);
+      });
+      if (code != 0) return code;
     }
     OutputFiles files;
     WriteInertiaFile(files.Add(o->output), id);

@@ -11,6 +11,7 @@
 #include "scara/common/error.h"
 #include "scara/control/lqr_controller.h"
 #include "scara/control/mpc_controller.h"
+#include "scara/ident/arm_session.h"
 #include "scara/io/csv.h"
 #include "scara/ocp/nmpc_solver.h"
 #include "scara/params/params.h"
@@ -62,6 +63,33 @@ UdpRobotOptions RobotLinkOptions(const RobotFile& robot, const std::string& url)
   link.watchdog_samples = rt.watchdog_samples;
   link.timeout_us = static_cast<std::uint32_t>(std::llround(rt.command_timeout * 1e6));
   return link;
+}
+
+CLI::Option* AddArmRobotOptions(CLI::App& cmd, std::string* robot, bool* rearm, const std::string& what) {
+  CLI::Option* option = cmd.add_option("--robot", *robot,
+                                       what + " the robot over the robot link, udp://HOST:PORT (the pendulum taken "
+                                              "off: robot-server --no-pendulum); it runs on the wall clock");
+  cmd.add_flag("--rearm", *rearm, "With --robot: ask the robot to clear a latched safe torque off first")
+      ->needs(option);
+  return option;
+}
+
+int OnArmRobot(const RobotFile& robot, const std::string& url, bool rearm, const std::string& command,
+               const std::function<void(RobotInterface&)>& procedure) {
+  UdpRobot link(RobotLinkOptions(robot, url));
+  const RealTimeSetup setup = SetUpRealTime(robot.control.realtime.priority, robot.control.realtime.loop_cpu);
+  for (const std::string& w : setup.warnings) std::cerr << command << ": warning: " << w << "\n";
+  try {
+    link.Connect(rearm);
+    procedure(link);
+  } catch (const RobotLinkLost& e) {
+    std::cerr << "scara-balance: error: " << e.what() << "\n";
+    return ExitCode(StopReason::kLinkLost);
+  } catch (const IdentificationStopped& e) {
+    std::cerr << command << ": " << e.what() << "; nothing written\n";
+    return ExitCode(e.reason());
+  }
+  return 0;
 }
 
 namespace {

@@ -82,18 +82,23 @@ std::vector<CampaignRun> PlanCampaign(const std::array<FrictionMeasurementPlan, 
     const FrictionMeasurementPlan& plan = plans[joint];
     const int other = 1 - joint;
     const double lo = arm.joint_min[joint] + plan.limit_margin, hi = arm.joint_max[joint] - plan.limit_margin;
+    // A run of this joint from `position`, the other joint held at its start angle.
+    auto make = [&](CampaignRun::Kind kind, int repeat, double dir, double position) {
+      CampaignRun run;
+      run.kind = kind;
+      run.joint = joint;
+      run.repeat = repeat;
+      run.direction = dir;
+      run.position = position;
+      run.start[joint] = position;
+      run.start[other] = plan.start_q[other];
+      return run;
+    };
     for (int r = 0; r < plan.repeats; ++r) {
       for (double level : plan.torque_levels) {
         for (double dir : {1.0, -1.0}) {
-          CampaignRun run;
-          run.kind = CampaignRun::Kind::kSteady;
-          run.joint = joint;
-          run.repeat = r;
-          run.direction = dir;
+          CampaignRun run = make(CampaignRun::Kind::kSteady, r, dir, dir > 0 ? lo : hi);
           run.level = level;
-          run.position = dir > 0 ? lo : hi;
-          run.start[joint] = run.position;
-          run.start[other] = plan.start_q[other];
           // The run ends where it got to after settle + average, or at the far end when it is fast.
           const double run_time = plan.settle_time + plan.average_time;
           const double v = plan.expected_viscous > 0
@@ -110,14 +115,8 @@ std::vector<CampaignRun> PlanCampaign(const std::array<FrictionMeasurementPlan, 
     for (int r = 0; r < plan.repeats; ++r) {
       for (int i = 0; i < plan.breakaway_positions; ++i) {
         for (double dir : {1.0, -1.0}) {
-          CampaignRun run;
-          run.kind = CampaignRun::Kind::kBreakaway;
-          run.joint = joint;
-          run.repeat = r;
-          run.direction = dir;
-          run.position = lo + (hi - lo) * (i + 0.5) / plan.breakaway_positions;
-          run.start[joint] = run.position;
-          run.start[other] = plan.start_q[other];
+          const CampaignRun run = make(CampaignRun::Kind::kBreakaway, r, dir,
+                                       lo + (hi - lo) * (i + 0.5) / plan.breakaway_positions);
           add(run, ramp_torque / plan.breakaway_ramp + T, run.position);
         }
       }
