@@ -64,6 +64,19 @@ if [[ $tier == realtime ]]; then
   check "robot-server: no safe torque off while the controller ran" \
     test "$(json "$work/server_lqr.json" 'j["first_stop_cause"] == ""')" = True
 
+  # The arm alone over the link (robot-server --no-pendulum): the inertia excitation drives it through the
+  # identification's session, never resetting it, and the robot reports no limit.
+  start_server server_arm --no-pendulum --duration 30
+  "$bin" identify inertia --params "$work/patient.yaml" --robot "udp://127.0.0.1:$port" --duration 10 \
+    --output "$work/robot_inertia.yaml" > /dev/null 2> "$work/stderr"
+  check "identify inertia --robot exits 0" test $? -eq 0
+  kill -INT "$server_pid"
+  wait "$server_pid"
+  check "identify inertia --robot writes the base parameters" \
+    grep -q "on udp://127.0.0.1:$port" "$work/robot_inertia.yaml"
+  check "robot-server --no-pendulum: no limit, no fall" \
+    test "$(json "$work/server_arm.json" 'j["safe_torque_off_trips"]["limit"] == 0 and not j["fell"]')" = True
+
   # kill -9 of the controller: the robot latches safe torque off within the last command's timeout (20 ms)
   # plus one sample.
   start_server server_kill --duration 3
