@@ -93,6 +93,21 @@ TEST(SafeStop, JointLimitMargin) {
   EXPECT_EQ(stop.Check(At(robot, q).m, At(robot, q).e), StopReason::kJointLimit);
 }
 
+// With a sample period the step triggers allow their step per period elapsed: a state lost on the link is
+// not a jump.
+TEST(SafeStop, StepTriggersScaleWithTheTimeBetweenReadings) {
+  RobotFile robot = Robot();
+  const double T = robot.control.sample_period;
+  for (double gap : {1.0, 2.0}) {
+    SafeStop stop(robot.control.safe_stop, robot.model.arm, robot.workspace, T);
+    Sample s = At(robot, Inside(robot));
+    ASSERT_EQ(stop.Check(s.m, s.e), StopReason::kNone);
+    Sample next = At(robot, Inside(robot) + Eigen::Vector2d(0.08, 0.0));  // 1.6 max_joint_step
+    next.m.t = s.m.t + gap * T;
+    EXPECT_EQ(stop.Check(next.m, next.e), gap == 1.0 ? StopReason::kSensorFault : StopReason::kNone) << gap;
+  }
+}
+
 TEST(SafeStop, VelocityLimit) {
   const RobotFile robot = Robot();
   const ArmParams& arm = robot.model.arm;

@@ -1,27 +1,32 @@
 #include "scara/control/supervisor.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "scara/plant/plant.h"
 
 namespace scara {
 
-SafeStop::SafeStop(const SafeStopParams& params, const ArmParams& arm, const WorkspaceParams& workspace)
-    : params_(params), arm_(arm), workspace_(workspace) {}
+SafeStop::SafeStop(const SafeStopParams& params, const ArmParams& arm, const WorkspaceParams& workspace,
+                   double sample_period)
+    : params_(params), arm_(arm), workspace_(workspace), sample_period_(sample_period) {}
 
 StopReason SafeStop::Check(const Measurement& m, const StateEstimate& e) {
   const SafeStopParams& p = params_;
   StopReason r = StopReason::kNone;
+  // Sample periods since the previous reading (1 without a period, or for a reading not later than it).
+  const double periods =
+      have_last_ && sample_period_ > 0 ? std::max(1.0, std::round((m.t - last_.t) / sample_period_)) : 1.0;
   const bool finite = e.q.allFinite() && e.dq.allFinite() && e.theta_W.allFinite() &&
                       e.dtheta_W.allFinite() && e.p_pivot_W.allFinite() && e.v_pivot_W.allFinite() &&
                       m.q_encoder.allFinite() && m.tilt_E.allFinite();
   if (!finite) {
     r = StopReason::kSensorFault;
   } else if (have_last_ && p.max_joint_step &&
-             (m.q_encoder - last_.q_encoder).cwiseAbs().maxCoeff() > *p.max_joint_step) {
+             (m.q_encoder - last_.q_encoder).cwiseAbs().maxCoeff() > periods * *p.max_joint_step) {
     r = StopReason::kSensorFault;
   } else if (have_last_ && p.max_tilt_step &&
-             (m.tilt_E - last_.tilt_E).cwiseAbs().maxCoeff() > *p.max_tilt_step) {
+             (m.tilt_E - last_.tilt_E).cwiseAbs().maxCoeff() > periods * *p.max_tilt_step) {
     r = StopReason::kSensorFault;
   } else if (p.max_tilt && e.theta_W.cwiseAbs().maxCoeff() > *p.max_tilt) {
     r = StopReason::kTilt;

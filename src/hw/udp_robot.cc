@@ -21,6 +21,7 @@ void UdpRobot::Send(std::uint16_t flags, const Eigen::Vector2d& tau) {
   link::Command c;
   c.flags = flags;
   c.seq = have_state_ ? last_.seq : 0;
+  enabled_answer_seq_ = (flags & link::kEnable) != 0 ? c.seq : 0;
   c.timeout_us = options_.timeout_us;
   c.tau = {tau[0], tau[1]};
   if (socket_.SendTo(link::Encode(c), options_.robot))
@@ -122,6 +123,8 @@ Measurement UdpRobot::Read() {
                                            << " runs at another sample period than control.sample_period = "
                                            << options_.sample_period << " s (its states' clock)");
   ++stats_.states_accepted;
+  previous_applied_ = enabled_answer_seq_ != 0 && last_.seq == enabled_answer_seq_ + 1 &&
+                      last_.last_command_seq == enabled_answer_seq_;
   stats_.last_flags = last_.flags;
   stats_.last_seq = last_.seq;
   tau_applied_ = Eigen::Vector2d(last_.tau_applied[0], last_.tau_applied[1]);

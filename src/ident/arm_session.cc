@@ -38,7 +38,7 @@ ArmSession::ArmSession(RobotInterface& robot, const RobotFile& robot_file, const
       arm_(robot_file.model.arm),
       params_(params),
       stop_params_(ArmOnly(robot_file.control.safe_stop)),
-      safe_stop_(stop_params_, robot_file.model.arm, robot_file.workspace),
+      safe_stop_(stop_params_, robot_file.model.arm, robot_file.workspace, robot.sample_period()),
       rate_cutoff_(robot_file.control.estimation.joint_rate_cutoff) {
   SCARA_THROW_UNLESS((params.stiffness.array() > 0).all() && (params.damping.array() > 0).all(),
                      "ArmSession: the position controller's stiffness and damping must be > 0");
@@ -56,6 +56,9 @@ const ArmSample& ArmSession::Read() {
   answered_ = false;
   // The joint rates by a first-order low-pass on the difference over the robot's own time stamps: a state
   // lost on the link leaves a gap of several sample periods that a fixed period would read as speed.
+  const double T = robot_.sample_period();
+  sample_.previous_command_applied =
+      have_sample_ && std::fabs(m.t - sample_.t - T) < 0.5 * T && robot_.previous_command_applied();
   if (have_sample_ && m.t > sample_.t) {
     const double dt = m.t - sample_.t;
     const double gain = 1 - std::exp(-2 * std::numbers::pi * rate_cutoff_ * dt);

@@ -69,6 +69,7 @@ CompensationResult RunCompensationExperiment(ArmSession& session, const RobotFil
   r.friction = friction.Name();
   const long n = std::lround(o.duration / T);
   std::vector<Eigen::Vector2d> q, q_ref;
+  std::vector<bool> valid;  // per sample: its torque acted over it (ArmSample::previous_command_applied)
   q.reserve(n);
   q_ref.reserve(n);
   const double t0 = session.last().t + T;
@@ -79,11 +80,13 @@ CompensationResult RunCompensationExperiment(ArmSession& session, const RobotFil
     Reference(o, t, &qr, &dqr, &ddqr);
     const ArmTrackingController::Output c = tracking.Compute(s.q, s.dq, qr, dqr, ddqr);
     session.Write(c.tau.cwiseMax(-arm.torque_limit).cwiseMin(arm.torque_limit));
+    if (k > 0) valid.push_back(s.previous_command_applied);
     r.t.push_back(t);
     r.ddq_desired.push_back(c.ddq_desired);
     q.push_back(s.q);
     q_ref.push_back(qr);
   }
+  valid.push_back(false);  // the last torque's fate is not read here: left out
   session.Brake();
   // The real acceleration from the encoders (zero-phase Savitzky-Golay second derivative), compared with the
   // demand through the same filter: ddq_s summed twice (its second difference is ddq_s exactly; the unknown
@@ -102,8 +105,14 @@ CompensationResult RunCompensationExperiment(ArmSession& session, const RobotFil
                   sq_dev = Eigen::Vector2d::Zero();
   r.max_tracking_error.setZero();
   long counted = 0;
+  std::vector<long> invalid_before(n + 1, 0);
+  for (long k = 0; k < n; ++k) invalid_before[k + 1] = invalid_before[k] + (valid[k] ? 0 : 1);
   for (long k = w; k < n - w; ++k) {
     if (r.t[k] < o.settle_time) continue;
+    if (invalid_before[k + w + 1] - invalid_before[k - w] > 0) {  // a window over a sample whose torque
+      ++r.samples_left_out;                                        // did not act over it
+      continue;
+    }
     const Eigen::Vector2d dev = r.ddq[k] - ddq_s[k];
     abs_dev += dev.cwiseAbs();
     sq_dev += dev.cwiseProduct(dev);
@@ -111,6 +120,8 @@ CompensationResult RunCompensationExperiment(ArmSession& session, const RobotFil
     ++counted;
     r.max_tracking_error = r.max_tracking_error.cwiseMax((q[k] - q_ref[k]).cwiseAbs());
   }
+  SCARA_THROW_UNLESS(counted > 0, "compensation experiment: no sample window without a late or lost command");
+  r.samples_used = counted;
   r.mean_relative_deviation = abs_dev.cwiseQuotient(abs_des);
   r.rms_deviation = (sq_dev / counted).cwiseSqrt();
   return r;

@@ -159,11 +159,13 @@ ExcitationRecord RecordExcitation(ArmSession& session, const RobotFile& robot, c
                                     .tau.cwiseMax(-arm.torque_limit)
                                     .cwiseMin(arm.torque_limit);
     session.Write(tau);
+    if (k > 0) rec.valid.push_back(s.previous_command_applied);
     rec.t.push_back(s.t);
     rec.q.push_back(s.q);
     rec.tau.push_back(tau);
   }
   session.Brake();
+  rec.valid.push_back(false);  // the last torque's fate is not read here: left out
   return rec;
 }
 
@@ -261,7 +263,13 @@ InertiaFit FitBaseParameters(const ExcitationRecord& rec, const ArmParams& geome
   };
   std::vector<Row> rows;
   const long n = static_cast<long>(rec.q.size());
+  SCARA_THROW_UNLESS(rec.valid.empty() || static_cast<long>(rec.valid.size()) == n,
+                     what << ": the record's validity flags must be one per sample");
+  // invalid_before[i]: samples before i whose torque did not act over them.
+  std::vector<long> invalid_before(n + 1, 0);
+  for (long i = 0; i < n; ++i) invalid_before[i + 1] = invalid_before[i] + (rec.valid.empty() || rec.valid[i] ? 0 : 1);
   for (long i = w; i < n - w; ++i) {
+    if (invalid_before[i + w + 1] - invalid_before[i - w] > 0) continue;  // a window over such a sample
     Vec2<double> q = Vec2<double>::Zero(), dq = Vec2<double>::Zero(), ddq = Vec2<double>::Zero();
     Eigen::Vector2d tau = Eigen::Vector2d::Zero();
     for (int k = -w; k <= w; ++k) {

@@ -307,7 +307,9 @@ Json ToJson(const CompensationComparison& c) {
     cases.push_back(Json{{"friction", c.names[i]},
                          {"mean_relative_deviation", VectorJson(r.mean_relative_deviation)},
                          {"rms_deviation", VectorJson(r.rms_deviation)},
-                         {"max_tracking_error", VectorJson(r.max_tracking_error)}});
+                         {"max_tracking_error", VectorJson(r.max_tracking_error)},
+                         {"samples_used", r.samples_used},
+                         {"samples_left_out", r.samples_left_out}});
   }
   std::ostringstream metric;
   metric << "mean |ddq - ddq_s| / mean |ddq_s| per joint, after " << c.options.settle_time

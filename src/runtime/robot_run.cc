@@ -38,7 +38,7 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
                          << robot_link.sample_period() << " s is not control.sample_period " << T << " s");
   Estimator estimator(c.estimation, robot.model, T);
   Supervisor supervisor(robot.model.arm);
-  SafeStop safe_stop(c.safe_stop, robot.model.arm, robot.workspace);
+  SafeStop safe_stop(c.safe_stop, robot.model.arm, robot.workspace, c.sample_period);
   controller.Reset();
 
   RobotRunResult result;

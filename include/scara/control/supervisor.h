@@ -65,7 +65,10 @@ struct EnumNames<StopReason> {
 
 class SafeStop {
  public:
-  SafeStop(const SafeStopParams& params, const ArmParams& arm, const WorkspaceParams& workspace);
+  // `sample_period` (s, > 0): the step triggers allow their step per sample period elapsed on the robot's
+  // clock between two readings, so that a state lost on the link does not read as a jump; 0: per reading.
+  SafeStop(const SafeStopParams& params, const ArmParams& arm, const WorkspaceParams& workspace,
+           double sample_period = 0);
 
   // The first trigger that fires on this sample (kNone: none). `m` is the raw measurement the estimate `e`
   // was made from; the step triggers compare it with the previous sample's.
@@ -87,6 +90,7 @@ class SafeStop {
   SafeStopParams params_;
   ArmParams arm_;
   WorkspaceParams workspace_;
+  double sample_period_;
   bool have_last_ = false;
   Measurement last_;
   StopReason reason_ = StopReason::kNone;

@@ -30,6 +30,12 @@ class RobotInterface {
   // torque off: its watchdog or a limit), so that torques written are not applied; false for a robot without
   // such a latch.
   virtual bool safe_torque_off() const { return false; }
+  // True when the robot reports that the command written for the previous sample acted during that sample
+  // (the state read last names it as the last command applied, and follows the previous state directly);
+  // false when that command arrived late or was lost, or a state in between was lost. A record that assumes
+  // each torque acted over its own sample must leave such samples out. True for a robot that does not report
+  // it (the simulated robot applies every command at once).
+  virtual bool previous_command_applied() const { return true; }
 };
 
 }  // namespace scara

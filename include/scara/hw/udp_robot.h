@@ -59,6 +59,7 @@ class UdpRobot final : public RobotInterface {
   void TorqueOff() override;
   double sample_period() const override { return options_.sample_period; }
   bool safe_torque_off() const override { return (stats_.last_flags & link::kSafeTorqueOff) != 0; }
+  bool previous_command_applied() const override { return previous_applied_; }
 
   // The flags of the last state read (link::kSafeTorqueOff, ...).
   std::uint16_t state_flags() const { return stats_.last_flags; }
@@ -83,6 +84,8 @@ class UdpRobot final : public RobotInterface {
   LinkStatistics stats_;
   int period_mismatches_ = 0;  // consecutive states whose clock disagreed with the sample period
   std::int64_t first_fresh_arrival_ns_ = 0;  // arrival of the first new valid state of the last Drain
+  std::uint32_t enabled_answer_seq_ = 0;  // the state seq the last enable command answered (0: none)
+  bool previous_applied_ = false;
 };
 
 }  // namespace scara

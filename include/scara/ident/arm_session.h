@@ -58,6 +58,9 @@ struct ArmSample {
   Eigen::Vector2d dq = Eigen::Vector2d::Zero();  // rad/s, filtered difference over the time stamps
                                                  // (control.estimation.joint_rate_cutoff)
   Measurement measurement;                       // as read (the tilt readings are ignored)
+  // The torque written for the previous sample acted over it, one sample period before this one: false after
+  // a late or lost command or a lost state (RobotInterface::previous_command_applied, the time stamps).
+  bool previous_command_applied = false;
 };
 
 class ArmSession {

@@ -41,6 +41,8 @@ struct CompensationResult {
   Eigen::Vector2d mean_relative_deviation;    // mean |ddq - ddq_s| / mean |ddq_s| per joint, after settling
   Eigen::Vector2d rms_deviation;              // rad/s^2, rms of ddq - ddq_s
   Eigen::Vector2d max_tracking_error;         // rad, |q - q_ref|
+  long samples_used = 0;       // after settling, windows without a late or lost command
+  long samples_left_out = 0;   // after settling, windows over a sample whose command was late or lost
   // Per sample (period control.sample_period): time since the start, demanded and real joint acceleration
   // (rad/s^2; the real one 0 within half a window of either end).
   std::vector<double> t;

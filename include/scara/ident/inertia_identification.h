@@ -53,6 +53,9 @@ struct ExcitationRecord {
   std::vector<double> t;             // s, robot clock of each sample
   std::vector<Eigen::Vector2d> q;    // rad, motor-side angle over the gear ratio
   std::vector<Eigen::Vector2d> tau;  // N m, joint side, as applied (after the torque limits)
+  // Per sample: its torque acted over it (ArmSample::previous_command_applied of the next sample). Windows
+  // holding a sample that is not are left out of the fit. Empty: every sample did.
+  std::vector<bool> valid;
 };
 
 // How the angles are sensed: exactly (noise-free), through the encoders (quantised), and with added white
