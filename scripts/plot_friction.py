@@ -14,7 +14,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 def rows(path):
     with open(path, newline="") as f:
-        return [{k: (v if k == "kind" else float(v)) for k, v in r.items()} for r in csv.DictReader(f)]
+        lines = (line for line in f if not line.startswith("#"))  # the measurement's provenance comments
+        return [{k: (v if k == "kind" else float(v)) for k, v in r.items()} for r in csv.DictReader(lines)]
 
 
 def main():

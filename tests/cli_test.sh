@@ -272,7 +272,11 @@ if /usr/bin/python3 -c "import matplotlib" 2> /dev/null; then
   check "identify --plots draws the figure" test -s "$work/fid/friction_identification.png"
 fi
 # The recorded measurement refits to the same polygon; a file that is not a measurement is named.
+check "the measurement file names the robot and the plan" \
+  test "$(grep -c -e '^# robot: the simulated robot of ' -e '^# plan: joint 1: 1 repeats of 6 levels' "$work/fid/measurements.csv")" -eq 2
 "$bin" identify friction --measurements "$work/fid/measurements.csv" --output "$work/refit.yaml" > /dev/null 2>&1
+check "the refitted friction file names where it was measured" \
+  grep -q "measured on the simulated robot of" "$work/refit.yaml"
 check "identify --measurements refits the same polygon" \
   test "$(grep joint "$work/refit.yaml")" = "$(grep joint "$work/friction.yaml")"
 "$bin" identify friction --measurements "$work/tau.csv" --output "$work/f3.yaml" > /dev/null 2> "$work/stderr"

@@ -303,11 +303,15 @@ TEST(FrictionMeasurementFile, RoundTripsAndRejectsWhatIsNotAMeasurement) {
   m.steady.push_back({1, 2, 0.25, -3.5, -0.75, true});
   m.breakaway.push_back({0, 1, -1.0, 3.1, true});
   const std::string path = ::testing::TempDir() + "/friction_measurement.csv";
+  m.robot = "udp://10.0.0.2:7700";
+  m.plan = "joint 1: 1 repeats of 2 levels";
   {
     std::ofstream out(path);
     WriteFrictionMeasurements(out, m);
   }
   const FrictionMeasurements back = ReadFrictionMeasurements(path);
+  EXPECT_EQ(back.robot, m.robot);  // the provenance comes back with the runs
+  EXPECT_EQ(back.plan, m.plan);
   ASSERT_EQ(back.steady.size(), 1u);
   ASSERT_EQ(back.breakaway.size(), 1u);
   EXPECT_EQ(back.steady[0].joint, 1);

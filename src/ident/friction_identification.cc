@@ -72,6 +72,8 @@ FrictionIdentification IdentifyFriction(const RobotFile& robot, RobotInterface& 
   id.origin = robot_name + ", " + std::to_string(options.repeats) + " repeats";
   FrictionCampaign& c = id.campaign.emplace();
   c.robot = robot_name;
+  id.data.robot = robot_name;
+  id.data.plan = DescribePlans(plans, options.polygon == PolygonKind::kAnchored);
   const auto wall_start = std::chrono::steady_clock::now();
   ArmSession session(arm, robot, options.session);
   const bool breakaway = options.polygon == PolygonKind::kAnchored;
@@ -114,7 +116,7 @@ FrictionIdentification FitFrictionMeasurements(const FrictionMeasurements& data,
   CheckOptions(options);
   FrictionIdentification id;
   id.source = source;
-  id.origin = "the measurement file " + source;
+  id.origin = "the measurement file " + source + (data.robot.empty() ? "" : " (measured on " + data.robot + ")");
   id.data = data;
   return Fit(std::move(id), options);
 }

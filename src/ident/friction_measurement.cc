@@ -296,7 +296,29 @@ std::vector<FrictionSample> MeanSamples(const std::vector<FrictionPoint>& points
   return out;
 }
 
+std::string DescribePlans(const std::array<FrictionMeasurementPlan, 2>& plans, bool with_breakaway) {
+  std::ostringstream s;
+  s << std::setprecision(4);
+  for (int j = 0; j < 2; ++j) {
+    const FrictionMeasurementPlan& p = plans[j];
+    s << (j ? "; " : "") << "joint " << j + 1 << ": " << p.repeats << " repeats of " << p.torque_levels.size()
+      << " levels " << p.torque_levels.front() << ".." << p.torque_levels.back() << " N m, settle "
+      << p.settle_time << " s, average " << p.average_time << " s";
+    if (with_breakaway) {
+      s << ", breakaway at " << p.breakaway_positions << " angles, " << p.breakaway_ramp << " N m/s";
+    }
+  }
+  return s.str();
+}
+
 void WriteFrictionMeasurements(std::ostream& out, const FrictionMeasurements& m) {
+  // Comments are one line each: a newline in a name would end them.
+  auto one_line = [](std::string text) {
+    std::replace(text.begin(), text.end(), '\n', ' ');
+    return text;
+  };
+  if (!m.robot.empty()) out << "# robot: " << one_line(m.robot) << "\n";
+  if (!m.plan.empty()) out << "# plan: " << one_line(m.plan) << "\n";
   out << std::setprecision(10) << "kind,joint,repeat,position,torque,velocity,valid\n";
   for (const FrictionPoint& p : m.steady) {
     out << "steady," << p.joint + 1 << "," << p.repeat << "," << p.position << "," << p.torque << ","
@@ -312,6 +334,10 @@ FrictionMeasurements ReadFrictionMeasurements(const std::string& path) {
   const CsvTable t = ReadCsvTable(path, {"kind", "joint", "repeat", "position", "torque", "velocity", "valid"},
                                   "friction measurement");
   FrictionMeasurements m;
+  for (const std::string& c : t.comments) {
+    if (c.rfind("robot: ", 0) == 0) m.robot = c.substr(7);
+    if (c.rfind("plan: ", 0) == 0) m.plan = c.substr(6);
+  }
   for (std::size_t i = 0; i < t.rows.size(); ++i) {
     const std::string& kind = t.rows[i][0];
     SCARA_THROW_UNLESS(kind == "steady" || kind == "breakaway",

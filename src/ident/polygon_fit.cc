@@ -67,7 +67,7 @@ PolygonFit Fit(const std::vector<FrictionSample>& samples, const BreakawayTorque
   SCARA_THROW_UNLESS(static_cast<int>(samples.size()) >= 4 * options.min_points_per_segment &&
                          static_cast<int>(samples.size()) > n_params,
                      what << ": " << samples.size()
-                          << " measurements are too few for a 5-segment polygon (need at "
+                          << " measurements are too few for a 5-segment polygon (need at least "
                           << std::max(4 * options.min_points_per_segment, n_params + 1) << ")");
   Range r{1e300, -1e300, 1e300, -1e300, anchored, options.sticking_velocity};
   for (std::size_t i = 0; i < samples.size(); ++i) {

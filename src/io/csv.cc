@@ -49,14 +49,23 @@ CsvTable ReadCsvTable(const std::string& path, const std::vector<std::string>& c
   std::ifstream in(path);
   SCARA_THROW_UNLESS(in.good(), path << ": cannot read the " << what);
   std::string line;
-  SCARA_THROW_UNLESS(std::getline(in, line), path << ":1: the " << what << " is empty; expected the header "
-                                                  << expected.str());
-  SCARA_THROW_UNLESS(SplitCsv(line) == columns, path << ":1: not a " << what << ": expected the header '"
-                                                     << expected.str() << "', got '" << Trim(line) << "'");
   CsvTable table;
   table.path = path;
   table.columns = columns;
-  int line_no = 1;
+  int line_no = 0;
+  bool have_line = false;
+  while ((have_line = static_cast<bool>(std::getline(in, line)))) {
+    ++line_no;
+    if (line.empty() || line[0] != '#') break;
+    std::string text = line.substr(1);
+    if (!text.empty() && text[0] == ' ') text.erase(0, 1);
+    table.comments.push_back(Trim(text));
+  }
+  SCARA_THROW_UNLESS(have_line, path << ":" << line_no + 1 << ": the " << what << " is empty; expected the header "
+                                     << expected.str());
+  SCARA_THROW_UNLESS(SplitCsv(line) == columns, path << ":" << line_no << ": not a " << what
+                                                     << ": expected the header '" << expected.str() << "', got '"
+                                                     << Trim(line) << "'");
   while (std::getline(in, line)) {
     ++line_no;
     if (Trim(line).empty()) continue;

@@ -258,7 +258,8 @@ Json ToJson(const FrictionIdentification& id) {
                           {"torque", Json(f.polygon.torque)},
                           {"torque_std", Json(f.torque_std)}});
   }
-  Json out{{"source", id.source}, {"polygon", ToString(id.polygon)}};
+  Json out{{"source", id.source}, {"polygon", ToString(id.polygon)}, {"measured_on", id.data.robot},
+           {"plan", id.data.plan}};
   if (id.campaign) {
     const FrictionCampaign& c = *id.campaign;
     Json campaign{{"robot", c.robot},

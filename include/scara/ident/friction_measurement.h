@@ -113,9 +113,14 @@ std::vector<FrictionSample> MeanSamples(const std::vector<FrictionPoint>& points
 // Every run of a friction measurement, as written to and read from a file: the input of the fit, whether
 // it came from the plant or from the robot.
 struct FrictionMeasurements {
+  std::string robot;  // what was measured ("the simulated robot of FILE", udp://HOST:PORT); "" if not known
+  std::string plan;   // what was run, in words (DescribePlans); "" if not known
   std::vector<FrictionPoint> steady;
   std::vector<BreakawayPoint> breakaway;
 };
+
+// The plans in words, for the measurement file: repeats, levels, settle and averaging times, breakaway.
+std::string DescribePlans(const std::array<FrictionMeasurementPlan, 2>& plans, bool with_breakaway);
 
 // Works through `runs` on `session`, appending each finished run to `out` (so that a stop, which throws
 // IdentificationStopped, keeps the runs before it) and reporting each start to `progress` (may be empty).
@@ -125,7 +130,8 @@ void RunCampaign(ArmSession& session, const std::array<FrictionMeasurementPlan, 
 
 // CSV with the header `kind,joint,repeat,position,torque,velocity,valid`: kind `steady` (a constant-torque
 // run; valid = it reached a steady speed) or `breakaway` (a torque ramp from rest; velocity 0, valid = it
-// moved); joint 1 or 2; position the start angle (rad); torque N m; velocity rad/s.
+// moved); joint 1 or 2; position the start angle (rad); torque N m; velocity rad/s. Before the header, the
+// provenance as comments: `# robot: ...` and `# plan: ...` (read back into robot and plan).
 void WriteFrictionMeasurements(std::ostream& out, const FrictionMeasurements& m);
 // Throws scara::Error naming the file, the line and the rule for a file that is not such a measurement.
 FrictionMeasurements ReadFrictionMeasurements(const std::string& path);

@@ -22,6 +22,7 @@ struct TorqueSchedule {
 // A CSV file under a fixed header; line[i] is the file line of rows[i] (for error messages).
 struct CsvTable {
   std::string path;
+  std::vector<std::string> comments;  // the lines before the header that start with '#', without "# "
   std::vector<std::string> columns;
   std::vector<std::vector<std::string>> rows;
   std::vector<int> line;
@@ -29,7 +30,8 @@ struct CsvTable {
   double Number(std::size_t row, std::size_t column) const;
 };
 
-// Reads a CSV whose header is exactly `columns` and whose rows have that many fields. Throws scara::Error
+// Reads a CSV whose header is exactly `columns` (after any comment lines starting with '#') and whose rows
+// have that many fields. Throws scara::Error
 // naming the file and the line; a wrong header is reported as "not a <what>".
 CsvTable ReadCsvTable(const std::string& path, const std::vector<std::string>& columns,
                       const std::string& what);
