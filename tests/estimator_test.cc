@@ -58,6 +58,26 @@ TEST(Estimator, FilteredDifferenceTracksARamp) {
   EXPECT_NEAR(rate[1], -1.0, 1e-9);
 }
 
+// Over time stamps: a ramp sampled with a gap (a lost reading) keeps its rate, where the fixed-period
+// update would read the gap's step as three times the speed.
+TEST(Estimator, FilteredDifferenceOverTimeStampsKeepsARampsRateAcrossAGap) {
+  const double T = 0.002, rate = 0.7;
+  FilteredDifference stamped(80.0, T), fixed(80.0, T);
+  double t = 0;
+  Eigen::Vector2d r_stamped, r_fixed;
+  for (int k = 0; k < 200; ++k) {
+    t += (k == 150 ? 3 : 1) * T;  // readings 149 -> 150 three periods apart
+    const Eigen::Vector2d v(rate * t, -rate * t);
+    r_stamped = stamped.Update(v, k == 0 ? 0.0 : (k == 150 ? 3 : 1) * T);
+    r_fixed = fixed.Update(v);
+    if (k == 150) {
+      EXPECT_NEAR(r_stamped[0], rate, 1e-9);
+      EXPECT_GT(r_fixed[0], 1.5 * rate);
+    }
+  }
+  EXPECT_NEAR(r_stamped[1], -rate, 1e-9);
+}
+
 TEST(Estimator, JointRatesAndPivotVelocity) {
   const RobotFile& robot = testing::DefaultRobot();
   Estimator est(robot.control.estimation, robot.model, 0.002);

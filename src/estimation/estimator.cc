@@ -18,7 +18,22 @@ State<double> StateEstimate::AsState() const {
 }
 
 FilteredDifference::FilteredDifference(double cutoff_hz, double sample_period)
-    : gain_(1 - std::exp(-2 * std::numbers::pi * cutoff_hz * sample_period)), sample_period_(sample_period) {}
+    : cutoff_hz_(cutoff_hz),
+      gain_(1 - std::exp(-2 * std::numbers::pi * cutoff_hz * sample_period)),
+      sample_period_(sample_period) {}
+
+Eigen::Vector2d FilteredDifference::Update(const Eigen::Vector2d& value, double dt) {
+  if (!initialised_ || !(dt > 0)) {
+    if (!initialised_) rate_.setZero();
+    initialised_ = true;
+    last_ = value;
+    return rate_;
+  }
+  const double gain = 1 - std::exp(-2 * std::numbers::pi * cutoff_hz_ * dt);
+  rate_ += gain * ((value - last_) / dt - rate_);
+  last_ = value;
+  return rate_;
+}
 
 Eigen::Vector2d FilteredDifference::Update(const Eigen::Vector2d& value) {
   if (!initialised_) {

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <sstream>
 
 #include "scara/model/arm_dynamics.h"
@@ -39,7 +38,7 @@ ArmSession::ArmSession(RobotInterface& robot, const RobotFile& robot_file, const
       params_(params),
       stop_params_(ArmOnly(robot_file.control.safe_stop)),
       safe_stop_(stop_params_, robot_file.model.arm, robot_file.workspace, robot.sample_period()),
-      rate_cutoff_(robot_file.control.estimation.joint_rate_cutoff) {
+      joint_rate_(robot_file.control.estimation.joint_rate_cutoff, robot.sample_period()) {
   SCARA_THROW_UNLESS((params.stiffness.array() > 0).all() && (params.damping.array() > 0).all(),
                      "ArmSession: the position controller's stiffness and damping must be > 0");
   SCARA_THROW_UNLESS(params.move_speed > 0 && params.move_acceleration > 0,
@@ -54,16 +53,12 @@ const ArmSample& ArmSession::Read() {
   SCARA_THROW_UNLESS(answered_, "ArmSession: Read() twice without answering the sample (Write)");
   const Measurement m = robot_.Read();
   answered_ = false;
-  // The joint rates by a first-order low-pass on the difference over the robot's own time stamps: a state
-  // lost on the link leaves a gap of several sample periods that a fixed period would read as speed.
   const double T = robot_.sample_period();
   sample_.previous_command_applied =
       have_sample_ && std::fabs(m.t - sample_.t - T) < 0.5 * T && robot_.previous_command_applied();
-  if (have_sample_ && m.t > sample_.t) {
-    const double dt = m.t - sample_.t;
-    const double gain = 1 - std::exp(-2 * std::numbers::pi * rate_cutoff_ * dt);
-    sample_.dq += gain * ((m.q_encoder - sample_.q) / dt - sample_.dq);
-  }
+  // The joint rates over the robot's own time stamps: a state lost on the link leaves a gap of several sample
+  // periods that a fixed period would read as speed.
+  sample_.dq = joint_rate_.Update(m.q_encoder, have_sample_ ? m.t - sample_.t : 0.0);
   sample_.t = m.t;
   sample_.q = m.q_encoder;
   sample_.measurement = m;

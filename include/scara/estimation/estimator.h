@@ -33,10 +33,14 @@ class FilteredDifference {
  public:
   FilteredDifference(double cutoff_hz, double sample_period);
   void Reset() { initialised_ = false; }
+  // The next value, one sample period after the last.
   Eigen::Vector2d Update(const Eigen::Vector2d& value);
+  // The next value, `dt` s after the last (> 0; the gain for that interval): for readings whose spacing
+  // varies, e.g. when a state was lost on a link.
+  Eigen::Vector2d Update(const Eigen::Vector2d& value, double dt);
 
  private:
-  double gain_, sample_period_;
+  double cutoff_hz_, gain_, sample_period_;
   bool initialised_ = false;
   Eigen::Vector2d last_ = Eigen::Vector2d::Zero(), rate_ = Eigen::Vector2d::Zero();
 };

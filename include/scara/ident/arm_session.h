@@ -14,7 +14,7 @@
 
 #include "scara/common/error.h"
 #include "scara/control/supervisor.h"
-#include "scara/estimation/estimator.h"  // StateEstimate, for the safe stop
+#include "scara/estimation/estimator.h"
 #include "scara/hw/robot_interface.h"
 #include "scara/params/params.h"
 
@@ -110,7 +110,7 @@ class ArmSession {
   ArmSessionParams params_;
   SafeStopParams stop_params_;
   SafeStop safe_stop_;
-  double rate_cutoff_;  // Hz
+  FilteredDifference joint_rate_;
   ArmSample sample_;
   bool have_sample_ = false;
   bool answered_ = true;
