@@ -37,6 +37,18 @@ TEST(SavitzkyGolay, SecondDerivativeOfASineAtOneHertz) {
   for (int i = 10; i < 990; ++i) EXPECT_NEAR(dd[i][0], -w * w * std::sin(w * i * h), 2e-3 * w * w) << i;
 }
 
+TEST(SavitzkyGolay, WindowsOfValidSamples) {
+  std::vector<bool> valid(20, true);
+  valid[10] = false;
+  const std::vector<bool> clear = WindowsOfValidSamples(valid, 20, 2);
+  for (int i = 0; i < 20; ++i) {
+    const bool inside = i >= 2 && i < 18, touches = i >= 8 && i <= 12;
+    EXPECT_EQ(clear[i], inside && !touches) << i;
+  }
+  EXPECT_EQ(WindowsOfValidSamples({}, 5, 2), std::vector<bool>({false, false, true, false, false}));
+  EXPECT_THROW(WindowsOfValidSamples(valid, 19, 2), Error);
+}
+
 TEST(SavitzkyGolay, RejectsBadArguments) {
   EXPECT_THROW(SavitzkyGolay(1, 0.002), Error);
   EXPECT_THROW(SavitzkyGolay(5, 0.0), Error);

@@ -38,4 +38,16 @@ std::vector<Eigen::Vector2d> SavitzkyGolayFilter(const std::vector<Eigen::Vector
   return out;
 }
 
+std::vector<bool> WindowsOfValidSamples(const std::vector<bool>& valid, std::size_t samples, int half_window) {
+  SCARA_THROW_UNLESS(valid.empty() || valid.size() == samples,
+                     "Savitzky-Golay: the validity flags must be one per sample, got " << valid.size() << " for "
+                                                                                        << samples);
+  const long n = static_cast<long>(samples), w = half_window;
+  std::vector<long> invalid_before(n + 1, 0);  // samples before i not marked valid
+  for (long i = 0; i < n; ++i) invalid_before[i + 1] = invalid_before[i] + (valid.empty() || valid[i] ? 0 : 1);
+  std::vector<bool> out(samples, false);
+  for (long i = w; i < n - w; ++i) out[i] = invalid_before[i + w + 1] == invalid_before[i - w];
+  return out;
+}
+
 }  // namespace scara

@@ -105,12 +105,11 @@ CompensationResult RunCompensationExperiment(ArmSession& session, const RobotFil
                   sq_dev = Eigen::Vector2d::Zero();
   r.max_tracking_error.setZero();
   long counted = 0;
-  std::vector<long> invalid_before(n + 1, 0);
-  for (long k = 0; k < n; ++k) invalid_before[k + 1] = invalid_before[k] + (valid[k] ? 0 : 1);
+  const std::vector<bool> clear = WindowsOfValidSamples(valid, valid.size(), w);
   for (long k = w; k < n - w; ++k) {
     if (r.t[k] < o.settle_time) continue;
-    if (invalid_before[k + w + 1] - invalid_before[k - w] > 0) {  // a window over a sample whose torque
-      ++r.samples_left_out;                                        // did not act over it
+    if (!clear[k]) {  // a window over a sample whose torque did not act over it
+      ++r.samples_left_out;
       continue;
     }
     const Eigen::Vector2d dev = r.ddq[k] - ddq_s[k];

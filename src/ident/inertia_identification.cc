@@ -265,11 +265,10 @@ InertiaFit FitBaseParameters(const ExcitationRecord& rec, const ArmParams& geome
   const long n = static_cast<long>(rec.q.size());
   SCARA_THROW_UNLESS(rec.valid.empty() || static_cast<long>(rec.valid.size()) == n,
                      what << ": the record's validity flags must be one per sample");
-  // invalid_before[i]: samples before i whose torque did not act over them.
-  std::vector<long> invalid_before(n + 1, 0);
-  for (long i = 0; i < n; ++i) invalid_before[i + 1] = invalid_before[i] + (rec.valid.empty() || rec.valid[i] ? 0 : 1);
+  // Windows over a sample whose torque did not act over it are left out.
+  const std::vector<bool> clear = WindowsOfValidSamples(rec.valid, rec.q.size(), w);
   for (long i = w; i < n - w; ++i) {
-    if (invalid_before[i + w + 1] - invalid_before[i - w] > 0) continue;  // a window over such a sample
+    if (!clear[i]) continue;
     Vec2<double> q = Vec2<double>::Zero(), dq = Vec2<double>::Zero(), ddq = Vec2<double>::Zero();
     Eigen::Vector2d tau = Eigen::Vector2d::Zero();
     for (int k = -w; k <= w; ++k) {

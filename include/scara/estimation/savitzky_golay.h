@@ -18,4 +18,8 @@ Eigen::Matrix<double, 3, Eigen::Dynamic> SavitzkyGolay(int half_window, double h
 std::vector<Eigen::Vector2d> SavitzkyGolayFilter(const std::vector<Eigen::Vector2d>& x, int half_window, double h,
                                                  int derivative);
 
+// Per sample, whether its window of 2 half_window + 1 samples lies inside the record and holds only samples
+// marked valid (`valid` empty: every sample is).
+std::vector<bool> WindowsOfValidSamples(const std::vector<bool>& valid, std::size_t samples, int half_window);
+
 }  // namespace scara
