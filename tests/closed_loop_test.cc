@@ -103,6 +103,56 @@ TEST(ClosedLoop, ScenarioFilesAreCheckedLikeParameterFiles) {
   EXPECT_DOUBLE_EQ(s.pendulum_length_scale, 1.0);
   expect_error("sensors:", "mismatch: {pendulum_length: 3.0}\nsensors:",
                "key 'mismatch.pendulum_length': must lie in");
+  // Mass, friction and rotor inertia: the plant's values scale, the controllers' model stays.
+  const Scenario other = ParseScenario(
+      good + "mismatch: {pendulum_mass: 1.3, friction: 0.5, rotor_inertia: 2.0}\n", "m.yaml", robot);
+  const PlantParams po = ScenarioPlant(other, robot.plant);
+  EXPECT_DOUBLE_EQ(po.model.pendulum.mass, 1.3 * robot.plant.model.pendulum.mass);
+  EXPECT_DOUBLE_EQ(po.model.pendulum.inertia, 1.3 * robot.plant.model.pendulum.inertia);
+  EXPECT_DOUBLE_EQ(po.model.pendulum.com, robot.plant.model.pendulum.com);
+  EXPECT_EQ(po.friction.coulomb, 0.5 * robot.plant.friction.coulomb);
+  EXPECT_EQ(po.friction.viscous, 0.5 * robot.plant.friction.viscous);
+  EXPECT_EQ(po.friction.stribeck_velocity, robot.plant.friction.stribeck_velocity);
+  EXPECT_EQ(po.model.arm.rotor_inertia, 2.0 * robot.plant.model.arm.rotor_inertia);
+  EXPECT_EQ(po.model.arm.link[0].mass, robot.plant.model.arm.link[0].mass);
+  expect_error("sensors:", "mismatch: {friction: 0}\nsensors:", "key 'mismatch.friction': must lie in [0.1, 5]");
+  expect_error("sensors:", "mismatch: {pendulum_mas: 1.1}\nsensors:", "unknown key 'mismatch.pendulum_mas'");
+}
+
+TEST(ClosedLoop, SummaryMetricsMatchTheLog) {
+  Scenario s = TiltedStart(4.0);
+  const ClosedLoopResult r = RunLqr(s, testing::DefaultRobot().control.friction_compensation);
+  const RunSummary& m = r.summary;
+  ASSERT_FALSE(m.fell);
+  EXPECT_EQ(m.fall_time, -1);
+  // The metrics recomputed from the log, independently of the loop's running sums.
+  Eigen::Vector2d peak = Eigen::Vector2d::Zero(), low = Eigen::Vector2d::Constant(1e9), high = -low;
+  double pivot_sq = 0;
+  long n = 0;
+  for (const LogRow& row : r.log) {
+    peak = peak.cwiseMax(row.tau.cwiseAbs());
+    if (row.t >= m.criterion.transient) {
+      pivot_sq += row.pivot_error * row.pivot_error;
+      ++n;
+    }
+    if (row.t >= m.duration - m.criterion.limit_cycle_window - 1e-9) {
+      low = low.cwiseMin(row.x_true.segment<2>(2));
+      high = high.cwiseMax(row.x_true.segment<2>(2));
+    }
+  }
+  EXPECT_NEAR(m.rms_pivot_error, std::sqrt(pivot_sq / n), 1e-12);
+  EXPECT_EQ(m.peak_torque, peak);
+  EXPECT_DOUBLE_EQ(m.max_torque, peak.maxCoeff());
+  EXPECT_NEAR((m.limit_cycle_amplitude - 0.5 * (high - low)).norm(), 0, 1e-15);
+  EXPECT_GT(m.limit_cycle_amplitude.maxCoeff(), 0);
+  EXPECT_LT(m.limit_cycle_amplitude.maxCoeff(), m.max_tilt);
+  // A fall is timed: the run halts at the fall.
+  Scenario steep = TiltedStart(2.0);
+  steep.initial[2] = 0.45;  // rad: beyond what the LQR recovers
+  const ClosedLoopResult fall = RunLqr(steep, testing::DefaultRobot().control.friction_compensation);
+  ASSERT_TRUE(fall.summary.fell);
+  EXPECT_DOUBLE_EQ(fall.summary.fall_time, fall.summary.duration);
+  EXPECT_LT(fall.summary.fall_time, 2.0);
 }
 
 TEST(ClosedLoop, APushIsRejected) {

@@ -18,7 +18,8 @@ namespace scara::testing {
 inline const std::set<std::string> kWallClock = {"compute_time_s", "solve_time_s", "solve_time_over_sample_period",
                                           "callback_share_median"};
 // Fields the summaries have beyond the fixtures' (docs/control.md "Command line").
-inline const std::set<std::string> kAdded = {"balance_criterion"};
+inline const std::set<std::string> kAdded = {"balance_criterion", "fall_time", "limit_cycle_amplitude",
+                                              "rms_pivot_error", "peak_torque"};
 
 inline Json ReadFixture(const std::string& name) {
   std::ifstream in(std::string(SCARA_SOURCE_DIR) + "/tests/data/" + name);

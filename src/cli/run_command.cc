@@ -23,6 +23,11 @@
 
 namespace scara::cli {
 
+const std::vector<std::string>& ControllerNames() {
+  static const std::vector<std::string> names = {"lqr", "mpc"};
+  return names;
+}
+
 std::unique_ptr<Controller> MakeController(const std::string& name, const RobotFile& robot) {
   if (name == "lqr") {
     return std::make_unique<LqrController>(robot.model, robot.control.lqr, robot.control.sample_period);
@@ -159,6 +164,7 @@ std::function<int()> AddRunCommand(CLI::App& app) {
     bool rearm = false;
     bool safe_stop = false;
     std::string solver_fault;
+    int log_every = 1;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("run", "Run the closed loop (controller on the plant) and log it");
@@ -196,6 +202,10 @@ std::function<int()> AddRunCommand(CLI::App& app) {
   cmd->add_option("--solver-fault", o->solver_fault,
                   "With --controller mpc: inject solver faults from the first solve on, KIND:COUNT[:STALL_S] "
                   "(KIND fail, late or stall; e.g. stall:20:0.05, 20 solves held up 50 ms each)");
+  cmd->add_option("--log-every", o->log_every,
+                  "Simulated runs: keep every N-th sample in log.csv (0: no log.csv, the summary only)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000000));
   cmd->add_flag("--rearm", o->rearm,
                 "With --robot: ask the robot to clear a latched safe torque off before starting");
   return [o]() {
@@ -212,6 +222,7 @@ std::function<int()> AddRunCommand(CLI::App& app) {
                          "--duration: must be a time > 0 s, got " << o->duration);
       scenario.duration = o->duration;
     }
+    SCARA_THROW_UNLESS(o->robot.empty() || o->log_every == 1, "--log-every: only for simulated runs");
     if (!o->robot.empty())
       return RunOnRobotCommand(robot, scenario, !o->scenario.empty(), o->controller, o->solver_fault,
                                o->robot, o->rearm, o->initial.empty() && !o->ideal, o->output_dir);
@@ -222,12 +233,10 @@ std::function<int()> AddRunCommand(CLI::App& app) {
     const ClosedLoopResult result = RunClosedLoop(robot, o->ideal ? robot.plant.Ideal() : robot.plant,
                                                   scenario, *controller, friction, {}, o->safe_stop);
     std::filesystem::create_directories(o->output_dir);
-    AtomicFileWriter log(o->output_dir + "/log.csv");
-    WriteLogCsv(result.log, log.stream());
-    AtomicFileWriter summary(o->output_dir + "/summary.json");
-    WriteJson(summary.stream(), ToJson(result.summary));
-    log.Commit();
-    summary.Commit();
+    OutputFiles out;
+    if (o->log_every > 0) WriteLogCsv(result.log, out.Add(o->output_dir + "/log.csv"), o->log_every);
+    WriteJson(out.Add(o->output_dir + "/summary.json"), ToJson(result.summary));
+    out.Commit();
     const RunSummary& s = result.summary;
     std::cout << std::setprecision(4) << s.controller << " on " << s.scenario << ": "
               << (s.balanced ? "balanced" : (s.fell ? "FELL" : "not settled"))

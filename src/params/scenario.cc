@@ -1,6 +1,7 @@
 #include "scara/params/scenario.h"
 
 #include <cmath>
+#include <sstream>
 
 #include "scara/common/error.h"
 #include "scara/model/arm_kinematics.h"
@@ -96,10 +97,23 @@ Scenario ParseScenario(const std::string& text, const std::string& name, const R
   }
   if (root.Has("mismatch")) {  // optional
     const YamlValue m = root.At("mismatch");
-    m.AllowOnly({"pendulum_length"});
-    const double scale = m.At("pendulum_length").Number();
-    if (!(scale >= 0.5 && scale <= 2.0)) m.At("pendulum_length").Fail("must lie in [0.5, 2] (a factor)");
-    s.pendulum_length_scale = scale;
+    m.AllowOnly({"pendulum_length", "pendulum_mass", "friction", "rotor_inertia"});
+    // Each key is optional; a factor outside its range is a typo or a different robot, not a mismatch.
+    const auto factor = [&m](const char* key, double low, double high, double* target) {
+      if (!m.Has(key)) return;
+      const YamlValue v = m.At(key);
+      const double k = v.Number();
+      if (!(k >= low && k <= high)) {
+        std::ostringstream rule;
+        rule << "must lie in [" << low << ", " << high << "] (a factor)";
+        v.Fail(rule.str());
+      }
+      *target = k;
+    };
+    factor("pendulum_length", 0.5, 2.0, &s.pendulum_length_scale);
+    factor("pendulum_mass", 0.2, 5.0, &s.pendulum_mass_scale);
+    factor("friction", 0.1, 5.0, &s.friction_scale);
+    factor("rotor_inertia", 0.1, 10.0, &s.rotor_inertia_scale);
   }
   return s;
 }
@@ -111,6 +125,13 @@ PlantParams ScenarioPlant(const Scenario& scenario, const PlantParams& plant) {
   pp.model.pendulum.length *= k;
   pp.model.pendulum.com *= k;
   pp.model.pendulum.inertia *= k * k;
+  pp.model.pendulum.mass *= scenario.pendulum_mass_scale;
+  pp.model.pendulum.inertia *= scenario.pendulum_mass_scale;
+  FrictionLawParams& f = pp.friction;
+  for (Eigen::Vector2d* torque : {&f.coulomb, &f.viscous, &f.stribeck_torque, &f.ripple_amplitude}) {
+    *torque *= scenario.friction_scale;
+  }
+  pp.model.arm.rotor_inertia *= scenario.rotor_inertia_scale;
   return pp;
 }
 

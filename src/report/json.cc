@@ -32,7 +32,8 @@ Json ToJson(const BalanceCriterion& c) {
   return Json{{"window_s", c.window},
               {"max_tilt", c.max_tilt},
               {"max_pivot_error", c.max_pivot_error},
-              {"transient_s", c.transient}};
+              {"transient_s", c.transient},
+              {"limit_cycle_window_s", c.limit_cycle_window}};
 }
 
 namespace {
@@ -54,12 +55,16 @@ Json ToJson(const RunSummary& s) {
   j["duration"] = s.duration;
   j["balanced"] = s.balanced;
   j["fell"] = s.fell;
+  j["fall_time"] = s.fall_time >= 0 ? Json(s.fall_time) : Json(nullptr);
   j["max_tilt"] = s.max_tilt;
   j["rms_tilt"] = s.rms_tilt;
+  j["limit_cycle_amplitude"] = VectorJson(s.limit_cycle_amplitude);
   j["final_pivot_error"] = s.final_pivot_error;
+  j["rms_pivot_error"] = s.rms_pivot_error;
   j["pivot_settling_time"] = s.pivot_settling_time >= 0 ? Json(s.pivot_settling_time) : Json(nullptr);
   j["max_workspace_violation"] = s.max_workspace_violation;
   j["max_torque"] = s.max_torque;
+  j["peak_torque"] = VectorJson(s.peak_torque);
   j["rms_torque"] = VectorJson(s.rms_torque);
   j["saturated_samples"] = s.saturated_samples;
   j["compute_time_s"] = Quantiles(s.compute_median, s.compute_p99, s.compute_max);

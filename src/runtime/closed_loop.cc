@@ -61,7 +61,7 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
   result.log.reserve(n + 1);
   Eigen::Vector2d last_pivot_acceleration = Eigen::Vector2d::Zero();
   std::size_t events_seen = 0;
-  double tilt_sq_sum = 0;
+  double tilt_sq_sum = 0, pivot_sq_sum = 0;
   Eigen::Vector2d torque_sq_sum = Eigen::Vector2d::Zero();
   long tilt_samples = 0;
   std::vector<double> compute_times;
@@ -133,11 +133,13 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
     s.max_tilt = std::max(s.max_tilt, row.x_true.segment<2>(2).cwiseAbs().maxCoeff());
     if (t >= criterion.transient) {
       tilt_sq_sum += row.x_true.segment<2>(2).squaredNorm();
+      pivot_sq_sum += row.pivot_error * row.pivot_error;
       torque_sq_sum += tau.cwiseProduct(tau);
       ++tilt_samples;
     }
     s.max_workspace_violation = std::max(s.max_workspace_violation, row.workspace_violation);
     s.max_torque = std::max(s.max_torque, tau.cwiseAbs().maxCoeff());
+    s.peak_torque = s.peak_torque.cwiseMax(tau.cwiseAbs());
     if (row.pivot_error > criterion.max_pivot_error)
       s.pivot_settling_time = -1;
     else if (s.pivot_settling_time < 0)
@@ -148,7 +150,19 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
   s.duration = plant.time();
   s.events = plant.events();
   s.fell = plant.halted();
+  if (s.fell) s.fall_time = s.duration;
   s.rms_tilt = tilt_samples > 0 ? std::sqrt(tilt_sq_sum / tilt_samples) : 0;
+  s.rms_pivot_error = tilt_samples > 0 ? std::sqrt(pivot_sq_sum / tilt_samples) : 0;
+  if (!result.log.empty()) {
+    Eigen::Vector2d low = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector2d high = -low;
+    for (auto it = result.log.rbegin();
+         it != result.log.rend() && it->t >= s.duration - criterion.limit_cycle_window - 1e-9; ++it) {
+      low = low.cwiseMin(it->x_true.segment<2>(2));
+      high = high.cwiseMax(it->x_true.segment<2>(2));
+    }
+    s.limit_cycle_amplitude = 0.5 * (high - low);
+  }
   if (tilt_samples > 0) s.rms_torque = (torque_sq_sum / tilt_samples).cwiseSqrt();
   s.final_pivot_error = result.log.empty() ? 0.0 : result.log.back().pivot_error;
   s.saturated_samples = supervisor.saturated_samples();
@@ -167,14 +181,16 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
   return result;
 }
 
-void WriteLogCsv(const std::vector<LogRow>& log, std::ostream& out) {
+void WriteLogCsv(const std::vector<LogRow>& log, std::ostream& out, int every) {
+  SCARA_THROW_UNLESS(every >= 1, "log.csv: every must be >= 1 sample, got " << every);
   out << "t,q1,q2,dq1,dq2,alpha,beta,dalpha,dbeta,est_q1,est_q2,est_dq1,est_dq2,est_alpha,est_beta,est_"
          "dalpha,"
          "est_dbeta,ddx_s,ddy_s,tau_rb1,tau_rb2,tau1,tau2,pivot_x,pivot_y,pivot_error,workspace_violation,"
          "compute_time,events,law\n";
   out << std::setprecision(10);
   const int order[8] = {0, 1, 4, 5, 2, 3, 6, 7};
-  for (const LogRow& r : log) {
+  for (std::size_t i = 0; i < log.size(); i += static_cast<std::size_t>(every)) {
+    const LogRow& r = log[i];
     out << r.t;
     for (int i : order) out << "," << r.x_true[i];
     for (int i : order) out << "," << r.x_estimate[i];

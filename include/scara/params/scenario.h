@@ -27,9 +27,17 @@ struct Scenario {
   Eigen::Vector2d setpoint_W = Eigen::Vector2d::Zero();  // m, x0 of the pivot
   std::vector<Push> pushes;
   std::optional<TiltSensorParams> tilt_sensor;  // replaces plant.sensors.tilt when set
-  // Model mismatch: the plant's pendulum is this times as long as the controllers' model says (its centre of
-  // mass moves with it, its inertia about the pivot scales with the square, its mass stays). 1: none.
+  // Model mismatch, each a factor on the plant against the controllers' model (1: none; `mismatch:` keys):
+  // pendulum_length: the plant's pendulum is this times as long (its centre of mass moves with it, its
+  // inertia about the pivot scales with the square, its mass stays);
   double pendulum_length_scale = 1.0;
+  // pendulum_mass: this times as heavy (its inertia about the pivot scales with it, its centre of mass stays);
+  double pendulum_mass_scale = 1.0;
+  // friction: the plant's friction law times this (Coulomb, viscous, Stribeck and ripple torques), while the
+  // controllers' compensation stays;
+  double friction_scale = 1.0;
+  // rotor_inertia: the plant's motor rotor inertias times this.
+  double rotor_inertia_scale = 1.0;
 };
 
 // The plant parameters a scenario runs on: `plant` with the scenario's sensor override and mismatch.

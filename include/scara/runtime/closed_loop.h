@@ -41,6 +41,7 @@ struct BalanceCriterion {
   double max_tilt = 0.02;         // rad, max(|alpha|, |beta|)
   double max_pivot_error = 0.01;  // m
   double transient = 1.0;         // s
+  double limit_cycle_window = 2.0;  // s: the limit-cycle amplitude is measured over the run's last this long
   // "upright within 0.02 rad, pivot within 0.01 m of x0 over the last 1 s": the criterion in words.
   std::string Describe() const;
 };
@@ -52,12 +53,17 @@ struct RunSummary {
   BalanceCriterion criterion;          // what `balanced`, the settling time and the rms values mean
   bool balanced = false;               // upright, pivot settled at x0 at the end, not fallen
   bool fell = false;                   // the pendulum fell or jumped out of its notch
+  double fall_time = -1;               // s, when it fell (-1: it did not)
   double max_tilt = 0;                 // rad, max over the run of max(|alpha|, |beta|)
   double rms_tilt = 0;                 // rad, sqrt(mean(alpha^2 + beta^2)) after criterion.transient
   double final_pivot_error = 0;        // m
+  double rms_pivot_error = 0;          // m, after criterion.transient
+  // rad, (alpha, beta): half the peak-to-peak of the true tilt over the last criterion.limit_cycle_window s
+  Eigen::Vector2d limit_cycle_amplitude = Eigen::Vector2d::Zero();
   double pivot_settling_time = -1;  // s, from when on the pivot stays within max_pivot_error of x0 (-1: never)
   double max_workspace_violation = 0;  // m
   double max_torque = 0;               // N m, max |tau| written
+  Eigen::Vector2d peak_torque = Eigen::Vector2d::Zero();  // N m, per joint, max |tau| written
   Eigen::Vector2d rms_torque = Eigen::Vector2d::Zero();  // N m, per joint, after criterion.transient
   long saturated_samples = 0;
   std::vector<Event> events;
@@ -96,7 +102,8 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
                                const FrictionCompensation& friction_compensation,
                                const BalanceCriterion& criterion = {}, bool safe_stop = false);
 
-// log.csv: one row per sample (docs/control.md "Command line"). The summary's JSON is report/json.h's.
-void WriteLogCsv(const std::vector<LogRow>& log, std::ostream& out);
+// log.csv: one row per sample, or every `every`-th sample from the first (docs/control.md "Command line").
+// The summary's JSON is report/json.h's.
+void WriteLogCsv(const std::vector<LogRow>& log, std::ostream& out, int every = 1);
 
 }  // namespace scara
