@@ -83,6 +83,7 @@ add_library(scara_base
   src/params/params.cc
   src/params/scenario.cc
   src/params/faults.cc
+  src/params/experiment_file.cc
   src/model/arm_kinematics.cc
   src/model/pendulum.cc
   src/model/coupled_model.cc
@@ -128,9 +129,19 @@ add_library(scara
   src/ident/arm_session.cc
   src/ident/friction_measurement.cc
   src/ident/friction_identification.cc
+  src/experiment/child_process.cc
+  src/experiment/campaign.cc
   src/report/json.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/generated/revision.cc
 )
 add_library(scara::scara ALIAS scara)
+# The source revision, rewritten at every build when it changes (cmake/write_revision.cmake).
+add_custom_target(scara_revision
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/generated/revision.cc
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
+          -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/generated/revision.cc -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/write_revision.cmake
+  COMMENT "Source revision")
+add_dependencies(scara scara_revision)
 target_include_directories(scara PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
@@ -139,7 +150,7 @@ target_link_libraries(scara PUBLIC scara::ocp scara::base nlohmann_json::nlohman
 
 # --- command line ------------------------------------------------------------------------------------
 add_executable(scara-balance src/cli/main.cc src/cli/simulate_command.cc src/cli/run_command.cc
-  src/cli/experiment_command.cc
+  src/cli/experiment_command.cc src/cli/campaign_command.cc
   src/cli/identify_command.cc src/cli/options.cc src/cli/plots.cc src/cli/robot_command.cc)
 target_link_libraries(scara-balance PRIVATE scara scara_ipopt_timers CLI11::CLI11)
 # The command line parses options and calls the library; CLI11 2.1 is header-only and compiles to about 5 s

@@ -77,6 +77,7 @@ scara_test(udp_socket_test unit)
 scara_test(link_faults_test unit)
 scara_test(udp_robot_test unit)
 scara_test(safe_stop_test unit)
+scara_test(experiment_file_test unit)
 
 scara_test(closed_loop_test integration COST 5)
 scara_test(inertia_identification_test integration COST 8)
@@ -90,6 +91,9 @@ if(NOT SCARA_SANITIZE)
 endif()
 
 # The command line, end to end.
+scara_test(campaign_test cli)  # experiment campaigns: the cases run as scara-balance processes
+target_compile_definitions(campaign_test PRIVATE SCARA_CLI="$<TARGET_FILE:scara-balance>")
+add_dependencies(campaign_test scara-balance)
 add_test(NAME cli_test COMMAND ${CMAKE_COMMAND} -E env SCARA_BIN=$<TARGET_FILE:scara-balance>
          bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_test PROPERTIES LABELS cli)

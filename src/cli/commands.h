@@ -31,6 +31,9 @@ const std::atomic<bool>& InstallStopSignals();
 // Registers `experiment limit-cycle` and `experiment max-tilt`.
 std::function<int()> AddExperimentCommand(CLI::App& app);
 
+// Registers `experiment run`, `experiment merge` and `experiment report` on `experiment` (the suite).
+std::function<int()> AddCampaignCommands(CLI::App& experiment);
+
 // Registers `identify friction` and `identify inertia`.
 std::function<int()> AddIdentifyCommand(CLI::App& app);
 
@@ -57,6 +60,8 @@ CLI::Option* AddArmRobotOptions(CLI::App& cmd, std::string* robot, bool* rearm, 
 int OnArmRobot(const RobotFile& robot, const std::string& url, bool rearm, const std::string& command,
                const std::function<void(RobotInterface&)>& procedure);
 
+// The names `--controller` takes: lqr, mpc.
+const std::vector<std::string>& ControllerNames();
 // The controller called `name` (lqr or mpc), or scara::Error naming --controller.
 std::unique_ptr<Controller> MakeController(const std::string& name, const RobotFile& robot);
 

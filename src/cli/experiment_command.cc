@@ -102,9 +102,11 @@ std::function<int()> AddExperimentCommand(CLI::App& app) {
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd =
-      app.add_subcommand("experiment", "Experiments: limit-cycle, max-tilt (closed loop), compensation (Fig. 7)");
+      app.add_subcommand("experiment", "Experiments: the suite (run, merge, report), limit-cycle, max-tilt "
+                                       "(closed loop), compensation (Fig. 7)");
   cmd->require_subcommand(1);
   auto compensation = AddCompensationExperiment(*cmd);
+  auto campaign = AddCampaignCommands(*cmd);
   CLI::App* lc = cmd->add_subcommand(
       "limit-cycle", "The quantisation limit cycle (Fig. 10): balance from rest with each Hall step");
   CLI::App* mt =
@@ -122,8 +124,11 @@ std::function<int()> AddExperimentCommand(CLI::App& app) {
                  "Tilt directions, rad: (alpha, beta) = tilt (cos, sin)(direction), comma-separated")
       ->capture_default_str();
   mt->add_option("--resolution", o->resolution, "Bisection resolution, rad")->capture_default_str();
-  return [o, lc, mt, cmd, compensation]() {
+  return [o, lc, mt, cmd, compensation, campaign]() {
     if (cmd->got_subcommand("compensation")) return compensation();
+    if (cmd->got_subcommand("run") || cmd->got_subcommand("merge") || cmd->got_subcommand("report")) {
+      return campaign();
+    }
     const RobotFile robot = LoadRobotFile(o->params);
     const std::string name = o->controller;
     MakeController(name, robot);  // checks the name before the long runs
