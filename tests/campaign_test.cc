@@ -34,6 +34,7 @@ std::string ExperimentText(const std::string& tilts = "[0.0, 0.05, 0.45]") {
          "robot: " + std::string(SCARA_SOURCE_DIR) + "/config/scara.yaml\n"
          "scenario: " + std::string(SCARA_SOURCE_DIR) + "/experiments/scenarios/tilt_recovery.yaml\n"
          "duration: 0.6\n"
+         "set: {}\n"
          "controllers: [{label: lqr, controller: lqr}]\n"
          "sweep: [{key: \"scenario.initial.tilt[0]\", values: " + tilts + "}]\n"
          "seeds: [1, 2]\n"

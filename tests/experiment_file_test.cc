@@ -26,6 +26,7 @@ const std::string kGood =
     "robot: ../config/scara.yaml\n"
     "scenario: scenarios/tilt_recovery.yaml\n"
     "duration: 3.0\n"
+    "set: {robot.control.lqr.R: 2.0}\n"
     "controllers:\n"
     "  - {label: lqr, controller: lqr}\n"
     "  - {label: mpc_async, controller: mpc, set: {robot.control.mpc.mode: asynchronous}}\n"
@@ -105,6 +106,7 @@ TEST(ExperimentFile, TheValuesLandInTheResolvedFiles) {
   // Everything not set is the base file's.
   const RobotFile base = LoadRobotFile(std::string(SCARA_SOURCE_DIR) + "/config/scara.yaml");
   EXPECT_EQ(robot.control.lqr.q, base.control.lqr.q);
+  EXPECT_DOUBLE_EQ(robot.control.lqr.r, 2.0);  // the file's `set`, for every case
   EXPECT_EQ(robot.plant.friction.coulomb, base.plant.friction.coulomb);
   EXPECT_TRUE(c.deterministic);
 }
@@ -132,25 +134,28 @@ TEST(ExperimentFile, TheThreadedNmpcIsMarkedAsRunningOnTheWallClock) {
 
 TEST(ExperimentFile, BadFilesAreRejectedNamingKeyAndLine) {
   ExpectRejected("case_timeout: 100\n", "case_timeout: 100\nretries: 3\n",
-                 {"test_experiment.yaml:16", "unknown key 'retries'"});
-  ExpectRejected("values: [0.0, 0.1]", "values: []", {":9", "non-empty list", "empty sweep"});
-  ExpectRejected("controller: lqr}", "controller: pid}", {":6", "unknown controller", "lqr, mpc"});
-  ExpectRejected("seeds: [1, 7]", "seeds: [1, 1.5]", {":13", "seeds[1]", "whole number"});
-  ExpectRejected("linspace: [10, 6, 3]", "linspace: [10, 6]", {":12", "[start, stop, count]"});
+                 {"test_experiment.yaml:17", "unknown key 'retries'"});
+  ExpectRejected("values: [0.0, 0.1]", "values: []", {":10", "non-empty list", "empty sweep"});
+  ExpectRejected("controller: lqr}", "controller: pid}", {":7", "unknown controller", "lqr, mpc"});
+  ExpectRejected("seeds: [1, 7]", "seeds: [1, 1.5]", {":14", "seeds[1]", "whole number"});
+  ExpectRejected("linspace: [10, 6, 3]", "linspace: [10, 6]", {":13", "[start, stop, count]"});
   ExpectRejected("values: [0.002, 0.004, 0.005]", "values: [0.002, 0.004]", {"same length"});
   ExpectRejected("log_every: 5\n", "", {"missing key 'log_every'"});
-  ExpectRejected("metrics: [balanced, max_tilt]", "metrics: [balanced, max_tilts]", {":16", "unknown metric"});
+  ExpectRejected("metrics: [balanced, max_tilt]", "metrics: [balanced, max_tilts]", {":17", "unknown metric"});
   ExpectRejected("metric: balanced,", "metric: rms_tilt,", {"one of the file's metrics"});
   ExpectRejected("y: robot.control.sample_period, metric", "y: robot.plant.seed, metric", {"must be a swept key"});
   ExpectRejected("plot: heatmap", "plot: pie", {"unknown figure"});
+  ExpectRejected("set: {robot.control.lqr.R: 2.0}", "set: {\"scenario.initial.tilt[0]\": 0.1}",
+                 {":10", "also in the file's 'set'"});
+  ExpectRejected("set: {robot.control.lqr.R: 2.0}", "set: {robot.plant.seed: 3}", {":5", "set by 'seeds'"});
   ExpectRejected("scenario.initial.tilt[0]\", values", "initial.tilt[0]\", values",
-                 {":9", "neither 'robot' nor 'scenario'"});
+                 {":10", "neither 'robot' nor 'scenario'"});
 }
 
 TEST(ExperimentFile, ValuesTheRobotFileOrScenarioRejectAreReportedBeforeAnythingRuns) {
   // A dotted path that names no key: the robot file's own rule (unknown key) with the sweep's line.
   ExpectRejected("robot.control.sample_period", "robot.control.sample_periode",
-                 {"case c0000", "unknown key 'control.sample_periode'", "test_experiment.yaml:11"}, true);
+                 {"case c0000", "unknown key 'control.sample_periode'", "test_experiment.yaml:12"}, true);
   // A value of the wrong type and one out of range.
   ExpectRejected("values: [0.002, 0.004, 0.005]", "values: [0.002, fast, 0.005]",
                  {"case c0004", "control.sample_period", "expected a number"}, true);

@@ -167,6 +167,23 @@ std::vector<std::string> ReadValues(const YamlValue& entry) {
   return out;
 }
 
+// A mapping of dotted paths to values (`set:`); `reserved` is the rule for the seed's and the duration's paths.
+std::vector<ParameterValue> ReadSet(const YamlValue& set, const std::string& reserved) {
+  if (!set.IsMap()) set.Fail("expected a mapping of dotted paths to values ({} for none)");
+  std::vector<ParameterValue> out;
+  std::set<std::string> seen;
+  for (const auto& kv : set.node()) {
+    const std::string p = kv.first.as<std::string>();
+    const YamlValue v = set.At(p);
+    if (!seen.insert(p).second) v.Fail("the path '" + p + "' is set twice");
+    if (p == "robot.plant.seed") v.Fail("the seed is set by 'seeds', " + reserved);
+    std::string document;
+    SplitPath(p, &document, Where(v));
+    out.push_back({p, ValueText(v.node()), Where(v)});
+  }
+  return out;
+}
+
 std::string RequireSweepKey(const YamlValue& v, const std::set<std::string>& swept, const char* what) {
   const std::string key = v.String();
   if (!swept.count(key)) {
@@ -198,8 +215,8 @@ bool IsWallClockMetric(const std::string& metric) {
 ExperimentFile ParseExperimentFile(const std::string& text, const std::string& path,
                                    const std::vector<std::string>& controllers) {
   const YamlValue root = internal::ParseYaml(text, path);
-  root.AllowOnly({"question", "robot", "scenario", "duration", "controllers", "sweep", "seeds", "log_every",
-                  "case_timeout", "metrics", "report"});
+  root.AllowOnly({"question", "robot", "scenario", "duration", "set", "controllers", "sweep", "seeds",
+                  "log_every", "case_timeout", "metrics", "report"});
   ExperimentFile e;
   e.path = path;
   e.text = text;
@@ -212,11 +229,17 @@ ExperimentFile ParseExperimentFile(const std::string& text, const std::string& p
   e.duration = duration.IsWord("scenario") ? 0.0 : duration.Positive();
 
   std::set<std::string> paths;  // every path set by the file, once
-  const auto claim = [&paths](const YamlValue& v, const std::string& p, bool per_controller) {
+  const auto claim = [&paths](const YamlValue& v, const std::string& p) {
     if (p == "robot.plant.seed") v.Fail("the seed is set by 'seeds', not by a path");
-    if (p == "scenario.duration" && per_controller) v.Fail("the run length is the same for every controller");
     if (!paths.insert(p).second) v.Fail("the path '" + p + "' is set twice");
   };
+
+  e.set = ReadSet(root.At("set"), "set by the file's own key");
+  std::set<std::string> common;
+  for (const ParameterValue& p : e.set) {
+    common.insert(p.path);
+    if (p.path == "scenario.duration" && e.duration > 0) root.At("set").Fail("the run length is 'duration'");
+  }
 
   const YamlValue list = root.At("controllers");
   if (!list.node().IsSequence() || list.node().size() == 0) list.Fail("expected a non-empty list of controllers");
@@ -235,18 +258,11 @@ ExperimentFile ParseExperimentFile(const std::string& text, const std::string& p
       c.At("controller").Fail("unknown controller (expected one of: " + known + ")");
     }
     if (c.Has("set")) {
-      const YamlValue set = c.At("set");
-      if (!set.IsMap()) set.Fail("expected a mapping of dotted paths to values");
-      std::set<std::string> own;
-      for (const auto& kv : set.node()) {
-        const std::string p = kv.first.as<std::string>();
-        const YamlValue v = set.At(p);
-        if (!own.insert(p).second) v.Fail("the path '" + p + "' is set twice");
-        if (p == "robot.plant.seed" || p == "scenario.duration") v.Fail("not a controller option");
-        std::string document;
-        SplitPath(p, &document, Where(v));
-        ec.set.push_back({p, ValueText(v.node()), Where(v)});
-        controller_paths.insert(p);
+      ec.set = ReadSet(c.At("set"), "not a controller option");
+      for (const ParameterValue& p : ec.set) {
+        if (p.path == "scenario.duration") c.At("set").Fail("the run length is the same for every controller");
+        if (common.count(p.path)) c.At("set").Fail("the path '" + p.path + "' is also in the file's 'set'");
+        controller_paths.insert(p.path);
       }
     }
     e.controllers.push_back(ec);
@@ -272,8 +288,9 @@ ExperimentFile ParseExperimentFile(const std::string& text, const std::string& p
       const std::string p = key.String();
       std::string document;
       SplitPath(p, &document, Where(key));
-      claim(key, p, false);
+      claim(key, p);
       if (controller_paths.count(p)) key.Fail("the path '" + p + "' is also a controller option");
+      if (common.count(p)) key.Fail("the path '" + p + "' is also in the file's 'set'");
       if (p == "scenario.duration" && e.duration > 0) key.Fail("set 'duration: scenario' to sweep the run length");
       axis.paths.push_back(p);
       axis.where.push_back(Where(key));
@@ -406,7 +423,8 @@ std::vector<ExperimentCase> ExpandCases(const ExperimentFile& e) {
         c.parameters = parameters;
         c.seed = seed;
         YAML::Node robot = YAML::Clone(robot_base), scenario = YAML::Clone(scenario_base);
-        std::vector<ParameterValue> all = controller.set;
+        std::vector<ParameterValue> all = e.set;
+        all.insert(all.end(), controller.set.begin(), controller.set.end());
         all.insert(all.end(), parameters.begin(), parameters.end());
         all.push_back({"robot.plant.seed", std::to_string(seed), e.path + " (seeds)"});
         if (e.duration > 0) all.push_back({"scenario.duration", NumberText(e.duration), e.path + " (duration)"});

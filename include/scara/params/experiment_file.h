@@ -48,6 +48,7 @@ struct ExperimentFile {
   std::string question;  // what the experiment asks, for the report
   std::string robot_path, scenario_path;  // the base files, resolved against the experiment file's folder
   double duration = 0;   // s, every case's run length (0: the scenario's)
+  std::vector<ParameterValue> set;  // values every case gets (before its controller's and the sweep's)
   std::vector<ExperimentController> controllers;
   std::vector<SweepAxis> sweep;
   std::vector<std::uint64_t> seeds;  // plant.seed of each case
