@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "scara/common/error.h"
 #include "scara/estimation/estimator.h"
 #include "scara/model/arm_kinematics.h"
 #include "scara/model/pendulum.h"
@@ -48,6 +49,18 @@ TEST(Estimator, SubtractsTheCalibratedOffsetInTheSensorFrame) {
   m.q_encoder = Eigen::Vector2d(0.3, 1.2);
   m.tilt_E = p.tilt_offset;  // the sensor reads its offset: the pendulum is upright
   EXPECT_LT(est.Update(m, Eigen::Vector2d::Zero()).theta_W.norm(), 1e-15);
+}
+
+TEST(Estimator, ChecksItsFiltersAgainstItsOwnSamplePeriodOnly) {
+  const EstimationParams p = testing::DefaultRobot().control.estimation;  // cutoffs 80 and 10 Hz
+  EXPECT_NO_THROW(Estimator(p, testing::DefaultRobot().model, 0.001));
+  EXPECT_NO_THROW(Estimator(p, testing::DefaultRobot().model, 0.005));
+  try {
+    Estimator(p, testing::DefaultRobot().model, 0.01);  // Nyquist 50 Hz: the 80 Hz joint-rate filter is above
+    ADD_FAILURE() << "accepted an 80 Hz filter at 100 Hz sampling";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("control.estimation.joint_rate_cutoff"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Estimator, FilteredDifferenceTracksARamp) {

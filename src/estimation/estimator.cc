@@ -99,11 +99,7 @@ Estimator::Estimator(const EstimationParams& params, const ModelParams& nominal,
                  std::max(params.measurement_noise, 1e-9)),
       kalman_xz_(nominal.pendulum, nominal.gravity, sample_period, std::max(params.process_noise, 1e-9),
                  std::max(params.measurement_noise, 1e-9)) {
-  ControlParams check;
-  check.sample_period = sample_period;
-  check.estimation = params;
-  check.lqr.q.setOnes();
-  Validate(check, "Estimator");
+  Validate(params, sample_period, "Estimator");
 }
 
 void Estimator::Reset() {

@@ -170,13 +170,11 @@ void CheckPlant(const PlantParams& p, const Reporter& r, const std::string& robo
 
 void CheckPolygon(const FrictionPolygonParams& p, const Reporter& r, const std::string& key);
 
-void CheckControl(const ControlParams& c, const Reporter& r) {
-  Check(std::isfinite(c.sample_period) && c.sample_period >= 1e-4 && c.sample_period <= 0.05, r,
-        "control.sample_period", "must lie in [1e-4, 0.05] s", c.sample_period);
-  Check(c.computation_delay == 0 || c.computation_delay == 1, r, "control.computation_delay",
-        "must be 0 or 1 samples", c.computation_delay);
-  const EstimationParams& e = c.estimation;
-  const double nyquist = 0.5 / c.sample_period;
+// The estimator's rules, which depend on the sample period alone.
+void CheckEstimation(const EstimationParams& e, double sample_period, const Reporter& r) {
+  Check(std::isfinite(sample_period) && sample_period >= 1e-4 && sample_period <= 0.05, r,
+        "control.sample_period", "must lie in [1e-4, 0.05] s", sample_period);
+  const double nyquist = 0.5 / sample_period;
   Check(std::isfinite(e.joint_rate_cutoff) && e.joint_rate_cutoff > 0 && e.joint_rate_cutoff < nyquist, r,
         "control.estimation.joint_rate_cutoff", "must lie in (0, " + Str(nyquist) + ") Hz (below Nyquist)",
         e.joint_rate_cutoff);
@@ -189,6 +187,12 @@ void CheckControl(const ControlParams& c, const Reporter& r) {
     CheckFinitePositive(e.measurement_noise, r, "control.estimation.tilt_rate.measurement_noise");
   }
   Check(e.tilt_offset.allFinite(), r, "control.estimation.tilt_offset", "must be finite", e.tilt_offset[0]);
+}
+
+void CheckControl(const ControlParams& c, const Reporter& r) {
+  CheckEstimation(c.estimation, c.sample_period, r);
+  Check(c.computation_delay == 0 || c.computation_delay == 1, r, "control.computation_delay",
+        "must be 0 or 1 samples", c.computation_delay);
   for (int i = 0; i < 4; ++i) {
     CheckFinitePositive(c.lqr.q[i], r, "control.lqr.Q[" + std::to_string(i) + "]");
   }
@@ -586,6 +590,10 @@ void Validate(const ModelParams& p, const std::string& where) {
 }
 
 void Validate(const ControlParams& p, const std::string& where) { CheckControl(p, HandReporter(where)); }
+
+void Validate(const EstimationParams& p, double sample_period, const std::string& where) {
+  CheckEstimation(p, sample_period, HandReporter(where));
+}
 
 void Validate(const PlantParams& p, const std::string& where) {
   PlantParams checked = p;

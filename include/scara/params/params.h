@@ -317,5 +317,6 @@ RobotFile ParseRobotFile(const std::string& yaml_text, const std::string& name);
 void Validate(const ModelParams& p, const std::string& where);
 void Validate(const PlantParams& p, const std::string& where);
 void Validate(const ControlParams& p, const std::string& where);
+void Validate(const EstimationParams& p, double sample_period, const std::string& where);
 
 }  // namespace scara
