@@ -175,7 +175,7 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/scaraConfigVersion.
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/scaraConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/scaraConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/scara)
 install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/scara/config)
-install(FILES scripts/plot_friction.py scripts/plot_inertia.py scripts/plot_compensation.py
+install(FILES scripts/plot_friction.py scripts/plot_inertia.py scripts/plot_compensation.py scripts/experiment_report.py
   DESTINATION ${CMAKE_INSTALL_DATADIR}/scara/scripts)
 
 if(SCARA_BUILD_TESTS)

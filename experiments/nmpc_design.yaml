@@ -7,8 +7,8 @@ question: >-
   in solve time against the 2 ms sample?
 robot: ../config/scara.yaml
 scenario: scenarios/tilt_recovery.yaml
-duration: 6.0
-set: {scenario.disturbances: [{push: {time: 3.0, duration: 0.05, force: [0.5, 0.2]}}]}
+duration: 8.0
+set: {scenario.disturbances: [{push: {time: 3.0, duration: 0.05, force: [0.2, 0.1]}}]}
 controllers:
   - {label: synchronous, controller: mpc, set: {robot.control.mpc.mode: synchronous}}
   - {label: pipelined, controller: mpc, set: {robot.control.mpc.mode: pipelined}}

@@ -10,7 +10,7 @@ controllers:
   - {label: lqr, controller: lqr}
   - {label: mpc, controller: mpc}
 sweep:
-  - {key: "scenario.disturbances[0].push.force[0]", linspace: [0.25, 3.0, 12]}   # N at the tip, world x
+  - {key: "scenario.disturbances[0].push.force[0]", linspace: [0.1, 1.2, 12]}   # N at the tip, world x
 seeds: [1, 2, 3, 4, 5]
 log_every: 10
 case_timeout: 600

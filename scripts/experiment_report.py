@@ -8,6 +8,8 @@ median and the spread (min..max) over seeds of every metric per controller and g
 and the figures the experiment file asks for (docs/experiments.md "Report").
 
 Usage: experiment_report.py DIR
+       experiment_report.py --combined FILE DIR...   (the folders' reports, already written, joined into FILE
+                                                     with the figures' links relative to FILE)
 """
 import csv
 import json
@@ -336,7 +338,26 @@ def solve_times(folder, results, fig_spec, out_png):
     return True
 
 
+def combined(target, folders):
+    base = os.path.dirname(os.path.abspath(target))
+    md = ["# The experiment suite", "", "One section per campaign folder; each folder's own report.md holds the "
+          "same with its figures.", ""]
+    for folder in folders:
+        with open(os.path.join(folder, "report.md")) as f:
+            text = f.read()
+        rel = os.path.relpath(os.path.abspath(folder), base)
+        text = text.replace("](figures/", f"]({rel}/figures/")
+        md += ["#" + line if line.startswith("#") else line for line in text.split("\n")] + [""]
+    tmp = target + ".tmp"
+    with open(tmp, "w") as f:
+        f.write("\n".join(md))
+    os.replace(tmp, target)
+
+
 def main():
+    if len(sys.argv) >= 4 and sys.argv[1] == "--combined":
+        combined(sys.argv[2], sys.argv[3:])
+        return
     if len(sys.argv) != 2:
         sys.exit(__doc__)
     folder = sys.argv[1]

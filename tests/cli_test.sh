@@ -342,5 +342,50 @@ check "identify inertia's summary has the sweep" \
 check "identify inertia bad noise: named" grep -q -- "--noise: expected comma-separated values" "$work/stderr"
 check "identify inertia bad noise: no file" test ! -e "$work/i2.yaml"
 
+# The experiment suite: a campaign, its report, the Slurm scripts' shards merged, bad files refused.
+small="$src/tests/data/experiment_small.yaml"
+"$bin" experiment run "$small" --output-dir "$work/campaign" --jobs 2 > "$work/stdout" 2> "$work/stderr"
+check "experiment run exits 0" test $? -eq 0
+check "experiment run says what it did" grep -q "4 of 4 cases finished (4 ok" "$work/stdout"
+check "experiment run is quiet off a terminal" test ! -s "$work/stderr"
+check "experiment run writes one row per case" test "$(wc -l < "$work/campaign/results.csv")" -eq 5
+check "experiment run: 0.45 rad falls" test "$(json "$work/campaign/results.json" \
+  '[r["metrics"]["fell"] for r in j["rows"]]')" = "[0.0, 0.0, 1.0, 1.0]"
+"$bin" experiment run "$small" --output-dir "$work/campaign" > "$work/stdout" 2>&1
+check "experiment run resumes a finished campaign" grep -q "4 of 4 cases finished" "$work/stdout"
+if "$py" -c "import matplotlib, yaml" 2> /dev/null; then
+  "$bin" experiment report "$work/campaign" > /dev/null 2> "$work/stderr"
+  check "experiment report exits 0" test $? -eq 0
+  check "experiment report writes report.md" grep -q "^## All cases" "$work/campaign/report.md"
+  check "experiment report draws its figures" test "$(ls "$work/campaign/figures" | wc -l)" -eq 3
+fi
+"$bin" experiment report "$work" > /dev/null 2> "$work/stderr"
+check "experiment report on a non-campaign: named" grep -q "not a campaign folder" "$work/stderr"
+for i in 1 2; do  # the Slurm array job's tasks, run here one after the other
+  SLURM_ARRAY_TASK_ID=$i SLURM_ARRAY_TASK_COUNT=2 EXP=$small OUT=$work/slurm SCARA_BIN=$bin SLURM_CPUS_PER_TASK=1 \
+    bash "$src/experiments/slurm/campaign.sbatch" > /dev/null 2>&1
+  check "slurm task $i exits 0" test $? -eq 0
+done
+OUT=$work/slurm SHARDS=2 SCARA_BIN=$bin SCARA_PYTHON=/bin/false bash "$src/experiments/slurm/merge.sbatch" \
+  > /dev/null 2> "$work/stderr"
+check "slurm merge joins the shards" test "$(wc -l < "$work/slurm/merged/results.csv")" -eq 5
+check "slurm merge: the same rows as one campaign" \
+  diff <(cut -d, -f1-5,7- "$work/slurm/merged/results.csv") <(cut -d, -f1-5,7- "$work/campaign/results.csv")
+"$bin" experiment merge "$work/slurm/shard_1" --output-dir "$work/half" > /dev/null 2> "$work/stderr"
+check "experiment merge with a shard missing: refused" grep -q "2 of the 4 cases are in none" "$work/stderr"
+check "experiment merge refused: nothing written" test ! -e "$work/half/results.csv"
+sed 's/values: \[0.05, 0.45\]/values: []/' "$small" > "$work/empty.yaml"
+"$bin" experiment run "$work/empty.yaml" --output-dir "$work/empty" > /dev/null 2> "$work/stderr"
+check "experiment run empty sweep: exit 1" test $? -eq 1
+check "experiment run empty sweep: key and line named" grep -q "empty.yaml:10: key 'sweep\[0\].values'" "$work/stderr"
+check "experiment run empty sweep: nothing written" test ! -e "$work/empty"
+sed -e 's/initial.tilt\[0\]"/initial.tilts[0]"/g' -e "s|\.\./\.\./|$src/|" "$small" > "$work/path.yaml"
+"$bin" experiment run "$work/path.yaml" --output-dir "$work/path" > /dev/null 2> "$work/stderr"
+check "experiment run unknown path: named with its line" \
+  grep -q "path.yaml:10: 'scenario.initial.tilts\[0\]': the key 'tilts' does not exist" "$work/stderr"
+check "experiment run unknown path: nothing written" test ! -e "$work/path"
+"$bin" experiment run "$small" --output-dir "$work/shard" --shard 3/2 > /dev/null 2> "$work/stderr"
+check "experiment run bad shard: named" grep -q -- "--shard: expected I/N" "$work/stderr"
+
 echo "$pass passed, $fail failed"
 test "$fail" -eq 0

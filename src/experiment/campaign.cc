@@ -110,9 +110,10 @@ std::vector<std::string> Command(const std::string& executable, const Experiment
           "scenario.yaml", "--log-every", std::to_string(log_every), "--output-dir", output_dir};
 }
 
-Json CaseJson(const CampaignIdentity& id, const ExperimentCase& c, int log_every) {
-  const std::vector<std::string> command = Command("scara-balance", c, log_every, "rerun");
+Json CaseJson(const CampaignIdentity& id, const ExperimentFile& e, const ExperimentCase& c) {
+  const std::vector<std::string> command = Command("scara-balance", c, e.log_every, "rerun");
   return Json{{"experiment", id.experiment},
+              {"experiment_file", e.path},
               {"fingerprint", id.fingerprint},
               {"revision", id.revision},
               {"case", c.id},
@@ -405,7 +406,7 @@ CampaignResult RunCampaign(const ExperimentFile& experiment, const std::vector<E
     OutputFiles files;
     files.Add((case_dir / "robot.yaml").string()) << c.robot_yaml;
     files.Add((case_dir / "scenario.yaml").string()) << c.scenario_yaml;
-    files.Add((case_dir / "case.json").string()) << CaseJson(result.identity, c, experiment.log_every).dump(1) << "\n";
+    files.Add((case_dir / "case.json").string()) << CaseJson(result.identity, experiment, c).dump(1) << "\n";
     files.Commit();
     fs::remove(case_dir / "output.txt");
     pending.push_back(&c);
