@@ -117,17 +117,22 @@ def mean_over(rows, metric):
 
 
 def axis_values(rows, path):
-    values = sorted({number(r["parameters"][path]) for r in rows if number(r["parameters"][path]) is not None})
-    return values
+    """The values of a swept path as they appear: sorted by value when all are numbers, else in the file's order."""
+    seen = []
+    for r in rows:
+        if r["parameters"][path] not in seen:
+            seen.append(r["parameters"][path])
+    if all(number(v) is not None for v in seen):
+        seen.sort(key=number)
+    return seen
 
 
 def heatmap(results, fig_spec, out_png):
+    """Cells in index space (uneven or word-valued axes get one column each), labelled with the values."""
     x, y, metric = fig_spec["x"], fig_spec["y"], fig_spec["metric"]
     names = controllers_of(results)
     rows = results["rows"]
     xs, ys = axis_values(rows, x), axis_values(rows, y)
-    fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names) + 1, 3.8), squeeze=False,
-                             layout="constrained")
     flag = metric in FLAGS
     values = {}
     for name in names:
@@ -135,7 +140,7 @@ def heatmap(results, fig_spec, out_png):
         cell = defaultdict(list)
         for r in rows:
             if r["controller"] == name:
-                cell[(number(r["parameters"][y]), number(r["parameters"][x]))].append(r)
+                cell[(r["parameters"][y], r["parameters"][x])].append(r)
         for (yv, xv), rs in cell.items():
             v = mean_over(rs, metric)
             grid[ys.index(yv), xs.index(xv)] = v if flag else scaled(metric, v)
@@ -143,50 +148,49 @@ def heatmap(results, fig_spec, out_png):
     finite = [g[np.isfinite(g)] for g in values.values()]
     lo = 0.0 if flag else min((f.min() for f in finite if f.size), default=0.0)
     hi = 1.0 if flag else max((f.max() for f in finite if f.size), default=1.0)
+    if hi <= lo:
+        hi = lo + 1
+    fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names) + 1, 3.8), squeeze=False,
+                             layout="constrained")
     for ax, name in zip(axes[0], names):
-        im = ax.imshow(values[name], origin="lower", aspect="auto", vmin=lo, vmax=hi if hi > lo else lo + 1,
-                       cmap="viridis", extent=extent(xs, ys))
+        im = ax.imshow(values[name], origin="lower", aspect="auto", vmin=lo, vmax=hi, cmap="viridis")
+        ax.set_xticks(range(len(xs)), xs, fontsize=7, rotation=45 if len(xs) > 8 else 0)
+        ax.set_yticks(range(len(ys)), ys, fontsize=7)
         ax.set_title(name)
         ax.set_xlabel(x)
         if ax is axes[0][0]:
             ax.set_ylabel(y)
         if len(xs) * len(ys) <= 150:  # the values in the cells, where they fit
-            for j, yv in enumerate(ys):
-                for i, xv in enumerate(xs):
+            for j in range(len(ys)):
+                for i in range(len(xs)):
                     v = values[name][j, i]
                     if np.isfinite(v):
-                        ax.text(xv, yv, fmt(v, 2), ha="center", va="center",
-                                fontsize=6, color="w" if (v - lo) < 0.5 * (hi - lo) else "k")
+                        ax.text(i, j, fmt(v, 2), ha="center", va="center", fontsize=6,
+                                color="w" if (v - lo) < 0.5 * (hi - lo) else "k")
     fig.colorbar(im, ax=axes[0].tolist(), label=("fraction " + metric) if flag else heading(metric))
     fig.suptitle(fig_spec["title"])
     fig.savefig(out_png, dpi=110, bbox_inches="tight")
     plt.close(fig)
-    # The cells as text for the report: the fraction (or mean) per controller.
     return values, xs, ys
-
-
-def extent(xs, ys):
-    def edges(v):
-        if len(v) == 1:
-            return v[0] - 0.5, v[0] + 0.5
-        step = (v[-1] - v[0]) / (len(v) - 1)
-        return v[0] - step / 2, v[-1] + step / 2
-    return (*edges(xs), *edges(ys))
 
 
 def lines_plot(results, fig_spec, out_png):
     x, metric = fig_spec["x"], fig_spec["metric"]
     rows = results["rows"]
     others = [p for p in results["sweep_paths"] if p != x]
+    values = axis_values(rows, x)
+    numeric = all(number(v) is not None for v in values)
+    position = {v: (number(v) if numeric else i) for i, v in enumerate(values)}
     series = OrderedDict()
     for r in rows:
         label = r["controller"] + "".join(f", {p.split('.')[-1]}={r['parameters'][p]}" for p in others)
-        series.setdefault(label, defaultdict(list))[number(r["parameters"][x])].append(r)
+        series.setdefault(label, defaultdict(list))[r["parameters"][x]].append(r)
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     for label, by_x in series.items():
-        xs = sorted(k for k in by_x if k is not None)
+        keys = [v for v in values if v in by_x]
+        xs = [position[v] for v in keys]
         med, low, high = [], [], []
-        for xv in xs:
+        for xv in keys:
             v = [scaled(metric, r["metrics"][metric]) for r in by_x[xv]
                  if r["status"] == "ok" and r["metrics"][metric] is not None]
             if metric in FLAGS:
@@ -196,6 +200,8 @@ def lines_plot(results, fig_spec, out_png):
             high.append(max(v) if v else np.nan)
         line, = ax.plot(xs, med, marker="o", label=label)
         ax.fill_between(xs, low, high, color=line.get_color(), alpha=0.2)
+    if not numeric:
+        ax.set_xticks(range(len(values)), values)
     ax.set_xlabel(x)
     ax.set_ylabel(("fraction " + metric) if metric in FLAGS else heading(metric))
     ax.set_title(fig_spec["title"])
@@ -220,16 +226,23 @@ def read_log(folder, case):
 
 
 def representative(results):
-    """Per controller: the finished case of the first seed at the grid's middle point."""
-    rows = [r for r in results["rows"] if r["status"] == "ok"]
+    """Per controller: its case at the grid's middle point with the file's first seed, when it finished."""
+    rows = results["rows"]
+    if not rows:
+        return OrderedDict()
+    points = []
+    for r in rows:
+        key = tuple(r["parameters"][p] for p in results["sweep_paths"])
+        if key not in points:
+            points.append(key)
+    middle = points[len(points) // 2]
+    first_seed = rows[0]["seed"]
     out = OrderedDict()
     for name in controllers_of(results):
-        mine = [r for r in rows if r["controller"] == name]
-        if not mine:
-            continue
-        seed = min(r["seed"] for r in mine)
-        first = [r for r in mine if r["seed"] == seed]
-        out[name] = first[len(first) // 2]
+        for r in rows:
+            if (r["controller"] == name and r["seed"] == first_seed and r["status"] == "ok"
+                    and tuple(r["parameters"][p] for p in results["sweep_paths"]) == middle):
+                out[name] = r
     return out
 
 
@@ -265,20 +278,21 @@ def responses(folder, results, fig_spec, out_png):
 def workspace(folder, results, fig_spec, out_png):
     rows = [r for r in results["rows"] if r["status"] == "ok"]
     if not rows:
-        return
-    with open(os.path.join(folder, "cases", rows[0]["case"], "robot.yaml")) as f:
-        ws = yaml.safe_load(f)["workspace"]
-    names = controllers_of(results)
+        return False
+    names = [n for n in controllers_of(results) if any(r["controller"] == n for r in rows)]
     fig, axes = plt.subplots(1, len(names), figsize=(4.5 * len(names), 4.5), squeeze=False)
     for ax, name in zip(axes[0], names):
+        mine = [r for r in rows if r["controller"] == name]
+        with open(os.path.join(folder, "cases", mine[0]["case"], "robot.yaml")) as f:
+            ws = yaml.safe_load(f)["workspace"]  # this panel's first case's limits
         bx, by = ws["box"]["x"], ws["box"]["y"]
         ax.add_patch(plt.Rectangle((bx[0], by[0]), bx[1] - bx[0], by[1] - by[0], fill=False, color="k", lw=1))
         phi = np.linspace(-math.pi, math.pi, 400)
         for radius in ws["reach"]:
             ax.plot(radius * np.cos(phi), radius * np.sin(phi), color="0.5", lw=0.8)
-        seed = min(r["seed"] for r in rows)
-        for r in rows:
-            if r["controller"] != name or r["seed"] != seed:
+        seed = mine[0]["seed"]
+        for r in mine:
+            if r["seed"] != seed:
                 continue
             log = read_log(folder, r["case"])
             if log is not None:
@@ -293,6 +307,7 @@ def workspace(folder, results, fig_spec, out_png):
     fig.suptitle(fig_spec["title"] + ": the pivot seen from above, box and reach drawn")
     fig.savefig(out_png, dpi=110, bbox_inches="tight")
     plt.close(fig)
+    return True
 
 
 def phase_plane(folder, results, fig_spec, out_png):
@@ -313,23 +328,30 @@ def phase_plane(folder, results, fig_spec, out_png):
 
 
 def solve_times(folder, results, fig_spec, out_png):
-    rows = [r for r in results["rows"] if r["status"] == "ok" and r["metrics"].get("solve_time_p99") is not None]
+    """Per controller, box plots over the cases of the solve-time quantiles as multiples of each case's period."""
+    quantiles = [q for q in ("solve_time_median", "solve_time_p99", "solve_time_max") if q in results["metrics"]]
+    rows = [r for r in results["rows"] if r["status"] == "ok"
+            and any(r["metrics"].get(q) is not None for q in quantiles)]
     names = [n for n in controllers_of(results) if any(r["controller"] == n for r in rows)]
     if not names:
         return False
+    period = {}
+    for r in rows:
+        with open(os.path.join(folder, "cases", r["case"], "robot.yaml")) as f:
+            period[r["case"]] = float(yaml.safe_load(f)["control"]["sample_period"])
     fig, ax = plt.subplots(figsize=(1.8 * len(names) + 3, 4.0))
     data, labels = [], []
     for name in names:
-        for q in ("solve_time_median", "solve_time_p99", "solve_time_max"):
-            if q in results["metrics"]:
-                data.append([1e3 * r["metrics"][q] for r in rows if r["controller"] == name and r["metrics"][q] is not None])
+        for q in quantiles:
+            v = [r["metrics"][q] / period[r["case"]] for r in rows
+                 if r["controller"] == name and r["metrics"][q] is not None]
+            if v:
+                data.append(v)
                 labels.append(f"{name}\n{q.split('_')[-1]}")
     ax.boxplot(data, labels=labels)
-    with open(os.path.join(folder, "cases", rows[0]["case"], "robot.yaml")) as f:
-        period = float(yaml.safe_load(f)["control"]["sample_period"])
-    ax.axhline(1e3 * period, color="r", lw=0.8, label=f"sample period {1e3 * period:g} ms")
+    ax.axhline(1.0, color="r", lw=0.8, label="one sample period")
     ax.set_yscale("log")
-    ax.set_ylabel("solve time (ms), per case")
+    ax.set_ylabel("solve time / sample period, per case")
     ax.legend(fontsize=7)
     ax.set_title(fig_spec["title"])
     plt.setp(ax.get_xticklabels(), fontsize=7)
@@ -375,21 +397,24 @@ def main():
           + (" Interrupted: the campaign is not complete." if results.get("interrupted") else ""), ""]
     if nondeterministic:
         md += [f"Runs on the wall clock (results vary from run to run): {', '.join(nondeterministic)}.", ""]
+    finished = any(r["status"] == "ok" for r in rows)
     for i, spec in enumerate(experiment.get("report") or []):
         png = f"figure_{i}_{spec['plot']}.png"
         path = os.path.join(figures, png)
         md += [f"## {spec['title']}", ""]
-        if spec["plot"] == "heatmap":
+        if not finished:
+            md += ["No case finished: nothing to draw.", ""]
+        elif spec["plot"] == "heatmap":
             values, xs, ys = heatmap(results, spec, path)
             md += [f"![{spec['title']}](figures/{png})", ""]
             flag = spec["metric"] in FLAGS
-            what = f"fraction of cases {spec['metric']}" if flag else f"mean {spec['metric']}"
+            what = f"fraction of cases {spec['metric']}" if flag else f"mean {heading(spec['metric'])}"
             md += [f"Cells: {what} over seeds, rows `{spec['y']}`, columns `{spec['x']}`.", ""]
             for name, grid in values.items():
-                md += [f"{name}:", "", "| " + spec["y"] + " \\ " + spec["x"] + " | " + " | ".join(fmt(v) for v in xs) + " |",
+                md += [f"{name}:", "", "| " + spec["y"] + " \\ " + spec["x"] + " | " + " | ".join(xs) + " |",
                        "|---" * (len(xs) + 1) + "|"]
                 for j, yv in enumerate(ys):
-                    md.append(f"| {fmt(yv)} | " + " | ".join(fmt(v, 2) for v in grid[j]) + " |")
+                    md.append(f"| {yv} | " + " | ".join(fmt(v, 2) for v in grid[j]) + " |")
                 md.append("")
         elif spec["plot"] == "lines":
             lines_plot(results, spec, path)
@@ -397,15 +422,17 @@ def main():
                    f"Median over seeds (band: min..max) of `{spec['metric']}` against `{spec['x']}`.", ""]
         elif spec["plot"] in ("responses", "phase_plane"):
             picks = (responses if spec["plot"] == "responses" else phase_plane)(folder, results, spec, path)
-            md += [f"![{spec['title']}](figures/{png})", "", "Cases shown: " +
-                   "; ".join(f"{n}: {describe(r)}" for n, r in picks.items()) + ".", ""]
+            md += [f"![{spec['title']}](figures/{png})", "", "Cases shown (the grid's middle point, the first "
+                   "seed; a controller whose case there did not finish is left out): " +
+                   ("; ".join(f"{n}: {describe(r)}" for n, r in picks.items()) or "none") + ".", ""]
         elif spec["plot"] == "workspace":
-            workspace(folder, results, spec, path)
-            md += [f"![{spec['title']}](figures/{png})", ""]
+            if workspace(folder, results, spec, path):
+                md += [f"![{spec['title']}](figures/{png})", ""]
         elif spec["plot"] == "solve_times":
             if solve_times(folder, results, spec, path):
                 md += [f"![{spec['title']}](figures/{png})", "",
-                       "Per case: the median, p99 and maximum solve time of the NMPC's solves.", ""]
+                       "Per case: the median, p99 and maximum solve time of the NMPC's solves, over the case's "
+                       "sample period.", ""]
             else:
                 md += ["No NMPC solves in this campaign.", ""]
     md += ["## All cases", "", "Median over seeds, (min..max) where the seeds differ; balanced and fell as "

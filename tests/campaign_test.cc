@@ -6,6 +6,7 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -164,7 +165,12 @@ TEST(Campaign, ShardsMergeIntoTheWholeAndMergeRefusesMixedFolders) {
     EXPECT_NE(std::string(err.what()).find("1 of the 6 cases"), std::string::npos) << err.what();
   }
   EXPECT_FALSE(fs::exists(dir / "partial" / "results.csv"));
-  EXPECT_THROW(MergeCampaigns({parts[0], parts[1], parts[0], parts[3]}, (dir / "twice").string(), false), Error);
+  try {
+    MergeCampaigns({parts[0], parts[1], parts[2], parts[3], parts[1]}, (dir / "twice").string(), false);
+    ADD_FAILURE() << "merged a shard twice";
+  } catch (const Error& err) {
+    EXPECT_NE(std::string(err.what()).find("is in both"), std::string::npos) << err.what();
+  }
   const CampaignResult merged = MergeCampaigns(parts, (dir / "merged").string(), false);
   ASSERT_EQ(merged.rows.size(), 6u);
   const CampaignResult whole = RunCampaign(e, cases, Options(dir / "whole"));
@@ -193,30 +199,39 @@ TEST(Campaign, FailuresCrashesAndTimeoutsAreRecordedAndTheCampaignGoesOn) {
   const fs::path dir = Folder("failures");
   const ExperimentFile e = Experiment(dir);
   const std::vector<ExperimentCase> cases = ExpandCases(e);
-  // A stand-in for scara-balance: by the case's seed and tilt it crashes, hangs, fails or runs the real one.
+  // A stand-in for scara-balance: by the case's seed and tilt it crashes, hangs, fails, is stopped from
+  // outside (SIGTERM, as a cluster's time limit does) or runs the real one.
   const fs::path script = dir / "flaky";
   std::ofstream(script) << "#!/bin/bash\n"
-                           "if grep -q 'seed: 2' robot.yaml && grep -q 'tilt: \\[0.45' scenario.yaml; then kill -SEGV $$; fi\n"
-                           "if grep -q 'seed: 1' robot.yaml && grep -q 'tilt: \\[0.45' scenario.yaml; then sleep 30; fi\n"
-                           "if grep -q 'seed: 2' robot.yaml && grep -q 'tilt: \\[0.05' scenario.yaml; then\n"
-                           "  echo 'scara-balance: error: something broke' >&2; exit 1; fi\n"
+                           "tilt() { grep -q \"tilt: \\[$1\" scenario.yaml; }\n"
+                           "seed() { grep -q \"seed: $1\" robot.yaml; }\n"
+                           "if seed 2 && tilt 0.45; then kill -SEGV $$; fi\n"
+                           "if seed 1 && tilt 0.45; then sleep 30; fi\n"
+                           "if seed 2 && tilt 0.05; then echo 'scara-balance: error: something broke' >&2; exit 1; fi\n"
+                           "if seed 1 && tilt 0.05; then kill -TERM $$; fi\n"
                            "exec " SCARA_CLI " \"$@\"\n";
   fs::permissions(script, fs::perms::owner_all);
   CampaignOptions o = Options(dir / "out");
   o.executable = script.string();
   o.case_timeout = 3.0;
   const CampaignResult r = RunCampaign(e, cases, o);
-  ASSERT_EQ(r.rows.size(), 6u);
-  EXPECT_EQ(r.rows[0].status, CaseStatus::kOk);
-  EXPECT_EQ(r.rows[3].status, CaseStatus::kFailed);
-  EXPECT_NE(r.rows[3].detail.find("exit code 1: scara-balance: error: something broke"), std::string::npos)
-      << r.rows[3].detail;
-  EXPECT_EQ(r.rows[4].status, CaseStatus::kTimeout);
-  EXPECT_EQ(r.rows[5].status, CaseStatus::kCrashed);
-  EXPECT_NE(r.rows[5].detail.find("signal 11"), std::string::npos) << r.rows[5].detail;
-  EXPECT_FALSE(r.rows[5].metrics[0].has_value());
-  // Recorded outcomes are final on a resume; --retry-failed runs them again (the real program now).
-  EXPECT_EQ(RunCampaign(e, cases, Options(dir / "out")).ran, 0);
+  std::map<std::string, CaseResult> by_id;
+  for (const CaseResult& c : r.rows) by_id[c.id] = c;
+  ASSERT_EQ(r.rows.size(), 5u);  // the case stopped from outside has not finished
+  EXPECT_EQ(r.missing, 1);
+  EXPECT_EQ(by_id.count("c0002"), 0u);
+  EXPECT_EQ(by_id["c0000"].status, CaseStatus::kOk);
+  EXPECT_EQ(by_id["c0003"].status, CaseStatus::kFailed);
+  EXPECT_NE(by_id["c0003"].detail.find("exit code 1: scara-balance: error: something broke"), std::string::npos)
+      << by_id["c0003"].detail;
+  EXPECT_EQ(by_id["c0004"].status, CaseStatus::kTimeout);
+  EXPECT_EQ(by_id["c0005"].status, CaseStatus::kCrashed);
+  EXPECT_NE(by_id["c0005"].detail.find("signal 11"), std::string::npos) << by_id["c0005"].detail;
+  EXPECT_FALSE(by_id["c0005"].metrics[0].has_value());
+  // A resume runs only the unfinished case; recorded outcomes are final. --retry-failed runs them again.
+  const CampaignResult resumed = RunCampaign(e, cases, Options(dir / "out"));
+  EXPECT_EQ(resumed.ran, 1);
+  EXPECT_EQ(resumed.rows.size(), 6u);
   CampaignOptions retry = Options(dir / "out");
   retry.retry_failed = true;
   const CampaignResult again = RunCampaign(e, cases, retry);

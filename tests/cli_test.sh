@@ -359,6 +359,20 @@ if "$py" -c "import matplotlib, yaml" 2> /dev/null; then
   check "experiment report writes report.md" grep -q "^## All cases" "$work/campaign/report.md"
   check "experiment report draws its figures" test "$(ls "$work/campaign/figures" | wc -l)" -eq 3
 fi
+if "$py" -c "import matplotlib, yaml" 2> /dev/null; then
+  # A word-valued axis in a heat map, and a campaign in which every case failed (a timeout too short).
+  sed -e "s|\.\./\.\./|$src/|" -e 's/^sweep:$/sweep:\n  - {key: robot.control.mpc.hessian, values: [gauss_newton, exact]}/' \
+    -e 's/^report:$/report:\n  - {plot: heatmap, x: "scenario.initial.tilt[0]", y: robot.control.mpc.hessian, metric: fell, title: F}/' \
+    "$small" > "$work/words.yaml"
+  "$bin" experiment run "$work/words.yaml" --output-dir "$work/words" > /dev/null 2>&1
+  "$bin" experiment report "$work/words" > /dev/null 2> "$work/stderr"
+  check "experiment report: a heat map over a word axis" grep -q "^| gauss_newton | 0 | 1 |" "$work/words/report.md"
+  "$bin" experiment run "$small" --output-dir "$work/all_failed" --case-timeout 0.001 > /dev/null 2>&1
+  check "experiment run: every case timed out" test "$(json "$work/all_failed/results.json" \
+    '[r["status"] for r in j["rows"]]')" = "['timeout', 'timeout', 'timeout', 'timeout']"
+  "$bin" experiment report "$work/all_failed" > /dev/null 2> "$work/stderr"
+  check "experiment report on a campaign without a finished case" grep -q "No case finished" "$work/all_failed/report.md"
+fi
 "$bin" experiment report "$work" > /dev/null 2> "$work/stderr"
 check "experiment report on a non-campaign: named" grep -q "not a campaign folder" "$work/stderr"
 for i in 1 2; do  # the Slurm array job's tasks, run here one after the other

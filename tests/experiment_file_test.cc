@@ -68,6 +68,9 @@ TEST(ExperimentFile, TheGridIsTheProductOfItsAxesTimesSeedsTimesControllers) {
   EXPECT_EQ(e.name, "test_experiment");
   ASSERT_EQ(e.sweep.size(), 2u);
   EXPECT_EQ(e.sweep[1].values[1], (std::vector<std::string>{"10", "8", "6"}));  // linspace
+  std::string crossing = kGood;  // a range across zero: 0, not a rounding residue of 1e-17
+  crossing.replace(crossing.find("values: [0.0, 0.1]"), 18, "linspace: [-0.1, 0.2, 4]");
+  EXPECT_EQ(Parse(crossing).sweep[0].values[0], (std::vector<std::string>{"-0.1", "0", "0.1", "0.2"}));
   const std::vector<ExperimentCase> cases = ExpandCases(e);
   ASSERT_EQ(cases.size(), 2u * 3u * 2u * 2u);
   // The order: grid points (last axis fastest), then seeds, then controllers.
@@ -145,8 +148,19 @@ TEST(ExperimentFile, BadFilesAreRejectedNamingKeyAndLine) {
   ExpectRejected("metric: balanced,", "metric: rms_tilt,", {"one of the file's metrics"});
   ExpectRejected("y: robot.control.sample_period, metric", "y: robot.plant.seed, metric", {"must be a swept key"});
   ExpectRejected("plot: heatmap", "plot: pie", {"unknown figure"});
-  ExpectRejected("set: {robot.control.lqr.R: 2.0}", "set: {\"scenario.initial.tilt[0]\": 0.1}",
-                 {":10", "also in the file's 'set'"});
+  ExpectRejected("set: {robot.control.lqr.R: 2.0}", "set: {\"scenario.initial.tilt[00]\": 0.1}",
+                 {":10", "key 'scenario.initial.tilt[0]': set twice (also at", ":5)"});
+  // A path inside another would be replaced by it: a sweep of the whole mpc block against a controller's mode.
+  ExpectRejected("robot.control.sample_period, values", "robot.control.mpc, values",
+                 {":12", "'robot.control.mpc' and 'robot.control.mpc.mode'", "overlap"});
+  ExpectRejected("set: {robot.control.lqr.R: 2.0}", "set: {scenario.initial: {tilt: [0, 0]}}", {"overlap"});
+  ExpectRejected("values: [0.0, 0.1]}", "linspace: [0, 0.1, 10000]}\n  - {key: \"robot.control.lqr.Q[0]\", "
+                 "linspace: [1, 2, 1000]}", {":10: key 'sweep'", "more than 1000000 cases"});
+  ExpectRejected("case_timeout: 100", "case_timeout: 1e12", {":16", "at most 1e6 s"});
+  ExpectRejected("\"scenario.initial.tilt[0]\", values", "\"scenario.initial.tilt[1234567]\", values",
+                 {":10", "at most 6 digits"});
+  ExpectRejected("robot: ../config/scara.yaml", "robot: ../config/none.yaml",
+                 {":2: key 'robot'", "none.yaml: cannot read the file"}, true);
   ExpectRejected("set: {robot.control.lqr.R: 2.0}", "set: {robot.plant.seed: 3}", {":5", "set by 'seeds'"});
   ExpectRejected("scenario.initial.tilt[0]\", values", "initial.tilt[0]\", values",
                  {":10", "neither 'robot' nor 'scenario'"});
@@ -164,6 +178,7 @@ TEST(ExperimentFile, ValuesTheRobotFileOrScenarioRejectAreReportedBeforeAnything
   ExpectRejected("scenario.initial.tilt[0]", "scenario.initial.tilt[2]", {"element 2", "2 elements"}, true);
   // The controllers' options go through the same checks.
   ExpectRejected("mode: asynchronous", "mode: sometimes", {"control.mpc.mode"}, true);
+
 }
 
 TEST(ExperimentFile, EveryCaseIsInExactlyOneShard) {
@@ -179,6 +194,12 @@ TEST(ExperimentFile, EveryCaseIsInExactlyOneShard) {
     }
     EXPECT_TRUE(std::all_of(seen.begin(), seen.end(), [](int n) { return n == 1; })) << count;
     EXPECT_LE(largest - smallest, 1u) << count;
+  }
+  // Neighbouring cases (the two controllers of one point and seed) are spread: with 2 shards each holds both.
+  for (int i = 0; i < 2; ++i) {
+    std::set<std::string> labels;
+    for (const ExperimentCase& c : ShardCases(cases, i, 2)) labels.insert(c.label);
+    EXPECT_EQ(labels.size(), 2u) << i;
   }
   EXPECT_THROW(ShardCases(cases, 2, 2), Error);
   EXPECT_THROW(ShardCases(cases, 0, 0), Error);

@@ -25,7 +25,8 @@ std::function<int()> AddLqrCommand(CLI::App& app);
 
 // Registers `robot-server` (the simulated robot behind the robot link).
 std::function<int()> AddRobotServerCommand(CLI::App& app);
-// SIGINT and SIGTERM set the returned flag instead of ending the process (the loops stop, outputs are written).
+// SIGINT, SIGTERM and SIGHUP set the returned flag instead of ending the process (the loops stop, outputs are
+// written).
 const std::atomic<bool>& InstallStopSignals();
 
 // Registers `experiment limit-cycle` and `experiment max-tilt`.

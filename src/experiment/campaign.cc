@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -184,9 +185,16 @@ std::optional<double> SummaryMetric(const Json& s, const std::string& m) {
 }
 
 // Reads a finished case's row from its folder, or nullopt when it has not finished.
+// A case has finished when its run ended well (run.json, written by the campaign after the process exited 0
+// with its summary) or was recorded as failed (failure.json).
+bool Finished(const fs::path& dir) {
+  return (fs::exists(dir / "run.json") && fs::exists(dir / "summary.json")) || fs::exists(dir / "failure.json");
+}
+
 std::optional<CaseResult> ReadCaseResult(const fs::path& dir, const std::vector<std::string>& metrics,
                                          const std::vector<std::string>& sweep_paths) {
-  const bool ok = fs::exists(dir / "summary.json"), failed = fs::exists(dir / "failure.json");
+  const bool ok = fs::exists(dir / "run.json") && fs::exists(dir / "summary.json");
+  const bool failed = !ok && fs::exists(dir / "failure.json");
   if (!ok && !failed) return std::nullopt;
   const Json c = ReadJsonFile(dir / "case.json");
   CaseResult r;
@@ -206,9 +214,7 @@ std::optional<CaseResult> ReadCaseResult(const fs::path& dir, const std::vector<
     const Json s = ReadJsonFile(dir / "summary.json");
     r.status = CaseStatus::kOk;
     for (const std::string& m : metrics) r.metrics.push_back(SummaryMetric(s, m));
-    if (fs::exists(dir / "run.json")) {
-      r.wall_time = Number(Find(ReadJsonFile(dir / "run.json"), {"wall_time_s"})).value_or(0);
-    }
+    r.wall_time = Number(Find(ReadJsonFile(dir / "run.json"), {"wall_time_s"})).value_or(0);
   } else {
     const Json f = ReadJsonFile(dir / "failure.json");
     const std::optional<CaseStatus> status = ParseEnum<CaseStatus>(f.value("status", ""));
@@ -265,13 +271,19 @@ struct Running {
   std::unique_ptr<internal::ChildProcess> process;
 };
 
-// Records how a case's process ended: run.json beside a summary, or failure.json.
-void RecordEnd(const Running& r) {
+// Records how a case's process ended: run.json beside a summary, or failure.json. Returns false, recording
+// nothing, when it was stopped by a request to stop (SIGTERM, SIGINT, SIGHUP: a cluster's time limit, a
+// Ctrl-C, a closed terminal): such a case has not finished, and a resume runs it again.
+bool RecordEnd(const Running& r) {
   const internal::ChildExit& e = r.process->exit();
   const double wall = r.process->wall_time();
   if (!e.timed_out && e.exited && e.code == 0 && fs::exists(r.dir / "summary.json")) {
     WriteJsonFile(r.dir / "run.json", Json{{"wall_time_s", wall}});
-    return;
+    return true;
+  }
+  if (!e.timed_out && !e.exited && (e.signal == SIGTERM || e.signal == SIGINT || e.signal == SIGHUP)) {
+    fs::remove(r.dir / "summary.json");
+    return false;
   }
   CaseStatus status = CaseStatus::kFailed;
   std::ostringstream detail;
@@ -289,6 +301,7 @@ void RecordEnd(const Running& r) {
   fs::remove(r.dir / "summary.json");
   WriteJsonFile(r.dir / "failure.json",
                 Json{{"status", ToString(status)}, {"detail", detail.str()}, {"wall_time_s", wall}});
+  return true;
 }
 
 }  // namespace
@@ -324,10 +337,22 @@ std::string CasesFingerprint(const std::vector<ExperimentCase>& cases) {
 std::vector<ExperimentCase> ShardCases(const std::vector<ExperimentCase>& cases, int index, int count) {
   SCARA_THROW_UNLESS(count >= 1 && index >= 0 && index < count,
                      "--shard: expected I/N with 1 <= I <= N, got " << index + 1 << "/" << count);
-  std::vector<ExperimentCase> out;
-  for (const ExperimentCase& c : cases) {
-    if (c.index % count == index) out.push_back(c);
+  // Dealt round-robin in a fixed shuffled order (by a hash of each case's id), not by index: neighbouring
+  // cases differ in controller and seed, so dealing by index would give whole shards one controller.
+  std::vector<std::pair<std::uint64_t, std::size_t>> order;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    std::uint64_t h = 14695981039346656037ull;
+    Mix(&h, cases[i].id);
+    order.emplace_back(h, i);
   }
+  std::sort(order.begin(), order.end());
+  std::vector<std::size_t> mine;
+  for (std::size_t k = static_cast<std::size_t>(index); k < order.size(); k += static_cast<std::size_t>(count)) {
+    mine.push_back(order[k].second);
+  }
+  std::sort(mine.begin(), mine.end());  // run in the cases' own order
+  std::vector<ExperimentCase> out;
+  for (std::size_t i : mine) out.push_back(cases[i]);
   return out;
 }
 
@@ -397,8 +422,8 @@ CampaignResult RunCampaign(const ExperimentFile& experiment, const std::vector<E
   std::vector<const ExperimentCase*> pending;
   for (const ExperimentCase& c : cases) {
     const fs::path case_dir = dir / "cases" / c.id;
-    if (options.retry_failed && fs::exists(case_dir / "failure.json")) fs::remove(case_dir / "failure.json");
-    if (fs::exists(case_dir / "summary.json") || fs::exists(case_dir / "failure.json")) {
+    const bool retry = options.retry_failed && fs::exists(case_dir / "failure.json");
+    if (Finished(case_dir) && !retry) {
       ++result.resumed;
       continue;
     }
@@ -408,7 +433,6 @@ CampaignResult RunCampaign(const ExperimentFile& experiment, const std::vector<E
     files.Add((case_dir / "scenario.yaml").string()) << c.scenario_yaml;
     files.Add((case_dir / "case.json").string()) << CaseJson(result.identity, experiment, c).dump(1) << "\n";
     files.Commit();
-    fs::remove(case_dir / "output.txt");
     pending.push_back(&c);
   }
 
@@ -418,13 +442,13 @@ CampaignResult RunCampaign(const ExperimentFile& experiment, const std::vector<E
   CampaignProgress progress;
   progress.total = static_cast<int>(cases.size());
   progress.done = result.resumed;
-  double wall_sum = 0;
   std::vector<Running> running;
   std::size_t next = 0;
   const auto report = [&] {
     progress.elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const int left = progress.total - progress.done;
-    progress.remaining = result.ran > 0 ? wall_sum / result.ran * left / jobs : -1;
+    // From this call's throughput so far (which counts the parallelism and the cases run alone).
+    progress.remaining = result.ran > 0 ? progress.elapsed / result.ran * left : -1;
     if (options.progress) options.progress(progress);
   };
   report();
@@ -442,6 +466,8 @@ CampaignResult RunCampaign(const ExperimentFile& experiment, const std::vector<E
       const ExperimentCase& c = *pending[next];
       if (!c.deterministic && !running.empty()) break;
       const fs::path case_dir = dir / "cases" / c.id;
+      // What an earlier attempt left (a retried failure, an interrupted run) goes just before the new one.
+      for (const char* old : {"failure.json", "run.json", "summary.json", "output.txt"}) fs::remove(case_dir / old);
       Running r{&c, case_dir, nullptr};
       r.process = std::make_unique<internal::ChildProcess>(
           Command(options.executable, c, experiment.log_every, "."), case_dir.string(), "output.txt",
@@ -456,12 +482,13 @@ CampaignResult RunCampaign(const ExperimentFile& experiment, const std::vector<E
         ++it;
         continue;
       }
-      RecordEnd(*it);
-      any = true;
-      ++result.ran;
-      wall_sum += it->process->wall_time();
-      ++progress.done;
-      progress.failed += fs::exists(it->dir / "failure.json");
+      // A case that ended as the interrupt came was most likely stopped by the same signal: not recorded.
+      if (!(options.interrupt && options.interrupt->load()) && RecordEnd(*it)) {
+        any = true;
+        ++result.ran;
+        ++progress.done;
+        progress.failed += fs::exists(it->dir / "failure.json");
+      }
       it = running.erase(it);
     }
     if (any) {
@@ -564,8 +591,7 @@ CampaignResult MergeCampaigns(const std::vector<std::string>& dirs, const std::s
   // The merged folder holds every case of the experiment: a later `experiment run` into it resumes the
   // missing ones.
   std::vector<std::string> ids;
-  for (const auto& [id, i] : owner) ids.push_back(id);
-  std::sort(ids.begin(), ids.end());
+  for (int i = 0; i < merged.identity.cases_total; ++i) ids.push_back(CaseId(i));
   Json campaign = IdentityJson(merged.identity);
   campaign["shard"] = {{"index", 0}, {"count", 1}};
   campaign["sweep_paths"] = merged.sweep_paths;

@@ -18,13 +18,20 @@ namespace {
 
 using internal::YamlValue;
 
+// Beyond this many cases a grid is a typo (a linspace count), not a campaign.
+constexpr std::size_t kMaxCases = 1000000;
+
 const std::vector<std::string> kFigureKinds = {"heatmap", "lines", "responses", "workspace", "phase_plane",
                                                "solve_times"};
 
 // The YAML text of one value, as it will be written into the resolved file and shown in the results.
 std::string ValueText(const YAML::Node& node) {
-  if (node.IsScalar()) return node.Scalar();
   YAML::Emitter out;
+  if (node.IsScalar()) {
+    if (node.Tag() != "!") return node.Scalar();  // a plain scalar: a number or a word
+    out << YAML::DoubleQuoted << node.Scalar();  // a quoted one stays a string
+    return out.c_str();
+  }
   out << YAML::Flow << node;
   return out.c_str();
 }
@@ -73,7 +80,9 @@ std::vector<PathStep> SplitPath(const std::string& path, std::string* document, 
     for (std::size_t at = bracket; at != std::string::npos; at = part.find('[', at)) {
       const std::size_t close = part.find(']', at);
       const std::string digits = close == std::string::npos ? "" : part.substr(at + 1, close - at - 1);
-      if (digits.empty() || !std::all_of(digits.begin(), digits.end(), ::isdigit)) bad("has a malformed index");
+      if (digits.empty() || digits.size() > 6 || !std::all_of(digits.begin(), digits.end(), ::isdigit)) {
+        bad("has a malformed index (a whole number of at most 6 digits)");
+      }
       step.indices.push_back(std::stoul(digits));
       at = close + 1;
       if (at < part.size() && part[at] != '[') bad("has text after an index");
@@ -82,6 +91,21 @@ std::vector<PathStep> SplitPath(const std::string& path, std::string* document, 
   }
   if (first || steps.empty()) bad("names no key");
   return steps;
+}
+
+// The path written back from its steps: "robot.a.b[0]" (so that tilt[00] and tilt[0] are one path).
+std::string CanonicalPath(const std::string& document, const std::vector<PathStep>& steps) {
+  std::string out = document;
+  for (const PathStep& s : steps) {
+    out += "." + s.key;
+    for (std::size_t i : s.indices) out += "[" + std::to_string(i) + "]";
+  }
+  return out;
+}
+
+// True when `a` names `b` or a mapping or list that holds it (a value set at `a` would replace `b`'s).
+bool Covers(const std::string& a, const std::string& b) {
+  return b.compare(0, a.size(), a) == 0 && (b.size() == a.size() || b[a.size()] == '.' || b[a.size()] == '[');
 }
 
 // Sets `value` at `steps` inside `root`. A missing key is added (the file's own rules then decide whether it
@@ -136,10 +160,15 @@ std::string Emit(const YAML::Node& node) {
   return std::string(out.c_str()) + "\n";
 }
 
-YAML::Node LoadBase(const std::string& path) {
-  const std::string text = internal::ReadTextFile(path);
-  internal::ParseYaml(text, path);  // a syntax error names the file and line
-  return YAML::Load(text);
+// The base file at `path`, named by its key at `where` when it cannot be read or parsed.
+YAML::Node LoadBase(const std::string& path, const std::string& where, const char* key) {
+  try {
+    const std::string text = internal::ReadTextFile(path);
+    internal::ParseYaml(text, path);  // a syntax error names the file and line
+    return YAML::Load(text);
+  } catch (const Error& e) {
+    throw Error(where + ": key '" + key + "': " + e.what());
+  }
 }
 
 std::vector<std::string> ReadValues(const YamlValue& entry) {
@@ -163,25 +192,49 @@ std::vector<std::string> ReadValues(const YamlValue& entry) {
   }
   const int n = static_cast<int>(v[2]);
   if (n == 1 && v[0] != v[1]) lin.Fail("a count of 1 needs start == stop");
-  for (int k = 0; k < n; ++k) out.push_back(NumberText(n == 1 ? v[0] : v[0] + (v[1] - v[0]) * k / (n - 1)));
+  const double scale = std::max(std::fabs(v[0]), std::fabs(v[1]));
+  for (int k = 0; k < n; ++k) {
+    double x = n == 1 ? v[0] : v[0] + (v[1] - v[0]) * k / (n - 1);
+    if (std::fabs(x) < 1e-12 * scale) x = 0;  // a rounding residue where the range crosses zero
+    out.push_back(NumberText(x));
+  }
   return out;
 }
 
 // A mapping of dotted paths to values (`set:`); `reserved` is the rule for the seed's and the duration's paths.
-std::vector<ParameterValue> ReadSet(const YamlValue& set, const std::string& reserved) {
+std::vector<ParameterValue> ReadSet(const YamlValue& set) {
   if (!set.IsMap()) set.Fail("expected a mapping of dotted paths to values ({} for none)");
   std::vector<ParameterValue> out;
-  std::set<std::string> seen;
   for (const auto& kv : set.node()) {
-    const std::string p = kv.first.as<std::string>();
-    const YamlValue v = set.At(p);
-    if (!seen.insert(p).second) v.Fail("the path '" + p + "' is set twice");
-    if (p == "robot.plant.seed") v.Fail("the seed is set by 'seeds', " + reserved);
+    if (!kv.first.IsScalar()) set.Fail("expected dotted paths as keys");
+    const std::string given = kv.first.Scalar();
+    const YamlValue v = set.At(given);
     std::string document;
-    SplitPath(p, &document, Where(v));
-    out.push_back({p, ValueText(v.node()), Where(v)});
+    const std::vector<PathStep> steps = SplitPath(given, &document, Where(v));
+    out.push_back({CanonicalPath(document, steps), ValueText(v.node()), Where(v)});
   }
   return out;
+}
+
+// Every path of `paths` once, none inside another (set last, it would silently replace the other's value),
+// and none that another key of the file owns.
+void CheckPaths(const std::vector<ParameterValue>& paths) {
+  for (std::size_t i = 0; i < paths.size(); ++i) {
+    const ParameterValue& a = paths[i];
+    if (Covers(a.path, "robot.plant.seed") || Covers("robot.plant.seed", a.path)) {
+      throw Error(a.where + ": key '" + a.path + "': the seed is set by 'seeds', not by a path");
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      const ParameterValue& b = paths[j];
+      if (a.path == b.path) {
+        throw Error(a.where + ": key '" + a.path + "': set twice (also at " + b.where + ")");
+      }
+      if (Covers(a.path, b.path) || Covers(b.path, a.path)) {
+        throw Error(a.where + ": key '" + a.path + "' and '" + b.path + "' (" + b.where +
+                    ") overlap: one would replace the other's value");
+      }
+    }
+  }
 }
 
 std::string RequireSweepKey(const YamlValue& v, const std::set<std::string>& swept, const char* what) {
@@ -224,27 +277,24 @@ ExperimentFile ParseExperimentFile(const std::string& text, const std::string& p
   e.question = root.At("question").String();
   const std::filesystem::path folder = std::filesystem::path(path).parent_path();
   e.robot_path = (folder / root.At("robot").String()).lexically_normal().string();
+  e.robot_where = Where(root.At("robot"));
   e.scenario_path = (folder / root.At("scenario").String()).lexically_normal().string();
+  e.scenario_where = Where(root.At("scenario"));
   const YamlValue duration = root.At("duration");
   e.duration = duration.IsWord("scenario") ? 0.0 : duration.Positive();
 
-  std::set<std::string> paths;  // every path set by the file, once
-  const auto claim = [&paths](const YamlValue& v, const std::string& p) {
-    if (p == "robot.plant.seed") v.Fail("the seed is set by 'seeds', not by a path");
-    if (!paths.insert(p).second) v.Fail("the path '" + p + "' is set twice");
+  e.set = ReadSet(root.At("set"));
+  const auto duration_rule = [&e](const ParameterValue& p, bool per_controller) {
+    if (p.path != "scenario.duration") return;
+    if (per_controller) throw Error(p.where + ": key 'scenario.duration': the run length is the same for every controller");
+    if (e.duration > 0) throw Error(p.where + ": key 'scenario.duration': the run length is the file's 'duration' "
+                                    "(set 'duration: scenario' to set or sweep it here)");
   };
-
-  e.set = ReadSet(root.At("set"), "set by the file's own key");
-  std::set<std::string> common;
-  for (const ParameterValue& p : e.set) {
-    common.insert(p.path);
-    if (p.path == "scenario.duration" && e.duration > 0) root.At("set").Fail("the run length is 'duration'");
-  }
+  for (const ParameterValue& p : e.set) duration_rule(p, false);
 
   const YamlValue list = root.At("controllers");
   if (!list.node().IsSequence() || list.node().size() == 0) list.Fail("expected a non-empty list of controllers");
   std::set<std::string> labels;
-  std::set<std::string> controller_paths;
   for (std::size_t i = 0; i < list.node().size(); ++i) {
     const YamlValue c = list.Index(i, list.node().size(), "a controller");
     c.AllowOnly({"label", "controller", "set"});
@@ -257,19 +307,14 @@ ExperimentFile ParseExperimentFile(const std::string& text, const std::string& p
       for (const std::string& k : controllers) known += (known.empty() ? "" : ", ") + k;
       c.At("controller").Fail("unknown controller (expected one of: " + known + ")");
     }
-    if (c.Has("set")) {
-      ec.set = ReadSet(c.At("set"), "not a controller option");
-      for (const ParameterValue& p : ec.set) {
-        if (p.path == "scenario.duration") c.At("set").Fail("the run length is the same for every controller");
-        if (common.count(p.path)) c.At("set").Fail("the path '" + p.path + "' is also in the file's 'set'");
-        controller_paths.insert(p.path);
-      }
-    }
+    if (c.Has("set")) ec.set = ReadSet(c.At("set"));
+    for (const ParameterValue& p : ec.set) duration_rule(p, true);
     e.controllers.push_back(ec);
   }
 
   const YamlValue sweep = root.At("sweep");
   if (!sweep.node().IsSequence()) sweep.Fail("expected a list of axes ([] for a single point)");
+  std::vector<ParameterValue> sweep_keys;  // the sweep's paths, for the checks below
   for (std::size_t i = 0; i < sweep.node().size(); ++i) {
     const YamlValue a = sweep.Index(i, sweep.node().size(), "an axis");
     SweepAxis axis;
@@ -285,13 +330,10 @@ ExperimentFile ParseExperimentFile(const std::string& text, const std::string& p
     for (const YamlValue& entry : entries) {
       entry.AllowOnly({"key", "values", "linspace"});
       const YamlValue key = entry.At("key");
-      const std::string p = key.String();
       std::string document;
-      SplitPath(p, &document, Where(key));
-      claim(key, p);
-      if (controller_paths.count(p)) key.Fail("the path '" + p + "' is also a controller option");
-      if (common.count(p)) key.Fail("the path '" + p + "' is also in the file's 'set'");
-      if (p == "scenario.duration" && e.duration > 0) key.Fail("set 'duration: scenario' to sweep the run length");
+      const std::string p = CanonicalPath(document, SplitPath(key.String(), &document, Where(key)));
+      sweep_keys.push_back({p, "", Where(key)});
+      duration_rule(sweep_keys.back(), false);
       axis.paths.push_back(p);
       axis.where.push_back(Where(key));
       axis.values.push_back(ReadValues(entry));
@@ -302,7 +344,13 @@ ExperimentFile ParseExperimentFile(const std::string& text, const std::string& p
     }
     e.sweep.push_back(axis);
   }
-
+  // The paths one case gets: the file's, its controller's and the sweep's, each once and none inside another.
+  for (const ExperimentController& c : e.controllers) {
+    std::vector<ParameterValue> all = e.set;
+    all.insert(all.end(), c.set.begin(), c.set.end());
+    all.insert(all.end(), sweep_keys.begin(), sweep_keys.end());
+    CheckPaths(all);
+  }
   const YamlValue seeds = root.At("seeds");
   if (!seeds.node().IsSequence() || seeds.node().size() == 0) seeds.Fail("expected a non-empty list of seeds");
   for (std::size_t i = 0; i < seeds.node().size(); ++i) {
@@ -314,11 +362,18 @@ ExperimentFile ParseExperimentFile(const std::string& text, const std::string& p
     }
     e.seeds.push_back(static_cast<std::uint64_t>(seed));
   }
+  std::size_t cases = e.controllers.size() * e.seeds.size();
+  for (const SweepAxis& axis : e.sweep) {
+    cases *= axis.size();
+    if (cases > kMaxCases) sweep.Fail("the grid has more than " + std::to_string(kMaxCases) + " cases");
+  }
   const YamlValue log_every = root.At("log_every");
   const std::int64_t every = log_every.Integer();
   if (every < 0 || every > 100000) log_every.Fail("expected samples between kept log rows in [0, 100000] (0: no log)");
   e.log_every = static_cast<int>(every);
-  e.case_timeout = root.At("case_timeout").Positive();
+  const YamlValue timeout = root.At("case_timeout");
+  e.case_timeout = timeout.Positive();
+  if (e.case_timeout > 1e6) timeout.Fail("expected at most 1e6 s of wall clock per case");
 
   const YamlValue metrics = root.At("metrics");
   if (metrics.IsWord("all")) {
@@ -383,6 +438,12 @@ ExperimentFile LoadExperimentFile(const std::string& path, const std::vector<std
   return ParseExperimentFile(internal::ReadTextFile(path), path, controllers);
 }
 
+std::string CaseId(int index) {
+  std::ostringstream id;
+  id << "c" << std::setw(4) << std::setfill('0') << index;
+  return id.str();
+}
+
 std::string DescribeCase(const ExperimentCase& c) {
   std::ostringstream out;
   out << "controller " << c.label;
@@ -392,8 +453,8 @@ std::string DescribeCase(const ExperimentCase& c) {
 }
 
 std::vector<ExperimentCase> ExpandCases(const ExperimentFile& e) {
-  const YAML::Node robot_base = LoadBase(e.robot_path);
-  const YAML::Node scenario_base = LoadBase(e.scenario_path);
+  const YAML::Node robot_base = LoadBase(e.robot_path, e.robot_where, "robot");
+  const YAML::Node scenario_base = LoadBase(e.scenario_path, e.scenario_where, "scenario");
   std::size_t points = 1;
   for (const SweepAxis& a : e.sweep) points *= a.size();
   std::vector<ExperimentCase> cases;
@@ -415,9 +476,7 @@ std::vector<ExperimentCase> ExpandCases(const ExperimentFile& e) {
       for (const ExperimentController& controller : e.controllers) {
         ExperimentCase c;
         c.index = static_cast<int>(cases.size());
-        std::ostringstream id;
-        id << "c" << std::setw(4) << std::setfill('0') << c.index;
-        c.id = id.str();
+        c.id = CaseId(c.index);
         c.label = controller.label;
         c.controller = controller.controller;
         c.parameters = parameters;
@@ -436,8 +495,8 @@ std::vector<ExperimentCase> ExpandCases(const ExperimentFile& e) {
         c.robot_yaml = Emit(robot);
         c.scenario_yaml = Emit(scenario);
         try {
-          const RobotFile file = ParseRobotFile(c.robot_yaml, "the resolved robot file");
-          ParseScenario(c.scenario_yaml, "the resolved scenario", file);
+          const RobotFile file = ParseRobotFile(c.robot_yaml, "its resolved robot.yaml");
+          ParseScenario(c.scenario_yaml, "its resolved scenario.yaml", file);
           c.deterministic =
               !(c.controller == "mpc" && file.control.mpc.schedule.mode == MpcParams::Mode::kThreaded);
         } catch (const Error& err) {

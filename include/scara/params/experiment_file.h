@@ -47,6 +47,7 @@ struct ExperimentFile {
   std::string name;      // the file's stem: the campaign's name
   std::string question;  // what the experiment asks, for the report
   std::string robot_path, scenario_path;  // the base files, resolved against the experiment file's folder
+  std::string robot_where, scenario_where;  // "<file>:<line>" of their keys, for errors
   double duration = 0;   // s, every case's run length (0: the scenario's)
   std::vector<ParameterValue> set;  // values every case gets (before its controller's and the sweep's)
   std::vector<ExperimentController> controllers;
@@ -70,6 +71,9 @@ struct ExperimentCase {
   // the campaign runs it with nothing beside it.
   bool deterministic = true;
 };
+
+// The id of the case with this index: "c0007" (at least four digits).
+std::string CaseId(int index);
 
 // The metrics a case reports (docs/experiments.md "Metrics"), in the results' column order.
 const std::vector<std::string>& MetricNames();
