@@ -39,6 +39,11 @@ UNITS = {
 }
 
 
+def save(fig, path):
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+
 def number(text):
     try:
         return float(text)
@@ -169,8 +174,7 @@ def heatmap(results, fig_spec, out_png):
                                 color="w" if (v - lo) < 0.5 * (hi - lo) else "k")
     fig.colorbar(im, ax=axes[0].tolist(), label=("fraction " + metric) if flag else heading(metric))
     fig.suptitle(fig_spec["title"])
-    fig.savefig(out_png, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    save(fig, out_png)
     return values, xs, ys
 
 
@@ -207,8 +211,7 @@ def lines_plot(results, fig_spec, out_png):
     ax.set_title(fig_spec["title"])
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    fig.savefig(out_png, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    save(fig, out_png)
 
 
 def read_log(folder, case):
@@ -270,8 +273,7 @@ def responses(folder, results, fig_spec, out_png):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(fig_spec["title"])
-    fig.savefig(out_png, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    save(fig, out_png)
     return picks
 
 
@@ -305,8 +307,7 @@ def workspace(folder, results, fig_spec, out_png):
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
     fig.suptitle(fig_spec["title"] + ": the pivot seen from above, box and reach drawn")
-    fig.savefig(out_png, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    save(fig, out_png)
     return True
 
 
@@ -322,8 +323,7 @@ def phase_plane(folder, results, fig_spec, out_png):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     ax.set_title(fig_spec["title"])
-    fig.savefig(out_png, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    save(fig, out_png)
     return picks
 
 
@@ -355,8 +355,7 @@ def solve_times(folder, results, fig_spec, out_png):
     ax.legend(fontsize=7)
     ax.set_title(fig_spec["title"])
     plt.setp(ax.get_xticklabels(), fontsize=7)
-    fig.savefig(out_png, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    save(fig, out_png)
     return True
 
 
