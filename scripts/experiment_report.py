@@ -56,6 +56,8 @@ def fmt(v, digits=3):
         return "-"
     if v == 0:
         return "0"
+    if abs(v) >= 10 ** digits:
+        return f"{v:.0f}"  # whole numbers rather than 1.5e+02
     return f"{v:.{digits}g}"
 
 
@@ -293,15 +295,20 @@ def workspace(folder, results, fig_spec, out_png):
         for radius in ws["reach"]:
             ax.plot(radius * np.cos(phi), radius * np.sin(phi), color="0.5", lw=0.8)
         seed = mine[0]["seed"]
+        px, py = [], []
         for r in mine:
             if r["seed"] != seed:
                 continue
             log = read_log(folder, r["case"])
             if log is not None:
                 ax.plot(log["pivot_x"], log["pivot_y"], lw=0.8)
-        xs = [v for v in bx] + [0.0]
-        ax.set_xlim(min(xs) - 0.05, max(ws["reach"][1], bx[1]) + 0.05)
-        ax.set_ylim(by[0] - 0.05, by[1] + 0.05)
+                px += [log["pivot_x"].min(), log["pivot_x"].max()]
+                py += [log["pivot_y"].min(), log["pivot_y"].max()]
+        if px:  # zoomed on the paths, 8 cm around them, so that the limits near them show
+            cx, cy = 0.5 * (min(px) + max(px)), 0.5 * (min(py) + max(py))
+            half = 0.5 * max(max(px) - min(px), max(py) - min(py)) + 0.08
+            ax.set_xlim(cx - half, cx + half)
+            ax.set_ylim(cy - half, cy + half)
         ax.set_aspect("equal")
         ax.set_title(f"{name} (seed {seed})")
         ax.set_xlabel("x (m)")
