@@ -92,14 +92,12 @@ CampaignIdentity IdentityOf(const Json& j, const fs::path& where) {
 }
 
 // The folder's campaign.json: its identity, its shard, its columns and the cases it is meant to hold.
-Json CampaignJson(const CampaignResult& r, const std::vector<ExperimentCase>& cases) {
-  Json ids = Json::array();
-  for (const ExperimentCase& c : cases) ids.push_back(c.id);
+Json CampaignJson(const CampaignResult& r, const std::vector<std::string>& ids) {
   Json j = IdentityJson(r.identity);
   j["shard"] = {{"index", r.shard_index}, {"count", r.shard_count}};
   j["sweep_paths"] = r.sweep_paths;
   j["metrics"] = r.metrics;
-  j["cases"] = std::move(ids);
+  j["cases"] = ids;
   return j;
 }
 
@@ -415,7 +413,9 @@ CampaignResult RunCampaign(const ExperimentFile& experiment, const std::vector<E
                                     << options.shard_index + 1 << "/" << options.shard_count);
   }
   fs::create_directories(dir / "cases");
-  WriteJsonFile(campaign_file, CampaignJson(result, cases));
+  std::vector<std::string> ids;
+  for (const ExperimentCase& c : cases) ids.push_back(c.id);
+  WriteJsonFile(campaign_file, CampaignJson(result, ids));
   WriteTextFile(dir / "experiment.yaml", experiment.text);
 
   // The cases to run: not finished, or failed and retried. Their folders get the resolved files first.
@@ -592,11 +592,7 @@ CampaignResult MergeCampaigns(const std::vector<std::string>& dirs, const std::s
   // missing ones.
   std::vector<std::string> ids;
   for (int i = 0; i < merged.identity.cases_total; ++i) ids.push_back(CaseId(i));
-  Json campaign = IdentityJson(merged.identity);
-  campaign["shard"] = {{"index", 0}, {"count", 1}};
-  campaign["sweep_paths"] = merged.sweep_paths;
-  campaign["metrics"] = merged.metrics;
-  campaign["cases"] = ids;
+  Json campaign = CampaignJson(merged, ids);
   campaign["merged_from"] = dirs;
   WriteJsonFile(out / "campaign.json", campaign);
   fs::copy_file(fs::path(dirs.front()) / "experiment.yaml", out / "experiment.yaml",
