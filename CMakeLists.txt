@@ -97,6 +97,14 @@ target_include_directories(scara_base PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # ceres::Jet (header-only) appears in the public model headers as an explicitly instantiated scalar.
 target_link_libraries(scara_base PUBLIC Eigen3::Eigen Ceres::ceres PRIVATE yaml-cpp)
+# The model's Jet instantiations: every Jet operation is a small Eigen expression on its derivative vector,
+# and with GCC's default growth limits for a unit and a function most of them stay out-of-line calls. With
+# these limits they are inlined and the NMPC's interval Jacobian (BM_StepWithJacobian) takes 3.0 instead of
+# 5.6 us (docs/performance.md); the double code is unchanged.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT SCARA_SANITIZE)
+  set_source_files_properties(src/model/pendulum.cc src/model/coupled_model.cc PROPERTIES COMPILE_OPTIONS
+    "--param=inline-unit-growth=400;--param=large-function-growth=1000;--param=max-inline-insns-single=2000")
+endif()
 
 add_subdirectory(ocp)
 

@@ -1,5 +1,5 @@
 // The optimal control problem's pieces against finite differences (Pinocchio-style derivative tests): the
-// RK4 interval map and its Jet Jacobian, the stage residual, the workspace constraint, the exact stage
+// RK4 interval map and its Jacobian (also against forward-mode AutoDiff through RK4), the stage residual, the workspace constraint, the exact stage
 // Hessian of the Lagrangian (second-order forward differentiation); the terminal cost is
 // the Riccati cost-to-go of the linearised coupled model; the partial-interval integration that shifts plans.
 #include <gtest/gtest.h>
@@ -54,6 +54,52 @@ TEST(OptimalControlProblem, StepJacobianMatchesFiniteDifferences) {
     const auto num = NumericJacobian<kStateSize>(
         [&](const State<double>& a, const Vec2<double>& b) { return ocp.Step(a, b); }, x, u);
     EXPECT_LT((J - num).cwiseAbs().maxCoeff(), 1e-6 * std::max(1.0, num.cwiseAbs().maxCoeff())) << "state " << i;
+  }
+}
+
+// The interval map by forward-mode AutoDiff through every RK4 step: an independent reference for Step's
+// chain rule through the stages.
+State<double> JetStep(const CoupledModel& model, const State<double>& x, const Vec2<double>& u, double h,
+                      int steps, StageJacobian* jacobian) {
+  State<AutoDiff> y;
+  Vec2<AutoDiff> uj;
+  for (int i = 0; i < kStateSize; ++i) y[i] = AutoDiff(x[i], i);
+  for (int i = 0; i < kControlSize; ++i) uj[i] = AutoDiff(u[i], kStateSize + i);
+  const AutoDiff dt(h / steps);
+  for (int s = 0; s < steps; ++s) {
+    const State<AutoDiff> k1 = model.Derivative<AutoDiff>(y, uj);
+    const State<AutoDiff> k2 = model.Derivative<AutoDiff>(State<AutoDiff>(y + (dt * 0.5) * k1), uj);
+    const State<AutoDiff> k3 = model.Derivative<AutoDiff>(State<AutoDiff>(y + (dt * 0.5) * k2), uj);
+    const State<AutoDiff> k4 = model.Derivative<AutoDiff>(State<AutoDiff>(y + dt * k3), uj);
+    y += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  }
+  State<double> out;
+  for (int i = 0; i < kStateSize; ++i) {
+    out[i] = y[i].a;
+    jacobian->row(i) = y[i].v.transpose();
+  }
+  return out;
+}
+
+TEST(OptimalControlProblem, StepJacobianIsTheAutoDiffJacobian) {
+  const RobotFile& robot = testing::DefaultRobot();
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> torque(-10.0, 10.0);
+  for (int steps : {1, 3}) {
+    OcpParams problem = robot.control.mpc.problem;
+    problem.rk4_steps = steps;
+    const OptimalControlProblem ocp(robot.model, robot.workspace, problem);
+    for (int i = 0; i < 20; ++i) {
+      const State<double> x = testing::RandomState(rng, 0.4, 2.0);
+      const Vec2<double> u(torque(rng), torque(rng));
+      StageJacobian J, J_jet;
+      const State<double> y = ocp.Step(x, u, &J);
+      const State<double> y_jet = JetStep(ocp.model(), x, u, problem.interval, steps, &J_jet);
+      EXPECT_EQ(y, ocp.Step(x, u)) << "the value is the double step's, bit for bit";
+      EXPECT_LT((y - y_jet).cwiseAbs().maxCoeff(), 1e-13);
+      EXPECT_LT((J - J_jet).cwiseAbs().maxCoeff(), 1e-11 * std::max(1.0, J_jet.cwiseAbs().maxCoeff()))
+          << "rk4_steps " << steps << ", state " << i;
+    }
   }
 }
 

@@ -41,6 +41,73 @@ Eigen::Matrix<T, kStageResiduals, 1> Residual(const ArmParams& arm, const OcpPar
   return r;
 }
 
+// f(x, u) = (dQ, ddQ) and its Jacobian [df/dx, df/du] (8 x 10), exact. With M(Q) ddQ = b(Q, dQ) + (u, 0, 0):
+//   d ddQ/dx = M^-1 (db/dx - (dM/dx) ddQ),   d ddQ/du = M^-1 (I_2, 0)^T,
+// so one StateAutoDiff evaluation of the model's terms (M and b with their derivatives in the 8 states) and
+// eleven double solves with M replace the AutoDiff evaluation of ddQ (whose Jet division and products cost
+// twice as much). The rows of dQ are (0 I 0).
+void DerivativeWithJacobian(const CoupledModel& model, const State<double>& x, const Vec2<double>& u,
+                            State<double>* f, StageJacobian* jacobian) {
+  State<StateAutoDiff> xj;
+  for (int i = 0; i < kStateSize; ++i) xj[i] = StateAutoDiff(x[i], i);
+  CoupledData<StateAutoDiff> dj;
+  model.Compute(xj, &dj);
+  CoupledData<double> d;  // SolveMassMatrix reads M alone
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) d.M(i, j) = dj.M(i, j).a;
+  }
+  Vec4<double> b;
+  for (int i = 0; i < 4; ++i) b[i] = dj.rhs_without_torque[i].a;
+  b.head<2>() += u;
+  const Vec4<double> ddQ = CoupledModel::SolveMassMatrix(d, b);
+  f->head<4>() = x.tail<4>();
+  f->tail<4>() = ddQ;
+  jacobian->topRows<4>().setZero();
+  jacobian->block<4, 4>(0, 4).setIdentity();
+  for (int c = 0; c < kStateSize; ++c) {
+    Vec4<double> r;
+    for (int i = 0; i < 4; ++i) {
+      double v = dj.rhs_without_torque[i].v[c];
+      for (int j = 0; j < 4; ++j) v -= dj.M(i, j).v[c] * ddQ[j];
+      r[i] = v;
+    }
+    jacobian->block<4, 1>(4, c) = CoupledModel::SolveMassMatrix(d, r);
+  }
+  for (int c = 0; c < kControlSize; ++c) {
+    jacobian->block<4, 1>(4, kStateSize + c) = CoupledModel::SolveMassMatrix(d, Vec4<double>(Vec4<double>::Unit(c)));
+  }
+}
+
+// RK4 over one interval with its Jacobian by the chain rule through the stages: with G = dy/d(x, u) and each
+// stage's derivative k_i = f(y_i, u), dk_i = A_i dy_i + B_i du, in double.
+State<double> Rk4WithJacobian(const CoupledModel& model, const State<double>& x, const Vec2<double>& u, double h,
+                              int steps, StageJacobian* jacobian) {
+  State<double> y = x;
+  StageJacobian G = StageJacobian::Zero();
+  G.leftCols<kStateSize>().setIdentity();
+  const double dt = h / steps;
+  State<double> k[4];
+  StageJacobian dk[4];
+  StageJacobian Jf;
+  for (int s = 0; s < steps; ++s) {
+    for (int i = 0; i < 4; ++i) {
+      const double c = i == 0 ? 0.0 : (i == 3 ? dt : 0.5 * dt);
+      const State<double> yi = i == 0 ? y : State<double>(y + c * k[i - 1]);
+      const StageJacobian Gi = i == 0 ? G : StageJacobian(G + c * dk[i - 1]);
+      DerivativeWithJacobian(model, yi, u, &k[i], &Jf);
+      // Jf's rows of dQ are (0 I 0): they pick G's rows of dQ. (lazyProduct: at 4 x 8 x 10 Eigen would
+      // otherwise call its general matrix product, three times slower here.)
+      dk[i].topRows<4>() = Gi.bottomRows<4>();
+      dk[i].bottomRows<4>() = Jf.bottomLeftCorner<4, kStateSize>().lazyProduct(Gi);
+      dk[i].bottomRightCorner<4, kControlSize>() += Jf.bottomRightCorner<4, kControlSize>();
+    }
+    y += (dt / 6) * (k[0] + 2 * k[1] + 2 * k[2] + k[3]);
+    G += (dt / 6) * (dk[0] + 2 * dk[1] + 2 * dk[2] + dk[3]);
+  }
+  *jacobian = G;
+  return y;
+}
+
 // g(q) = (|p|, p_x, p_y).
 template <typename T>
 Vec3<T> Path(const ArmParams& arm, const State<T>& x) {
@@ -74,16 +141,7 @@ OptimalControlProblem::OptimalControlProblem(const ModelParams& nominal, const W
 State<double> OptimalControlProblem::Step(const State<double>& x, const Vec2<double>& u,
                                           StageJacobian* jacobian) const {
   if (jacobian == nullptr) return Rk4<double>(model_, x, u, params_.interval, params_.rk4_steps);
-  State<AutoDiff> xj;
-  Vec2<AutoDiff> uj;
-  Seed(x, u, &xj, &uj);
-  const State<AutoDiff> y = Rk4<AutoDiff>(model_, xj, uj, params_.interval, params_.rk4_steps);
-  State<double> out;
-  for (int i = 0; i < kStateSize; ++i) {
-    out[i] = y[i].a;
-    jacobian->row(i) = y[i].v.transpose();
-  }
-  return out;
+  return Rk4WithJacobian(model_, x, u, params_.interval, params_.rk4_steps, jacobian);
 }
 
 State<double> OptimalControlProblem::Integrate(const State<double>& x, const Vec2<double>& u,

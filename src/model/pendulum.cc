@@ -3,6 +3,7 @@
 namespace scara {
 
 SCARA_INSTANTIATE(SCARA_DECL_TILTK);
+SCARA_DECL_TILTK(::scara::StateAutoDiff);
 SCARA_INSTANTIATE(SCARA_DECL_PENDACC);
 
 PlanarLinearModel PlanarPendulumModel(const PendulumParams& p, double gravity) {

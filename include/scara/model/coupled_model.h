@@ -99,6 +99,7 @@ class CoupledModel {
 #define SCARA_DECL_CM_NF(T) \
   template T CoupledModel::NormalForce<T>(const CoupledData<T>&, const Vec4<T>&) const
 SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_COMPUTE);
+extern SCARA_DECL_CM_COMPUTE(::scara::StateAutoDiff);
 SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_SOLVE);
 SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_ACCD);
 SCARA_EXTERN_TEMPLATES(SCARA_DECL_CM_ACC);

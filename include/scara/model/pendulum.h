@@ -123,6 +123,7 @@ PlanarLinearModel PlanarPendulumModel(const PendulumParams& p, double gravity);
   template Vec2<T> PendulumAcceleration<T>(const PendulumParams&, double, const Vec2<T>&, const Vec2<T>&, \
                                            const Vec2<T>&)
 SCARA_EXTERN_TEMPLATES(SCARA_DECL_TILTK);
+extern SCARA_DECL_TILTK(::scara::StateAutoDiff);
 SCARA_EXTERN_TEMPLATES(SCARA_DECL_PENDACC);
 
 }  // namespace scara

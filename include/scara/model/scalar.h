@@ -21,6 +21,9 @@ inline constexpr int kStateSize = 8;    // the dof and their rates
 inline constexpr int kControlSize = 2;  // joint torques
 
 using AutoDiff = ceres::Jet<double, kStateSize + kControlSize>;
+// One derivative per state only: the terms of the equations of motion (M, the forces) do not depend on the
+// torque, so the NMPC's interval Jacobian differentiates them in the 8 states and the torque's part in double.
+using StateAutoDiff = ceres::Jet<double, kStateSize>;
 using SecondOrderAutoDiff = SecondOrderJet<kStateSize + kControlSize>;
 
 template <typename T>

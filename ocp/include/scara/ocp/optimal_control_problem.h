@@ -83,7 +83,9 @@ class OptimalControlProblem {
   int path_row(int k) const { return dynamics_row(horizon()) + num_path_rows() * (k - 1); }  // k = 1..N
   int num_constraints() const { return (kStateSize + num_path_rows()) * horizon(); }
 
-  // F(x, u) over one interval, and [dF/dx, dF/du] when `jacobian` is not null (exact, by ceres::Jet).
+  // F(x, u) over one interval, and [dF/dx, dF/du] when `jacobian` is not null (exact: the chain rule through
+  // the RK4 stages, each stage's derivative from the model's terms in StateAutoDiff and the mass-matrix solve in
+  // double; optimal_control_problem_test checks it against the AutoDiff RK4 and finite differences).
   State<double> Step(const State<double>& x, const Vec2<double>& u, StageJacobian* jacobian = nullptr) const;
   // The state after `duration` s (0 <= duration <= interval) under the constant torque u, by RK4 with the
   // same step length as Step (the last step shortened): used to shift a plan in time.
