@@ -2,8 +2,9 @@
 // and edge_setpoint, where the workspace constraint is active), over several plant seeds, every solve timed
 // by the wall clock; each seed's run once per configuration, one after the other, so that the configurations
 // are compared on the same machine state:
-//   baseline  Ipopt 3.11's own timing statistics on (ocp/src/ipopt_timers.h), no preparation of the next
-//             solve between samples (control.mpc.prepare_next_solve false), the robot file as given otherwise
+//   baseline  the horizon of N = 25 uniform intervals of 0.03 s, Ipopt 3.11's own timing statistics on
+//             (ocp/src/ipopt_timers.h), no preparation of the next solve between samples
+//             (control.mpc.prepare_next_solve false), the robot file as given otherwise
 //   current   the project's executables as they run (Ipopt's timers off), the robot file as given, plus
 //             --ipopt options
 // (and, with --cold yes, `current` with every solve cold). Then the threaded mode (the solver in its own
@@ -48,6 +49,7 @@ struct Variant {
   bool warm = true;
   bool with_overrides = false;  // the --ipopt options apply
   bool prepare_next_solve = true;  // control.mpc.prepare_next_solve (as the robot file has it when true)
+  bool uniform_horizon = false;    // N = 25 x 0.03 s in place of the robot file's horizon
 };
 
 // The solves of one scenario under one configuration, pooled over the seeds.
@@ -166,14 +168,18 @@ int main(int argc, char** argv) {
                    {"solver", solver},
                    {"horizon", m.problem.horizon},
                    {"interval", m.problem.interval},
+                   {"first_interval", m.problem.first_interval > 0 ? m.problem.first_interval : m.problem.interval},
                    {"sample_period", T},
                    {"seeds", {first_seed, last_seed}},
                    {"runs", scara::Json::array()},
                    {"threaded", scara::Json::array()}};
-  std::vector<Variant> variants{{"baseline", true, true, false, false}, {"current", false, true, true, true}};
+  std::vector<Variant> variants{{"baseline", true, true, false, false, true}, {"current", false, true, true, true}};
   if (cold) variants.push_back({"cold", false, false, true, true});
-  std::cout << "NMPC closed-loop solve times, N = " << m.problem.horizon << " x " << m.problem.interval
-            << " s, sample period " << T * 1e3 << " ms, " << solver << ", " << CpuModel() << ", plant seeds "
+  std::cout << "NMPC closed-loop solve times, baseline N = 25 x 0.03 s, current N = " << m.problem.horizon << " x " << m.problem.interval << " s"
+            << (m.problem.first_interval > 0 && m.problem.first_interval != m.problem.interval
+                    ? " (the first " + std::to_string(m.problem.first_interval) + " s)"
+                    : std::string())
+            << ", sample period " << T * 1e3 << " ms, " << solver << ", " << CpuModel() << ", plant seeds "
             << first_seed << "-" << last_seed << "\n\n"
             << std::left << std::setw(14) << "scenario" << std::setw(10) << "config" << std::right
             << std::setw(7) << "solves" << std::setw(9) << "median" << std::setw(9) << "p90" << std::setw(9)
@@ -193,6 +199,11 @@ int main(int argc, char** argv) {
       for (const Variant& v : variants) {
         scara::RobotFile rv = r;
         rv.control.mpc.solver.warm_start = v.warm;
+        if (v.uniform_horizon) {
+          rv.control.mpc.problem.horizon = 25;
+          rv.control.mpc.problem.interval = 0.03;
+          rv.control.mpc.problem.first_interval = 0.03;
+        }
         rv.control.mpc.schedule.prepare_next_solve = v.prepare_next_solve && robot.control.mpc.schedule.prepare_next_solve;
         scara::internal::SetIpoptTimingStatistics(v.ipopt_timing);
         scara::MpcController mpc(rv);

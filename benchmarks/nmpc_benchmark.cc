@@ -40,7 +40,7 @@ scara::State<double> TiltedState() {
 void BM_Step(benchmark::State& st) {
   const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25).problem);
   const scara::State<double> x = TiltedState();
-  for (auto _ : st) benchmark::DoNotOptimize(ocp.Step(x, scara::Vec2<double>(1.0, -0.5)));
+  for (auto _ : st) benchmark::DoNotOptimize(ocp.Step(1, x, scara::Vec2<double>(1.0, -0.5)));
 }
 BENCHMARK(BM_Step);
 
@@ -48,7 +48,7 @@ void BM_StepWithJacobian(benchmark::State& st) {
   const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25).problem);
   const scara::State<double> x = TiltedState();
   scara::StageJacobian J;
-  for (auto _ : st) benchmark::DoNotOptimize(ocp.Step(x, scara::Vec2<double>(1.0, -0.5), &J));
+  for (auto _ : st) benchmark::DoNotOptimize(ocp.Step(1, x, scara::Vec2<double>(1.0, -0.5), &J));
 }
 BENCHMARK(BM_StepWithJacobian);
 
@@ -92,7 +92,7 @@ void BM_StageLagrangianHessian(benchmark::State& st) {
   const scara::State<double> x = TiltedState();
   const scara::State<double> nu = scara::State<double>::Constant(0.3);
   for (auto _ : st) {
-    benchmark::DoNotOptimize(ocp.StageLagrangianHessian(x, scara::Vec2<double>(1.0, -0.5), Eigen::Vector2d(0.45, 0.1),
+    benchmark::DoNotOptimize(ocp.StageLagrangianHessian(1, x, scara::Vec2<double>(1.0, -0.5), Eigen::Vector2d(0.45, 0.1),
                                                         1.0, nu, Eigen::Vector3d(0.1, 0.2, 0.3)));
   }
 }

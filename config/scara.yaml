@@ -37,8 +37,10 @@ control:
     joint2: {velocity: [-2.0, -0.5, -0.03, 0.03, 0.5, 2.0], torque: [-2.8, -1.6, -1.64, 1.64, 1.6, 2.8]}
   friction_lookahead: 0.004            # s: F~ is evaluated at the rate asked for this far ahead, dq + ddq_s * 0.004
   mpc:                                 # receding-horizon NMPC on the full coupled model (--controller mpc)
-    horizon: 25                        # shooting intervals N
-    interval: 0.03                     # s per interval: 25 x 0.03 = 0.75 s of horizon
+    horizon: 10                        # shooting intervals N (docs/performance.md "The real-time levers")
+    interval: 0.07                     # s, intervals 1..N-1
+    first_interval: 0.03               # s, interval 0 (its torque is applied next): at most `interval`, 0 = `interval`;
+                                       # 0.03 + 9 x 0.07 = 0.66 s of horizon
     rk4_steps: 1                       # RK4 steps per interval
     weights:                           # stage cost per second of horizon (docs/control.md "NMPC")
       tilt: 2000.0                     # 1/(rad^2 s), alpha and beta
@@ -48,7 +50,8 @@ control:
       joint_rate: 0.1                  # 1/((rad/s)^2 s)
       torque: 0.1                      # 1/((N m)^2 s), rigid-body joint torque
     tilt_bound: 0.4                    # rad, |alpha|, |beta| at every node; or "none"
-    workspace_penalty: hard            # "hard", or a weight (per m, e.g. 1000) of an exact L1 penalty on workspace slacks
+    workspace_penalty: 300.0           # per m, the weight of an exact L1 penalty on workspace slacks; or "hard"
+                                       # (docs/control.md "Workspace")
     hessian: gauss_newton              # or "exact" (with the constraints' curvature), "lbfgs" (Ipopt's limited-memory quasi-Newton)
     linear_solver: ldl                 # KKT factorisation: "ldl" (SuiteSparse CAMD + LDL behind Ipopt's MA27 interface) or "mumps"
     mode: synchronous                  # a solve per sample from its estimate; or "pipelined": each sample answered at once with

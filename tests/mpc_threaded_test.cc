@@ -53,7 +53,7 @@ TEST(MpcController, ThreadedModeSolvesBesideThePacedLoopAndBalances) {
   };
   EXPECT_EQ(served_by(ControlLaw::kLqr), mpc.fallbacks());
   EXPECT_EQ(served_by(ControlLaw::kPlan), static_cast<long>(mpc.plan_ages().size()));
-  for (double age : mpc.plan_ages()) ASSERT_LT(age, mpc.ocp().horizon() * mpc.ocp().interval());
+  for (double age : mpc.plan_ages()) ASSERT_LT(age, mpc.ocp().horizon_time());
 }
 
 TEST(MpcController, ThreadedModeKeepsSamplingWhileItsSolverStalls) {

@@ -20,9 +20,15 @@ using testing::Robot;
 // The edge scenario (a set point 4 cm inside x_max, the pendulum leaning toward it) with a solve every 4 ms:
 // following each plan with its own time-varying LQR the pivot settles at the set point (6 of 6 seeds in
 // docs/control.md); with the equilibrium LQR's gain at the 2 ms sample the loop chatters (the joints ring
-// at about 50 Hz, twice the torque) and the pivot does not settle (0 of 6).
+// at about 50 Hz, twice the torque) and the pivot does not settle (0 of 6). On the horizon of 25 x 0.03 s
+// with the hard workspace, where the equilibrium's gain still holds the pendulum (on the robot file's
+// 10 intervals it lets it fall, docs/control.md "Following a plan").
 TEST(MpcController, FollowsEachPlanWithItsOwnGainsAtTheWorkspaceEdge) {
   RobotFile robot = Robot();
+  robot.control.mpc.problem.horizon = 25;
+  robot.control.mpc.problem.interval = 0.03;
+  robot.control.mpc.problem.first_interval = 0.03;
+  robot.control.mpc.problem.workspace_penalty = 0;
   robot.control.mpc.schedule.mode = MpcParams::Mode::kAsynchronous;
   robot.control.mpc.schedule.solver_period = 0.004;
   Scenario s = LoadScenario(SCARA_SOURCE_DIR "/experiments/scenarios/edge_setpoint.yaml", robot);

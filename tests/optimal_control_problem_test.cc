@@ -49,10 +49,10 @@ TEST(OptimalControlProblem, StepJacobianMatchesFiniteDifferences) {
     const State<double> x = testing::RandomState(rng, 0.3, 1.5);
     const Vec2<double> u(torque(rng), torque(rng));
     StageJacobian J;
-    const State<double> y = ocp.Step(x, u, &J);
-    EXPECT_LT((y - ocp.Step(x, u)).norm(), 1e-12);
+    const State<double> y = ocp.Step(1, x, u, &J);
+    EXPECT_LT((y - ocp.Step(1, x, u)).norm(), 1e-12);
     const auto num = NumericJacobian<kStateSize>(
-        [&](const State<double>& a, const Vec2<double>& b) { return ocp.Step(a, b); }, x, u);
+        [&](const State<double>& a, const Vec2<double>& b) { return ocp.Step(1, a, b); }, x, u);
     EXPECT_LT((J - num).cwiseAbs().maxCoeff(), 1e-6 * std::max(1.0, num.cwiseAbs().maxCoeff())) << "state " << i;
   }
 }
@@ -93,9 +93,9 @@ TEST(OptimalControlProblem, StepJacobianIsTheAutoDiffJacobian) {
       const State<double> x = testing::RandomState(rng, 0.4, 2.0);
       const Vec2<double> u(torque(rng), torque(rng));
       StageJacobian J, J_jet;
-      const State<double> y = ocp.Step(x, u, &J);
+      const State<double> y = ocp.Step(1, x, u, &J);
       const State<double> y_jet = JetStep(ocp.model(), x, u, problem.interval, steps, &J_jet);
-      EXPECT_EQ(y, ocp.Step(x, u)) << "the value is the double step's, bit for bit";
+      EXPECT_EQ(y, ocp.Step(1, x, u)) << "the value is the double step's, bit for bit";
       EXPECT_LT((y - y_jet).cwiseAbs().maxCoeff(), 1e-13);
       EXPECT_LT((J - J_jet).cwiseAbs().maxCoeff(), 1e-11 * std::max(1.0, J_jet.cwiseAbs().maxCoeff()))
           << "rk4_steps " << steps << ", state " << i;
@@ -111,9 +111,9 @@ TEST(OptimalControlProblem, ResidualAndPathJacobiansMatchFiniteDifferences) {
     const State<double> x = testing::RandomState(rng);
     const Vec2<double> u(3.0 * i - 30.0, 1.5);
     ResidualJacobian Jr;
-    ocp.StageResidual(x, u, p0, &Jr);
+    ocp.StageResidual(1, x, u, p0, &Jr);
     const auto num = NumericJacobian<kStageResiduals>(
-        [&](const State<double>& a, const Vec2<double>& b) { return ocp.StageResidual(a, b, p0); }, x, u);
+        [&](const State<double>& a, const Vec2<double>& b) { return ocp.StageResidual(1, a, b, p0); }, x, u);
     EXPECT_LT((Jr - num).cwiseAbs().maxCoeff(), 1e-6);
     PathJacobian Jg;
     ocp.PathConstraint(x, &Jg);
@@ -134,9 +134,9 @@ TEST(OptimalControlProblem, StageLagrangianHessianMatchesDifferencesOfTheGradien
   auto gradient = [&](const State<double>& x, const Vec2<double>& u, double sigma, const State<double>& nu,
                       const Eigen::Vector3d& mu) {
     ResidualJacobian Jr;
-    const Eigen::Matrix<double, kStageResiduals, 1> r = ocp.StageResidual(x, u, p0, &Jr);
+    const Eigen::Matrix<double, kStageResiduals, 1> r = ocp.StageResidual(1, x, u, p0, &Jr);
     StageJacobian JF;
-    ocp.Step(x, u, &JF);
+    ocp.Step(1, x, u, &JF);
     PathJacobian Jg;
     ocp.PathConstraint(x, &Jg);
     Eigen::Matrix<double, kStageVars, 1> g = 2 * sigma * Jr.transpose() * r + JF.transpose() * nu;
@@ -150,19 +150,19 @@ TEST(OptimalControlProblem, StageLagrangianHessianMatchesDifferencesOfTheGradien
     State<double> nu;
     for (int j = 0; j < kStateSize; ++j) nu[j] = 50 * unit(rng);
     const Eigen::Vector3d mu(unit(rng), unit(rng), unit(rng));
-    const StageHessian H = ocp.StageLagrangianHessian(x, u, p0, sigma, nu, mu);
+    const StageHessian H = ocp.StageLagrangianHessian(1, x, u, p0, sigma, nu, mu);
     EXPECT_LT((H - H.transpose()).cwiseAbs().maxCoeff(), 1e-12);
     const auto num = NumericJacobian<kStageVars>(
         [&](const State<double>& a, const Vec2<double>& b) { return gradient(a, b, sigma, nu, mu); }, x, u);
     EXPECT_LT((H - num).cwiseAbs().maxCoeff(), 1e-5 * std::max(1.0, num.cwiseAbs().maxCoeff())) << "point " << i;
     // Only the cost part: its Gauss-Newton term 2 Jr^T Jr plus the residuals' own curvature.
     ResidualJacobian Jr;
-    ocp.StageResidual(x, u, p0, &Jr);
-    const StageHessian Hc = ocp.StageLagrangianHessian(x, u, p0, 1.0, State<double>::Zero(), Eigen::Vector3d::Zero());
+    ocp.StageResidual(1, x, u, p0, &Jr);
+    const StageHessian Hc = ocp.StageLagrangianHessian(1, x, u, p0, 1.0, State<double>::Zero(), Eigen::Vector3d::Zero());
     EXPECT_GT((Hc - 2 * Jr.transpose() * Jr).norm(), 1e-9);  // the pivot residual is nonlinear in q
     // PathHessian is the q block of mu^T g and nothing else.
     const StateMatrix Hp = ocp.PathHessian(x, mu);
-    const StageHessian Hg = ocp.StageLagrangianHessian(x, u, p0, 0.0, State<double>::Zero(), mu);
+    const StageHessian Hg = ocp.StageLagrangianHessian(1, x, u, p0, 0.0, State<double>::Zero(), mu);
     EXPECT_LT((Hp - Hg.topLeftCorner<kStateSize, kStateSize>()).norm(), 1e-12);
     EXPECT_LT((Hp.bottomRightCorner<6, 6>().norm() + Hp.topRightCorner<2, 6>().norm()), 1e-12);
   }
@@ -175,14 +175,14 @@ TEST(OptimalControlProblem, TerminalCostIsTheRiccatiCostToGo) {
   // The reference is upright at rest over p0, and an equilibrium at zero torque.
   const Vec2<double> q_ref = t.x_ref.head<2>();
   EXPECT_LT((ForwardKinematics<double>(ocp.model().params().arm, q_ref) - p0).norm(), 1e-12);
-  EXPECT_LT((ocp.Step(t.x_ref, Vec2<double>::Zero()) - t.x_ref).norm(), 1e-12);
+  EXPECT_LT((ocp.Step(1, t.x_ref, Vec2<double>::Zero()) - t.x_ref).norm(), 1e-12);
   EXPECT_LT((t.P - t.P.transpose()).norm(), 1e-9 * t.P.norm());
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<StateMatrix>(t.P).eigenvalues().minCoeff(), 0.0);
   // The LQR it implies stabilises the linearised interval map.
   StageJacobian J;
-  ocp.Step(t.x_ref, Vec2<double>::Zero(), &J);
+  ocp.Step(1, t.x_ref, Vec2<double>::Zero(), &J);
   ResidualJacobian Jr;
-  ocp.StageResidual(t.x_ref, Vec2<double>::Zero(), p0, &Jr);
+  ocp.StageResidual(1, t.x_ref, Vec2<double>::Zero(), p0, &Jr);
   const Eigen::Matrix<double, kStageVars, kStageVars> H = Jr.transpose() * Jr;
   const StateMatrix A = J.leftCols<kStateSize>();
   const Eigen::Matrix<double, kStateSize, kControlSize> B = J.rightCols<kControlSize>();
@@ -201,11 +201,63 @@ TEST(OptimalControlProblem, IntegrateOverTheIntervalIsTheStep) {
   std::mt19937 rng(7);
   const State<double> x = testing::RandomState(rng);
   const Vec2<double> u(4.0, -2.0);
-  EXPECT_LT((ocp.Integrate(x, u, ocp.interval()) - ocp.Step(x, u)).norm(), 1e-12);
+  EXPECT_LT((ocp.Integrate(x, u, ocp.interval(1)) - ocp.Step(1, x, u)).norm(), 1e-12);
   EXPECT_LT((ocp.Integrate(x, u, 0.0) - x).norm(), 1e-15);
   // Two halves agree with the whole to the RK4 error.
-  const State<double> half = ocp.Integrate(ocp.Integrate(x, u, 0.5 * ocp.interval()), u, 0.5 * ocp.interval());
-  EXPECT_LT((half - ocp.Step(x, u)).norm(), 1e-4);
+  const State<double> half = ocp.Integrate(ocp.Integrate(x, u, 0.5 * ocp.interval(1)), u, 0.5 * ocp.interval(1));
+  EXPECT_LT((half - ocp.Step(1, x, u)).norm(), 1e-4);
+}
+
+}  // namespace
+}  // namespace scara
+
+namespace scara {
+namespace {
+
+// A short first interval: interval 0 is first_interval long, the others `interval`; the grid's times, the
+// lookup of a time's interval, the steps and the stage weights follow it.
+TEST(OptimalControlProblem, ShortFirstInterval) {
+  const RobotFile& robot = testing::DefaultRobot();
+  OcpParams problem = robot.control.mpc.problem;
+  problem.horizon = 12;
+  problem.interval = 0.06;
+  problem.first_interval = 0.01;
+  const OptimalControlProblem ocp(robot.model, robot.workspace, problem);
+  EXPECT_DOUBLE_EQ(ocp.interval(0), 0.01);
+  EXPECT_DOUBLE_EQ(ocp.interval(1), 0.06);
+  EXPECT_DOUBLE_EQ(ocp.interval(12), 0.06);  // past the horizon
+  EXPECT_DOUBLE_EQ(ocp.node_time(1), 0.01);
+  EXPECT_DOUBLE_EQ(ocp.horizon_time(), 0.01 + 11 * 0.06);
+  double into = -1;
+  EXPECT_EQ(ocp.IntervalAt(0.004, &into), 0);
+  EXPECT_NEAR(into, 0.004, 1e-15);
+  EXPECT_EQ(ocp.IntervalAt(0.01, &into), 1);
+  EXPECT_NEAR(into, 0.0, 1e-15);
+  EXPECT_EQ(ocp.IntervalAt(0.135, &into), 3);  // 0.01 + 2 * 0.06 = 0.13
+  EXPECT_NEAR(into, 0.005, 1e-12);
+  EXPECT_EQ(ocp.IntervalAt(0.01 + 11 * 0.06 + 0.07, &into), 13);
+  EXPECT_NEAR(into, 0.01, 1e-12);
+
+  std::mt19937 rng(3);
+  const State<double> x = testing::RandomState(rng, 0.2, 1.0);
+  const Vec2<double> u(2.0, -1.0);
+  // Step 0 is the integration over 0.01 s; its Jacobian the finite differences of that step.
+  EXPECT_LT((ocp.Step(0, x, u) - ocp.Integrate(0, x, u, 0.01)).norm(), 1e-14);
+  EXPECT_LT((ocp.Step(1, x, u) - ocp.Integrate(1, x, u, 0.06)).norm(), 1e-14);
+  EXPECT_GT((ocp.Step(0, x, u) - ocp.Step(1, x, u)).norm(), 1e-3);
+  StageJacobian J;
+  ocp.Step(0, x, u, &J);
+  const auto num = NumericJacobian<kStateSize>(
+      [&](const State<double>& a, const Vec2<double>& b) { return ocp.Step(0, a, b); }, x, u);
+  EXPECT_LT((J - num).cwiseAbs().maxCoeff(), 1e-6 * std::max(1.0, num.cwiseAbs().maxCoeff()));
+  // The stage cost integrates over its interval: |r_0|^2 = (0.01 / 0.06) |r_1|^2 at the same (x, u).
+  const Eigen::Vector2d p0(0.45, 0.1);
+  EXPECT_NEAR(ocp.StageResidual(0, x, u, p0).squaredNorm(),
+              0.01 / 0.06 * ocp.StageResidual(1, x, u, p0).squaredNorm(), 1e-12);
+  // Integrate refuses a duration past its interval.
+  EXPECT_THROW(ocp.Integrate(0, x, u, 0.02), Error);
+  problem.first_interval = 0.07;
+  EXPECT_THROW(OptimalControlProblem(robot.model, robot.workspace, problem), Error);
 }
 
 }  // namespace

@@ -263,10 +263,11 @@ TEST(Params, SafeStopAndRealTimeSections) {
 
 TEST(Params, TheMpcBlockIsCheckedLikeTheRest) {
   const RobotFile f = ParseRobotFile(DefaultRobotText(), "scara.yaml");
-  EXPECT_EQ(f.control.mpc.problem.horizon, 25);
-  EXPECT_DOUBLE_EQ(f.control.mpc.problem.interval, 0.03);
+  EXPECT_EQ(f.control.mpc.problem.horizon, 10);
+  EXPECT_DOUBLE_EQ(f.control.mpc.problem.interval, 0.07);
+  EXPECT_DOUBLE_EQ(f.control.mpc.problem.first_interval, 0.03);
   EXPECT_EQ(f.control.mpc.solver.hessian, MpcParams::Hessian::kGaussNewton);
-  EXPECT_EQ(f.control.mpc.problem.workspace_penalty, 0.0);  // hard
+  EXPECT_EQ(f.control.mpc.problem.workspace_penalty, 300.0);  // per m, exact L1
   EXPECT_TRUE(f.control.mpc.solver.warm_start);
   ExpectRejected(Edit("hessian: gauss_newton", "hessian: newton"),
                  {"control\\.mpc\\.hessian", "expected 'gauss_newton', 'exact' or 'lbfgs'"});
@@ -293,9 +294,16 @@ TEST(Params, TheMpcBlockIsCheckedLikeTheRest) {
                  {"control\\.mpc\\.delay_compensation", "true or false"});
   ExpectRejected(Edit("    delay_compensation: true", ""),
                  {"missing key 'control\\.mpc\\.delay_compensation'"});
-  ExpectRejected(Edit("horizon: 25", "horizon: 1"), {"control\\.mpc\\.horizon", "must lie in \\[2, 200\\]"});
+  ExpectRejected(Edit("horizon: 10", "horizon: 1"), {"control\\.mpc\\.horizon", "must lie in \\[2, 200\\]"});
   ExpectRejected(Edit("warm_start: true", "warm_start: yes"), {"control\\.mpc\\.warm_start", "true or false"});
-  ExpectRejected(Edit("interval: 0.03", "interval: 0.001"), {"control\\.mpc\\.interval"});
+  ExpectRejected(Edit("    interval: 0.07", "    interval: 0.001"), {"control\\.mpc\\.interval"});
+  ExpectRejected(Edit("first_interval: 0.03", "first_interval: 0.08"),
+                 {"control\\.mpc\\.first_interval", "\\[control\\.sample_period, control\\.mpc\\.interval\\]"});
+  ExpectRejected(Edit("first_interval: 0.03", "first_interval: 0.001"), {"control\\.mpc\\.first_interval"});
+  ExpectRejected(Edit("    first_interval: 0.03", "    "), {"control\\.mpc\\.first_interval"});
+  EXPECT_DOUBLE_EQ(
+      ParseRobotFile(Edit("first_interval: 0.03", "first_interval: 0"), "scara.yaml").control.mpc.problem.first_interval,
+      0.0);  // the regular interval
   ExpectRejected(Edit("solver_period: 0.01", "solver_period: 0.1"), {"control\\.mpc\\.solver_period"});
   ExpectRejected(Edit("    tolerance: 1.0e-4", ""), {"missing key 'control\\.mpc\\.tolerance'"});
   ExpectRejected(Edit("max_plan_age: 0.05", "max_plan_age: 0.015"),

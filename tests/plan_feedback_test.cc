@@ -15,8 +15,14 @@
 namespace scara {
 namespace {
 
+// The hard workspace on a uniform grid of 25 x 0.03 s: on a uniform grid the recursion at the rest is
+// stationary, and the hard constraint's curvature is what these tests separate from the slack's.
 MpcParams Tight() {
   MpcParams p = testing::DefaultRobot().control.mpc;
+  p.problem.horizon = 25;
+  p.problem.interval = 0.03;
+  p.problem.first_interval = 0.03;
+  p.problem.workspace_penalty = 0;
   p.solver.max_solve_time = 10.0;
   p.solver.max_iterations = 500;
   p.solver.tolerance = 1e-8;  // differences of solutions divided by the step

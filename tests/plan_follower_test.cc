@@ -11,11 +11,19 @@
 namespace scara {
 namespace {
 
+// The robot file's problem on a uniform grid (first_interval 0: every interval `interval` long).
+OcpParams Uniform() {
+  OcpParams p = testing::DefaultRobot().control.mpc.problem;
+  p.first_interval = 0;
+  return p;
+}
+
 struct Fixture {
+  explicit Fixture(const OcpParams& problem = Uniform()) : ocp(robot.model, robot.workspace, problem) {}
   const RobotFile& robot = testing::DefaultRobot();
-  OptimalControlProblem ocp{robot.model, robot.workspace, robot.control.mpc.problem};
+  OptimalControlProblem ocp;
   PlanFollower follower{ocp, 1.0};  // s: longer than the horizon, so that only coverage limits it
-  double dt = ocp.interval();
+  double dt = ocp.interval(1);
 
   // A plan with node 0 at t0, solved from the state of t_state: the rollout of torques u_k = (0.5, -0.3) +
   // 0.1 k N m from a tilted rest, with gains K_k = (k + 1) * G.
@@ -32,7 +40,7 @@ struct Fixture {
       const Vec2<double> u(0.5 + 0.1 * k, -0.3 + 0.1 * k);
       p.z.segment<kStateSize>(ocp.state_index(k)) = x;
       p.z.segment<kControlSize>(ocp.control_index(k)) = u;
-      x = ocp.Step(x, u);
+      x = ocp.Step(k, x, u);
       if (gains) p.K.push_back((k + 1) * Gain());
     }
     p.z.segment<kStateSize>(ocp.state_index(ocp.horizon())) = x;
@@ -58,7 +66,7 @@ TEST(PlanFollower, APlanStateGetsItsNodesTorqueAndADeviationIsCorrectedByTheGain
   }
   // Between nodes the plan's state is node j integrated under u_j; a deviation from it costs -K_j dx.
   const double now = 1.0 + 0.4 * f.dt;
-  const State<double> x_plan = f.ocp.Integrate(f.Node(plan, 0), f.U(plan, 0), 0.4 * f.dt);
+  const State<double> x_plan = f.ocp.Integrate(0, f.Node(plan, 0), f.U(plan, 0), 0.4 * f.dt);
   ASSERT_TRUE(f.follower.Torque(plan, now, x_plan, &tau));
   EXPECT_LT((tau - f.U(plan, 0)).norm(), 1e-12);
   State<double> dx = State<double>::Zero();
@@ -67,13 +75,34 @@ TEST(PlanFollower, APlanStateGetsItsNodesTorqueAndADeviationIsCorrectedByTheGain
   ASSERT_TRUE(f.follower.Torque(plan, now, x_plan + dx, &tau));
   EXPECT_LT((tau - (f.U(plan, 0) - Fixture::Gain() * dx)).norm(), 1e-12);
   // Interval 2: its own gain, three times the first.
-  const State<double> x2 = f.ocp.Integrate(f.Node(plan, 2), f.U(plan, 2), 0.5 * f.dt);
+  const State<double> x2 = f.ocp.Integrate(2, f.Node(plan, 2), f.U(plan, 2), 0.5 * f.dt);
   ASSERT_TRUE(f.follower.Torque(plan, 1.0 + 2.5 * f.dt, x2 + dx, &tau));
   EXPECT_LT((tau - (f.U(plan, 2) - 3 * Fixture::Gain() * dx)).norm(), 1e-12);
   // Without gains the plan's torque is open loop.
   const Plan open = f.MakePlan(1.0, 0.99, false);
   ASSERT_TRUE(f.follower.Torque(open, now, x_plan + dx, &tau));
   EXPECT_LT((tau - f.U(open, 0)).norm(), 1e-12);
+}
+
+// With a short first interval the plan's nodes lie on that grid: node 0 covers the first 10 ms, node k >= 1
+// starts at 10 ms + (k - 1) dt.
+TEST(PlanFollower, FollowsAPlanWithAShortFirstInterval) {
+  OcpParams problem = testing::DefaultRobot().control.mpc.problem;
+  problem.first_interval = 0.01;
+  Fixture f(problem);
+  const Plan plan = f.MakePlan(1.0, 1.0);
+  const State<double> dx = 0.01 * State<double>::Ones();
+  Eigen::Vector2d tau;
+  const State<double> x0 = f.ocp.Integrate(0, f.Node(plan, 0), f.U(plan, 0), 0.006);
+  ASSERT_TRUE(f.follower.Torque(plan, 1.006, x0 - dx, &tau));
+  EXPECT_LT((tau - (f.U(plan, 0) + plan.K[0] * dx)).norm(), 1e-12);
+  const State<double> x1 = f.ocp.Integrate(1, f.Node(plan, 1), f.U(plan, 1), 0.4 * f.dt);
+  ASSERT_TRUE(f.follower.Torque(plan, 1.01 + 0.4 * f.dt, x1 - dx, &tau));
+  EXPECT_LT((tau - (f.U(plan, 1) + plan.K[1] * dx)).norm(), 1e-12);
+  const State<double> x3 = f.ocp.Integrate(3, f.Node(plan, 3), f.U(plan, 3), 0.1 * f.dt);
+  ASSERT_TRUE(f.follower.Torque(plan, 1.01 + 2.1 * f.dt, x3, &tau));
+  EXPECT_LT((tau - f.U(plan, 3)).norm(), 1e-12);
+  EXPECT_FALSE(f.follower.Torque(plan, 1.0 + f.ocp.horizon_time() + 1e-6, x3, &tau));
 }
 
 TEST(PlanFollower, TheTorqueIsClippedToTheLimits) {

@@ -132,7 +132,7 @@ void OcpNlp::Load(const Ipopt::Number* x, bool new_x) {
 void OcpNlp::EnsureValues() {
   if (values_) return;
   for (int k = 0; k < N_; ++k) {
-    at_.F[k] = ocp_.Step(point_.segment<kStateSize>(ocp_.state_index(k)),
+    at_.F[k] = ocp_.Step(k, point_.segment<kStateSize>(ocp_.state_index(k)),
                       point_.segment<kControlSize>(ocp_.control_index(k)));
   }
   for (int k = 1; k <= N_; ++k) at_.g[k] = ocp_.PathConstraint(point_.segment<kStateSize>(ocp_.state_index(k)));
@@ -146,8 +146,8 @@ void OcpNlp::PrepareDerivatives(const Eigen::VectorXd& z, const Eigen::Vector2d&
   for (int k = 1; k < N_; ++k) {
     const State<double> xk = z.segment<kStateSize>(ocp_.state_index(k));
     const Vec2<double> uk = z.segment<kControlSize>(ocp_.control_index(k));
-    p.F[k] = ocp_.Step(xk, uk, &p.dF[k]);
-    p.r[k] = ocp_.StageResidual(xk, uk, p0, &p.dr[k]);
+    p.F[k] = ocp_.Step(k, xk, uk, &p.dF[k]);
+    p.r[k] = ocp_.StageResidual(k, xk, uk, p0, &p.dr[k]);
   }
   for (int k = 1; k <= N_; ++k) p.g[k] = ocp_.PathConstraint(z.segment<kStateSize>(ocp_.state_index(k)), &p.dg[k]);
   prepared_point_ = z;
@@ -167,8 +167,8 @@ void OcpNlp::EnsureDerivatives() {
     at_ = prepared_stages_;  // the same sizes: copies, no allocation
     const State<double> x0 = point_.segment<kStateSize>(ocp_.state_index(0));
     const Vec2<double> u0 = point_.segment<kControlSize>(ocp_.control_index(0));
-    at_.F[0] = ocp_.Step(x0, u0, &at_.dF[0]);
-    at_.r[0] = ocp_.StageResidual(x0, u0, p0_, &at_.dr[0]);
+    at_.F[0] = ocp_.Step(0, x0, u0, &at_.dF[0]);
+    at_.r[0] = ocp_.StageResidual(0, x0, u0, p0_, &at_.dr[0]);
     used_prepared_ = true;
     values_ = derivatives_ = true;
     return;
@@ -176,8 +176,8 @@ void OcpNlp::EnsureDerivatives() {
   for (int k = 0; k < N_; ++k) {
     const State<double> xk = point_.segment<kStateSize>(ocp_.state_index(k));
     const Vec2<double> uk = point_.segment<kControlSize>(ocp_.control_index(k));
-    at_.F[k] = ocp_.Step(xk, uk, &at_.dF[k]);
-    at_.r[k] = ocp_.StageResidual(xk, uk, p0_, &at_.dr[k]);
+    at_.F[k] = ocp_.Step(k, xk, uk, &at_.dF[k]);
+    at_.r[k] = ocp_.StageResidual(k, xk, uk, p0_, &at_.dr[k]);
   }
   for (int k = 1; k <= N_; ++k) {
     at_.g[k] = ocp_.PathConstraint(point_.segment<kStateSize>(ocp_.state_index(k)), &at_.dg[k]);
@@ -191,7 +191,7 @@ bool OcpNlp::eval_f(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::N
   Load(x, new_x);
   double f = 0;
   for (int k = 0; k < N_; ++k) {
-    f += ocp_.StageResidual(point_.segment<kStateSize>(ocp_.state_index(k)),
+    f += ocp_.StageResidual(k, point_.segment<kStateSize>(ocp_.state_index(k)),
                             point_.segment<kControlSize>(ocp_.control_index(k)), p0_)
              .squaredNorm();
   }
@@ -353,7 +353,7 @@ bool OcpNlp::ExactHessian(double obj_factor, const Ipopt::Number* lambda, Ipopt:
   for (int k = 0; k < N_; ++k) {
     const State<double> nu = -Eigen::Map<const State<double>>(lambda + ocp_.dynamics_row(k));
     const Eigen::Vector3d mu = k >= 1 ? PathMultipliers(lambda, k) : Eigen::Vector3d::Zero();
-    const StageHessian H = ocp_.StageLagrangianHessian(point_.segment<kStateSize>(ocp_.state_index(k)),
+    const StageHessian H = ocp_.StageLagrangianHessian(k, point_.segment<kStateSize>(ocp_.state_index(k)),
                                                        point_.segment<kControlSize>(ocp_.control_index(k)), p0_,
                                                        obj_factor, nu, mu);
     for (int i = 0; i < kStageVars; ++i) {

@@ -116,19 +116,19 @@ struct NmpcSolver::Impl {
   }
 
   // The previous solution moved `shift` s forward: node k takes the state at t_k + shift, integrated exactly
-  // from the node it falls after under that interval's torque; multipliers move with their stage. Past its
+  // from the node it falls after under that interval's torque (OptimalControlProblem::IntervalAt, on the
+  // same grid); multipliers move with their stage. Past its
   // horizon the plan goes on as the terminal cost assumes, under the LQR u = -K (x - x_ref) with the costate
   // -P (x_{j+1} - x_ref) as the dynamics' multiplier: first-order optimal, where holding the last torque open
   // loop lets the pendulum fall away and leaves the new tail far from stationary.
   void Shift(double shift, Eigen::VectorXd* z, Eigen::VectorXd* zl, Eigen::VectorXd* zu,
              Eigen::VectorXd* lambda) const {
     const int N = ocp.horizon();
-    const double dt = ocp.interval();
-    const int whole = static_cast<int>(std::floor(shift / dt + 1e-12));
-    const double frac = std::max(0.0, shift - whole * dt);
+    double frac_end = 0;
     const Eigen::VectorXd& p = prev_z;
-    // The plan extended to node N + whole + 1: states xs, torques us, dynamics multipliers ls.
-    const int M = N + whole;
+    // The plan extended to node M + 1, M the interval that holds the new last node: states xs, torques us,
+    // dynamics multipliers ls.
+    const int M = std::max(N, ocp.IntervalAt(ocp.horizon_time() + shift, &frac_end));
     std::vector<State<double>> xs(M + 2);
     std::vector<Vec2<double>> us(M + 1);
     std::vector<State<double>> ls(M + 1);
@@ -139,7 +139,7 @@ struct NmpcSolver::Impl {
     }
     for (int j = N; j <= M; ++j) {
       us[j] = (-terminal.K * (xs[j] - terminal.x_ref)).cwiseMax(ocp.control_lower()).cwiseMin(ocp.control_upper());
-      xs[j + 1] = ocp.Step(xs[j], us[j]);
+      xs[j + 1] = ocp.Step(j, xs[j], us[j]);
       ls[j] = -terminal.P * (xs[j + 1] - terminal.x_ref);
     }
     z->resize(p.size());
@@ -147,8 +147,9 @@ struct NmpcSolver::Impl {
     zu->resize(p.size());
     lambda->resize(prev_lambda.size());
     for (int k = 0; k <= N; ++k) {
-      const int j = k + whole;
-      z->segment<kStateSize>(ocp.state_index(k)) = ocp.Integrate(xs[j], us[j], frac);
+      double frac = 0;
+      const int j = ocp.IntervalAt(ocp.node_time(k) + shift, &frac);
+      z->segment<kStateSize>(ocp.state_index(k)) = ocp.Integrate(j, xs[j], us[j], frac);
       const int js = std::min(j, N);
       zl->segment<kStateSize>(ocp.state_index(k)) = prev_zl.segment<kStateSize>(ocp.state_index(js));
       zu->segment<kStateSize>(ocp.state_index(k)) = prev_zu.segment<kStateSize>(ocp.state_index(js));
@@ -176,7 +177,7 @@ struct NmpcSolver::Impl {
   // pendulum open loop), and not after kMaxWarmFailures unusable warm solves in a row: then cold, so that a
   // run of failures cannot lock the MPC out.
   bool CanWarmStart(double shift) const {
-    return have_previous && shift < ocp.horizon() * ocp.interval() && warm_failures < kMaxWarmFailures;
+    return have_previous && shift < ocp.horizon_time() && warm_failures < kMaxWarmFailures;
   }
   // The warm start `shift` s after the kept solution; false when it is not finite.
   bool ShiftedStart(double shift, Eigen::VectorXd* z, Eigen::VectorXd* zl, Eigen::VectorXd* zu,
@@ -195,7 +196,7 @@ struct NmpcSolver::Impl {
       const State<double> x = z.segment<kStateSize>(ocp.state_index(k));
       if (k < N) {
         const Vec2<double> u = z.segment<kControlSize>(ocp.control_index(k));
-        v = std::max(v, (z.segment<kStateSize>(ocp.state_index(k + 1)) - ocp.Step(x, u)).cwiseAbs().maxCoeff());
+        v = std::max(v, (z.segment<kStateSize>(ocp.state_index(k + 1)) - ocp.Step(k, x, u)).cwiseAbs().maxCoeff());
         v = std::max(v, (u - ocp.control_upper()).maxCoeff());
         v = std::max(v, (ocp.control_lower() - u).maxCoeff());
       }

@@ -25,10 +25,9 @@ State<T> Rk4(const CoupledModel& model, const State<T>& x, const Vec2<T>& u, dou
 }
 
 template <typename T>
-Eigen::Matrix<T, kStageResiduals, 1> Residual(const ArmParams& arm, const OcpParams& w, const State<T>& x,
-                                              const Vec2<T>& u, const Eigen::Vector2d& p0) {
+Eigen::Matrix<T, kStageResiduals, 1> Residual(const ArmParams& arm, const OcpParams& w, double dt,
+                                              const State<T>& x, const Vec2<T>& u, const Eigen::Vector2d& p0) {
   using std::sqrt;
-  const double dt = w.interval;
   const Vec2<T> q = x.template head<2>(), dq = x.template segment<2>(4);
   const ArmTrig<T> trig(q);
   const Vec2<T> p = ForwardKinematics(arm, trig);
@@ -128,27 +127,46 @@ void Seed(const State<double>& x, const Vec2<double>& u, State<S>* xj, Vec2<S>* 
 
 OptimalControlProblem::OptimalControlProblem(const ModelParams& nominal, const WorkspaceParams& workspace,
                                              const OcpParams& mpc)
-    : model_(nominal), workspace_(workspace), params_(mpc) {
+    : model_(nominal),
+      workspace_(workspace),
+      params_(mpc),
+      first_interval_(mpc.first_interval > 0 ? mpc.first_interval : mpc.interval) {
   SCARA_THROW_UNLESS(mpc.horizon >= 2 && mpc.interval > 0 && mpc.rk4_steps >= 1,
                      "OptimalControlProblem: horizon >= 2, interval > 0 s and rk4_steps >= 1 expected, got "
                          << mpc.horizon << ", " << mpc.interval << ", " << mpc.rk4_steps);
+  SCARA_THROW_UNLESS(mpc.first_interval >= 0 && mpc.first_interval <= mpc.interval,
+                     "OptimalControlProblem: first_interval must be 0 (the interval) or lie in (0, interval = "
+                         << mpc.interval << "] s, got " << mpc.first_interval);
   SCARA_THROW_UNLESS(mpc.w_torque > 0, "OptimalControlProblem: the torque weight must be > 0, got " << mpc.w_torque);
   SCARA_THROW_UNLESS(workspace.reach_min < workspace.reach_max && workspace.x_min < workspace.x_max &&
                          workspace.y_min < workspace.y_max,
                      "OptimalControlProblem: the workspace limits must be ordered (min < max)");
 }
 
-State<double> OptimalControlProblem::Step(const State<double>& x, const Vec2<double>& u,
-                                          StageJacobian* jacobian) const {
-  if (jacobian == nullptr) return Rk4<double>(model_, x, u, params_.interval, params_.rk4_steps);
-  return Rk4WithJacobian(model_, x, u, params_.interval, params_.rk4_steps, jacobian);
+int OptimalControlProblem::IntervalAt(double t, double* into) const {
+  if (t < first_interval_) {
+    *into = std::max(0.0, t);
+    return 0;
+  }
+  const double later = t - first_interval_;
+  const int j = static_cast<int>(std::floor(later / params_.interval + 1e-12));
+  *into = std::max(0.0, later - j * params_.interval);
+  return 1 + j;
 }
 
-State<double> OptimalControlProblem::Integrate(const State<double>& x, const Vec2<double>& u,
+State<double> OptimalControlProblem::Step(int k, const State<double>& x, const Vec2<double>& u,
+                                          StageJacobian* jacobian) const {
+  if (jacobian == nullptr) return Rk4<double>(model_, x, u, interval(k), params_.rk4_steps);
+  return Rk4WithJacobian(model_, x, u, interval(k), params_.rk4_steps, jacobian);
+}
+
+State<double> OptimalControlProblem::Integrate(int k, const State<double>& x, const Vec2<double>& u,
                                                double duration) const {
-  SCARA_THROW_UNLESS(duration >= 0 && duration <= params_.interval * (1 + 1e-12),
-                     "OptimalControlProblem::Integrate: duration must lie in [0, interval], got " << duration);
-  const double h = params_.interval / params_.rk4_steps;
+  SCARA_THROW_UNLESS(duration >= 0 && (k >= horizon() || duration <= interval(k) * (1 + 1e-12)),
+                     "OptimalControlProblem::Integrate: duration must lie in [0, interval " << k << " = "
+                                                                                          << interval(k) << "] s, got "
+                                                                                          << duration);
+  const double h = interval(k) / params_.rk4_steps;
   State<double> y = x;
   double left = duration;
   while (left > 1e-15) {
@@ -159,16 +177,16 @@ State<double> OptimalControlProblem::Integrate(const State<double>& x, const Vec
   return y;
 }
 
-Eigen::Matrix<double, kStageResiduals, 1> OptimalControlProblem::StageResidual(const State<double>& x,
+Eigen::Matrix<double, kStageResiduals, 1> OptimalControlProblem::StageResidual(int k, const State<double>& x,
                                                                                const Vec2<double>& u,
                                                                                const Eigen::Vector2d& p0,
                                                                                ResidualJacobian* jacobian) const {
   const ArmParams& arm = model_.params().arm;
-  if (jacobian == nullptr) return Residual<double>(arm, params_, x, u, p0);
+  if (jacobian == nullptr) return Residual<double>(arm, params_, interval(k), x, u, p0);
   State<AutoDiff> xj;
   Vec2<AutoDiff> uj;
   Seed(x, u, &xj, &uj);
-  const Eigen::Matrix<AutoDiff, kStageResiduals, 1> r = Residual<AutoDiff>(arm, params_, xj, uj, p0);
+  const Eigen::Matrix<AutoDiff, kStageResiduals, 1> r = Residual<AutoDiff>(arm, params_, interval(k), xj, uj, p0);
   Eigen::Matrix<double, kStageResiduals, 1> out;
   for (int i = 0; i < kStageResiduals; ++i) {
     out[i] = r[i].a;
@@ -177,7 +195,7 @@ Eigen::Matrix<double, kStageResiduals, 1> OptimalControlProblem::StageResidual(c
   return out;
 }
 
-StageHessian OptimalControlProblem::StageLagrangianHessian(const State<double>& x, const Vec2<double>& u,
+StageHessian OptimalControlProblem::StageLagrangianHessian(int k, const State<double>& x, const Vec2<double>& u,
                                                            const Eigen::Vector2d& p0, double sigma,
                                                            const State<double>& nu,
                                                            const Eigen::Vector3d& mu) const {
@@ -187,9 +205,9 @@ StageHessian OptimalControlProblem::StageLagrangianHessian(const State<double>& 
   Seed(x, u, &xs, &us);
   const ArmParams& arm = model_.params().arm;
   S phi(0.0);
-  if (sigma != 0) phi += sigma * Residual<S>(arm, params_, xs, us, p0).squaredNorm();
+  if (sigma != 0) phi += sigma * Residual<S>(arm, params_, interval(k), xs, us, p0).squaredNorm();
   if (!nu.isZero(0)) {
-    const State<S> F = Rk4<S>(model_, xs, us, params_.interval, params_.rk4_steps);
+    const State<S> F = Rk4<S>(model_, xs, us, interval(k), params_.rk4_steps);
     for (int i = 0; i < kStateSize; ++i) phi += nu[i] * F[i];
   }
   if (!mu.isZero(0)) {
@@ -200,7 +218,8 @@ StageHessian OptimalControlProblem::StageLagrangianHessian(const State<double>& 
 }
 
 StateMatrix OptimalControlProblem::PathHessian(const State<double>& x, const Eigen::Vector3d& mu) const {
-  return StageLagrangianHessian(x, Vec2<double>::Zero(), Eigen::Vector2d::Zero(), 0.0, State<double>::Zero(), mu)
+  return StageLagrangianHessian(horizon(), x, Vec2<double>::Zero(), Eigen::Vector2d::Zero(), 0.0,
+                                State<double>::Zero(), mu)
       .topLeftCorner<kStateSize, kStateSize>();
 }
 
@@ -218,7 +237,7 @@ EquilibriumLinearization OptimalControlProblem::Linearize(const Eigen::Vector2d&
     lin.B.row(i) = f[i].v.tail<kControlSize>().transpose();
   }
   ResidualJacobian Jr;
-  StageResidual(lin.x_ref, Vec2<double>::Zero(), p0, &Jr);
+  StageResidual(horizon(), lin.x_ref, Vec2<double>::Zero(), p0, &Jr);  // a regular interval
   lin.H = Jr.transpose() * Jr;
   return lin;
 }
@@ -281,7 +300,7 @@ double OptimalControlProblem::Objective(const Eigen::VectorXd& z, const Eigen::V
                                                                          << z.size());
   double f = 0;
   for (int k = 0; k < horizon(); ++k) {
-    f += StageResidual(z.segment<kStateSize>(state_index(k)), z.segment<kControlSize>(control_index(k)), p0)
+    f += StageResidual(k, z.segment<kStateSize>(state_index(k)), z.segment<kControlSize>(control_index(k)), p0)
              .squaredNorm();
   }
   const State<double> e = z.segment<kStateSize>(state_index(horizon())) - terminal.x_ref;

@@ -92,9 +92,9 @@ std::vector<ControlGain> PlanFeedbackGains(const OptimalControlProblem& ocp, con
     const int iu = ocp.control_index(k);
     const Vec2<double> u = sol.z.segment<kControlSize>(iu);
     StageJacobian AB;
-    ocp.Step(x, u, &AB);
+    ocp.Step(k, x, u, &AB);
     ResidualJacobian Jr;
-    ocp.StageResidual(x, u, p0, &Jr);
+    ocp.StageResidual(k, x, u, p0, &Jr);
     StageHessian H = 2.0 * Jr.transpose() * Jr;
     if (states && k >= 1) H.topLeftCorner<kStateSize, kStateSize>() += node_curvature(k);
     if (torques)

@@ -352,7 +352,7 @@ std::vector<ControlGain> MpcController::LocalGains(const NmpcSolver& solver, con
     // The coupled model linearised at the upright rest over p0, discretised at the sample period, with the
     // stage cost's Hessian there (scaled from one interval to one sample) as Q and R.
     const EquilibriumLinearization lin = ocp.Linearize(p0, elbow);
-    const StageHessian H = (T / ocp.interval()) * lin.H;
+    const StageHessian H = (T / ocp.params().interval) * lin.H;
     cache->K =
         SolveDiscreteLqr(DiscretizeZeroOrderHold(lin.A, lin.B, T), H.topLeftCorner<kStateSize, kStateSize>(),
                          H.bottomRightCorner<kControlSize, kControlSize>())

@@ -16,14 +16,15 @@ PlanFollower::PlanFollower(const OptimalControlProblem& ocp, double max_plan_age
 bool PlanFollower::Torque(const Plan& plan, double now, const State<double>& x, Eigen::Vector2d* tau) const {
   if (!plan.valid) return false;
   // Node j and the time into its interval.
-  const double into = now - plan.t0;
-  const int j = static_cast<int>(std::floor(into / ocp_.interval() + 1e-9));
-  if (j < 0 || j >= ocp_.horizon() || now - plan.t_state > max_plan_age_ + 1e-9) return false;
+  if (now < plan.t0 - 1e-9 || now - plan.t_state > max_plan_age_ + 1e-9) return false;
+  double into = 0;
+  const int j = ocp_.IntervalAt(std::max(0.0, now - plan.t0) + 1e-9, &into);
+  if (j >= ocp_.horizon()) return false;
   const Vec2<double> u_plan = plan.z.segment<kControlSize>(ocp_.control_index(j));
   Eigen::Vector2d u = u_plan;
   if (!plan.K.empty()) {
-    const State<double> x_plan = ocp_.Integrate(plan.z.segment<kStateSize>(ocp_.state_index(j)), u_plan,
-                                                std::max(0.0, into - j * ocp_.interval()));
+    const State<double> x_plan =
+        ocp_.Integrate(j, plan.z.segment<kStateSize>(ocp_.state_index(j)), u_plan, std::max(0.0, into - 1e-9));
     u += plan.K[j] * (x_plan - x);
   }
   *tau = u.cwiseMax(ocp_.control_lower()).cwiseMin(ocp_.control_upper());

@@ -208,11 +208,16 @@ void CheckControl(const ControlParams& c, const Reporter& r) {
         "must lie in [control.sample_period, 0.2] s", m.interval);
   Check(std::isfinite(sc.solver_period) && sc.solver_period >= c.sample_period && sc.solver_period <= m.interval, r,
         "control.mpc.solver_period", "must lie in [control.sample_period, control.mpc.interval] s", sc.solver_period);
+  Check(m.first_interval == 0 || (std::isfinite(m.first_interval) && m.first_interval >= c.sample_period &&
+                                   m.first_interval <= m.interval),
+        r, "control.mpc.first_interval", "must be 0 (control.mpc.interval) or lie in [control.sample_period, control.mpc.interval] s",
+        m.first_interval);
+  const double first_interval = m.first_interval > 0 ? m.first_interval : m.interval;
   Check(m.rk4_steps >= 1 && m.rk4_steps <= 20, r, "control.mpc.rk4_steps", "must lie in [1, 20]", m.rk4_steps);
   Check(std::isfinite(sc.max_plan_age) && sc.max_plan_age >= 2 * sc.solver_period &&
-            sc.max_plan_age <= m.horizon * m.interval,
-        r, "control.mpc.max_plan_age",
-        "must lie in [2 control.mpc.solver_period, control.mpc.horizon * control.mpc.interval] s", sc.max_plan_age);
+            sc.max_plan_age <= first_interval + (m.horizon - 1) * m.interval,
+        r, "control.mpc.max_plan_age", "must lie in [2 control.mpc.solver_period, the horizon's length] s",
+        sc.max_plan_age);
   for (const auto& [value, key] :
        {std::pair{m.w_tilt, "tilt"}, std::pair{m.w_tilt_rate, "tilt_rate"}, std::pair{m.w_pivot, "pivot"},
         std::pair{m.w_pivot_velocity, "pivot_velocity"}, std::pair{m.w_joint_rate, "joint_rate"}}) {
@@ -435,12 +440,13 @@ E ReadChoice(const YamlValue& v) {
 }
 
 MpcParams ReadMpc(const YamlValue& v) {
-  v.AllowOnly({"horizon", "interval", "rk4_steps", "weights", "tilt_bound", "workspace_penalty", "hessian",
+  v.AllowOnly({"horizon", "interval", "first_interval", "rk4_steps", "weights", "tilt_bound", "workspace_penalty", "hessian",
                "linear_solver", "mode", "solver_period", "local_feedback", "delay_compensation",
                "max_plan_age", "warm_start", "max_solve_time", "max_iterations", "tolerance", "prepare_next_solve"});
   MpcParams m;
   m.problem.horizon = static_cast<int>(v.At("horizon").Integer());
   m.problem.interval = v.At("interval").Number();
+  m.problem.first_interval = v.At("first_interval").Number();
   m.problem.rk4_steps = static_cast<int>(v.At("rk4_steps").Integer());
   const YamlValue w = v.At("weights");
   w.AllowOnly({"tilt", "tilt_rate", "pivot", "pivot_velocity", "joint_rate", "torque"});

@@ -163,7 +163,10 @@ struct FrictionPolygonParams {
 // plus a terminal cost from the Riccati solution of the linearised coupled model at the set point.
 struct OcpParams {
   int horizon = 25;        // shooting intervals N
-  double interval = 0.03;  // s, length of one interval (N * interval is the horizon in seconds)
+  double interval = 0.03;  // s, length of intervals 1..N-1
+  // s, length of interval 0, the one whose torque the controller applies next; 0: `interval`. The horizon is
+  // first_interval + (N - 1) interval seconds.
+  double first_interval = 0;
   int rk4_steps = 1;       // RK4 steps per interval
   // Defaults as in config/scara.yaml (the loader requires every key; these serve code that builds params).
   double w_tilt = 2000;           // 1/(rad^2 s)

@@ -8,12 +8,15 @@
 // with x_0 fixed to the estimate. u is the rigid-body joint torque tau_net the model sees; the controllers'
 // friction compensation is added afterwards, as for the LQR.
 //
+// Interval 0 is first_interval s long, intervals 1..N-1 interval s (a short first interval resolves the torque
+// the controller applies next, longer ones cover the pendulum's time scale with few nodes).
+//
 // Constraints:
-//   dynamics     x_{k+1} - F(x_k, u_k) = 0,  F one interval of RK4 (rk4_steps steps), k = 0..N-1
+//   dynamics     x_{k+1} - F_k(x_k, u_k) = 0,  F_k interval k of RK4 (rk4_steps steps), k = 0..N-1
 //   workspace    reach_min <= |p(q_k)| <= reach_max, x_min <= p_x <= x_max, y_min <= p_y <= y_max, k = 1..N
 //   bounds       joint angles and rates, torques, optionally |alpha|, |beta| <= tilt_bound
 // Cost: sum_k |r(x_k, u_k)|^2 + 1/2 (x_N - x_ref)^T P (x_N - x_ref), with the stage residual
-//   r = sqrt(w dt) * (alpha, beta | dalpha, dbeta | p - x0 | dp | dq | u)   (weights per second of horizon)
+//   r = sqrt(w dt_k) * (alpha, beta | dalpha, dbeta | p - x0 | dp | dq | u)   (weights per second of horizon)
 // and P the DARE solution of the coupled model linearised at the upright rest over the set point (with the
 // stage cost's Hessian there as Q), so that the truncated horizon's tail is the LQR's cost-to-go.
 #pragma once
@@ -38,7 +41,7 @@ using StateMatrix = Eigen::Matrix<double, kStateSize, kStateSize>;
 using StageHessian = Eigen::Matrix<double, kStageVars, kStageVars>;
 
 // The problem linearised at the upright rest over a set point (an equilibrium at zero torque: the arm moves
-// in the horizontal plane): dx/dt = A dx + B du, and the Hessian of one interval's stage cost there.
+// in the horizontal plane): dx/dt = A dx + B du, and the Hessian of one regular interval's stage cost there.
 struct EquilibriumLinearization {
   State<double> x_ref = State<double>::Zero();
   Eigen::MatrixXd A, B;  // 8 x 8, 8 x 2 (continuous time)
@@ -60,7 +63,15 @@ class OptimalControlProblem {
   OptimalControlProblem(const ModelParams& nominal, const WorkspaceParams& workspace, const OcpParams& problem);
 
   int horizon() const { return params_.horizon; }
-  double interval() const { return params_.interval; }  // s
+  // Length of interval k, s: k = 0 the first interval, k >= 1 the regular one (also past the horizon, k >= N,
+  // where the warm start and the terminal cost continue the plan).
+  double interval(int k) const { return k == 0 ? first_interval_ : params_.interval; }
+  // Time of node k after node 0, s (k may pass N); horizon_time() = node_time(N).
+  double node_time(int k) const { return k == 0 ? 0.0 : first_interval_ + (k - 1) * params_.interval; }
+  double horizon_time() const { return node_time(horizon()); }
+  // The interval that holds time t >= 0 s after node 0 (intervals continued past the horizon) and the time
+  // into it, s.
+  int IntervalAt(double t, double* into) const;
   const OcpParams& params() const { return params_; }
   const CoupledModel& model() const { return model_; }
   const WorkspaceParams& workspace() const { return workspace_; }
@@ -86,13 +97,19 @@ class OptimalControlProblem {
   // F(x, u) over one interval, and [dF/dx, dF/du] when `jacobian` is not null (exact: the chain rule through
   // the RK4 stages, each stage's derivative from the model's terms in StateAutoDiff and the mass-matrix solve in
   // double; optimal_control_problem_test checks it against the AutoDiff RK4 and finite differences).
-  State<double> Step(const State<double>& x, const Vec2<double>& u, StageJacobian* jacobian = nullptr) const;
-  // The state after `duration` s (0 <= duration <= interval) under the constant torque u, by RK4 with the
-  // same step length as Step (the last step shortened): used to shift a plan in time.
-  State<double> Integrate(const State<double>& x, const Vec2<double>& u, double duration) const;
+  // F_k is interval k (k >= N: the regular interval).
+  State<double> Step(int k, const State<double>& x, const Vec2<double>& u, StageJacobian* jacobian = nullptr) const;
+  // The state `duration` s into interval k (0 <= duration <= interval(k)) under the constant torque u, by RK4
+  // with the same step length as Step (the last step shortened): used to shift a plan in time and to follow it.
+  State<double> Integrate(int k, const State<double>& x, const Vec2<double>& u, double duration) const;
+  // The same with the regular interval's step length, for any duration >= 0 s: predictions over samples.
+  State<double> Integrate(const State<double>& x, const Vec2<double>& u, double duration) const {
+    return Integrate(horizon(), x, u, duration);
+  }
 
-  // The stage residual r(x, u) toward the pivot set point p0 (m), and dr/d(x, u) when `jacobian` is not null.
-  Eigen::Matrix<double, kStageResiduals, 1> StageResidual(const State<double>& x, const Vec2<double>& u,
+  // The stage residual r(x, u) of interval k toward the pivot set point p0 (m), and dr/d(x, u) when
+  // `jacobian` is not null.
+  Eigen::Matrix<double, kStageResiduals, 1> StageResidual(int k, const State<double>& x, const Vec2<double>& u,
                                                           const Eigen::Vector2d& p0,
                                                           ResidualJacobian* jacobian = nullptr) const;
   // The linearisation at the rest over p0 (m); throws scara::Error when p0 is outside the reach.
@@ -103,7 +120,7 @@ class OptimalControlProblem {
   // The exact Hessian in (x, u) of  sigma |r(x, u)|^2 + nu^T F(x, u) + mu^T g(x)  (r the stage residual
   // toward p0, F one interval, g the node's path constraints), by SecondOrderAutoDiff: one stage's block of
   // the NLP's Lagrangian Hessian (nu = -lambda of the dynamics defect x_{k+1} - F(x_k, u_k)).
-  StageHessian StageLagrangianHessian(const State<double>& x, const Vec2<double>& u, const Eigen::Vector2d& p0,
+  StageHessian StageLagrangianHessian(int k, const State<double>& x, const Vec2<double>& u, const Eigen::Vector2d& p0,
                                       double sigma, const State<double>& nu, const Eigen::Vector3d& mu) const;
   // The Hessian in x of mu^T g(x) (the last node's path constraints; only the q block is not zero).
   StateMatrix PathHessian(const State<double>& x, const Eigen::Vector3d& mu) const;
@@ -126,6 +143,7 @@ class OptimalControlProblem {
   CoupledModel model_;
   WorkspaceParams workspace_;
   OcpParams params_;
+  double first_interval_;  // s, params_.first_interval or, when that is 0, params_.interval
 };
 
 }  // namespace scara
