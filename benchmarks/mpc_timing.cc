@@ -2,7 +2,8 @@
 // and edge_setpoint, where the workspace constraint is active), over several plant seeds, every solve timed
 // by the wall clock; each seed's run once per configuration, one after the other, so that the configurations
 // are compared on the same machine state:
-//   baseline  the horizon of N = 25 uniform intervals of 0.03 s, Ipopt 3.11's own timing statistics on
+//   baseline  the problem of N = 25 uniform intervals of 0.03 s with the hard workspace, Ipopt 3.11's own
+//             timing statistics on
 //             (ocp/src/ipopt_timers.h), no preparation of the next solve between samples
 //             (control.mpc.prepare_next_solve false), the robot file as given otherwise
 //   current   the project's executables as they run (Ipopt's timers off), the robot file as given, plus
@@ -49,7 +50,7 @@ struct Variant {
   bool warm = true;
   bool with_overrides = false;  // the --ipopt options apply
   bool prepare_next_solve = true;  // control.mpc.prepare_next_solve (as the robot file has it when true)
-  bool uniform_horizon = false;    // N = 25 x 0.03 s in place of the robot file's horizon
+  bool baseline_problem = false;   // N = 25 x 0.03 s and the hard workspace in place of the robot file's
 };
 
 // The solves of one scenario under one configuration, pooled over the seeds.
@@ -175,10 +176,13 @@ int main(int argc, char** argv) {
                    {"threaded", scara::Json::array()}};
   std::vector<Variant> variants{{"baseline", true, true, false, false, true}, {"current", false, true, true, true}};
   if (cold) variants.push_back({"cold", false, false, true, true});
-  std::cout << "NMPC closed-loop solve times, baseline N = 25 x 0.03 s, current N = " << m.problem.horizon << " x " << m.problem.interval << " s"
+  std::cout << "NMPC closed-loop solve times, baseline N = 25 x 0.03 s hard workspace, current N = "
+            << m.problem.horizon << " x " << m.problem.interval << " s"
             << (m.problem.first_interval > 0 && m.problem.first_interval != m.problem.interval
                     ? " (the first " + std::to_string(m.problem.first_interval) + " s)"
                     : std::string())
+            << (m.problem.workspace_penalty > 0 ? ", soft workspace " + std::to_string(m.problem.workspace_penalty) + " per m"
+                                                : std::string(", hard workspace"))
             << ", sample period " << T * 1e3 << " ms, " << solver << ", " << CpuModel() << ", plant seeds "
             << first_seed << "-" << last_seed << "\n\n"
             << std::left << std::setw(14) << "scenario" << std::setw(10) << "config" << std::right
@@ -199,10 +203,11 @@ int main(int argc, char** argv) {
       for (const Variant& v : variants) {
         scara::RobotFile rv = r;
         rv.control.mpc.solver.warm_start = v.warm;
-        if (v.uniform_horizon) {
+        if (v.baseline_problem) {
           rv.control.mpc.problem.horizon = 25;
           rv.control.mpc.problem.interval = 0.03;
           rv.control.mpc.problem.first_interval = 0.03;
+          rv.control.mpc.problem.workspace_penalty = 0;
         }
         rv.control.mpc.schedule.prepare_next_solve = v.prepare_next_solve && robot.control.mpc.schedule.prepare_next_solve;
         scara::internal::SetIpoptTimingStatistics(v.ipopt_timing);

@@ -18,11 +18,17 @@ const scara::RobotFile& Robot() {
   return file;
 }
 
+// The robot file's problem on N uniform intervals over 0.75 s, with the hard workspace; horizon 0: the robot
+// file's own problem (its grid and workspace penalty).
 scara::MpcParams Params(int horizon, scara::MpcParams::Hessian hessian = scara::MpcParams::Hessian::kGaussNewton) {
   scara::MpcParams p = Robot().control.mpc;
   p.solver.hessian = hessian;
-  p.problem.interval = 0.75 / horizon;  // the same 0.75 s of horizon at every N
-  p.problem.horizon = horizon;
+  if (horizon > 0) {
+    p.problem.interval = 0.75 / horizon;  // the same 0.75 s of horizon at every N
+    p.problem.first_interval = 0;
+    p.problem.horizon = horizon;
+    p.problem.workspace_penalty = 0;
+  }
   p.solver.max_solve_time = 10.0;
   p.solver.max_iterations = 500;
   return p;
@@ -99,8 +105,8 @@ void BM_StageLagrangianHessian(benchmark::State& st) {
 BENCHMARK(BM_StageLagrangianHessian)->Unit(benchmark::kMicrosecond);
 
 // One solve from the tilted state: cold (from the state held over the horizon), or warm (from the solution
-// one 2 ms sample earlier, shifted, after the plant followed it); range 2: 0 Gauss-Newton, 1 exact Hessian,
-// both with the LDL^T (the default), 2 Gauss-Newton with MUMPS.
+// one 2 ms sample earlier, shifted, after the plant followed it); range 0: N (Params), range 2: 0 Gauss-Newton,
+// 1 exact Hessian, both with the LDL^T (the default), 2 Gauss-Newton with MUMPS.
 void BM_Solve(benchmark::State& st) {
   const int N = static_cast<int>(st.range(0));
   const bool warm = st.range(1) != 0;
@@ -131,7 +137,7 @@ void BM_Solve(benchmark::State& st) {
   st.SetLabel(std::string(warm ? "warm" : "cold") + (exact ? ", exact Hessian" : ", Gauss-Newton") +
              (mumps ? ", MUMPS" : ", LDL"));
 }
-BENCHMARK(BM_Solve)->ArgsProduct({{10, 25, 40}, {0, 1}, {0, 2}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Solve)->ArgsProduct({{0, 10, 25, 40}, {0, 1}, {0, 2}})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Solve)->ArgsProduct({{25}, {0, 1}, {1}})->Unit(benchmark::kMillisecond);
 
 }  // namespace
