@@ -103,14 +103,32 @@ TEST(MpcController, PipelinedModeAnswersWithThePlanPreparedForThePredictedState)
   EXPECT_EQ(second.law, ControlLaw::kMpc);
   EXPECT_LT((second.tau_rigid_body - expected.u0()).norm(), 1e-9);
   const State<double> x2 = mpc.ocp().Integrate(x1, second.tau_rigid_body, T);
-  // No time to prepare: the solve misses its deadline and the next sample is the LQR's, counted.
+  // No time to prepare: the solve misses its deadline, and the next samples follow the plan that served the
+  // second sample, with its local feedback, until it is older than max_plan_age; then the LQR's, counted.
   mpc.Prepare(0.0);
   EXPECT_EQ(mpc.records().back().status, SolveStatus::kDeadline);
   const long fallbacks = mpc.fallbacks();
-  EXPECT_EQ(mpc.Compute(EstimateOf(robot, x2), setpoint).law, ControlLaw::kLqr);
+  int followed = 0;
+  State<double> x = x2;
+  ControlOutput out = mpc.Compute(EstimateOf(robot, x), setpoint);
+  while (out.law == ControlLaw::kPlan && followed < 1000) {
+    ++followed;
+    x = mpc.ocp().Integrate(x, out.tau_rigid_body, T);
+    out = mpc.Compute(EstimateOf(robot, x), setpoint);  // no Prepare in between: nothing new was solved
+  }
+  EXPECT_EQ(out.law, ControlLaw::kLqr);
   EXPECT_EQ(mpc.fallbacks(), fallbacks + 1);
-  // Without a Prepare between two samples nothing was solved for the second: the LQR's again.
-  EXPECT_EQ(mpc.Compute(EstimateOf(robot, x2), setpoint).law, ControlLaw::kLqr);
+  // The plan was solved from the state of the first sample's prediction (t = T) and served from t = T; it is
+  // followed for the samples t = 2T .. T + max_plan_age.
+  const int samples = static_cast<int>(std::floor(robot.control.mpc.schedule.max_plan_age / T + 1e-9));
+  EXPECT_NEAR(followed, samples, 1) << "max_plan_age " << robot.control.mpc.schedule.max_plan_age << " s";
+  // Another set point: the old plan is not followed.
+  mpc.Reset();
+  mpc.Compute(EstimateOf(robot, x0), setpoint);
+  mpc.Prepare(std::numeric_limits<double>::infinity());
+  ASSERT_EQ(mpc.Compute(EstimateOf(robot, x1), setpoint).law, ControlLaw::kMpc);
+  const Setpoint moved{setpoint.p_pivot_W + Eigen::Vector2d(0.01, 0.0)};
+  EXPECT_EQ(mpc.Compute(EstimateOf(robot, x2), moved).law, ControlLaw::kLqr);
 }
 
 TEST(MpcController, PipelinedModeBringsThePendulumUpOnTheFullPlant) {

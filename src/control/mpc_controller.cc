@@ -229,6 +229,7 @@ void MpcController::Reset() {
   pending_ = Plan{};
   request_ = PrepareRequest{};
   prepared_ = Plan{};
+  followed_ = Plan{};
   prepare_seconds_ = 0;
   // The threaded mode's solver thread starts here rather than in the first sample: creating a thread (under
   // mlockall every page of its stack is faulted in) costs about a sample period.
@@ -287,10 +288,14 @@ ControlOutput MpcController::ComputePipelined(const StateEstimate& estimate, con
   time_ += robot_.control.sample_period;
   Eigen::Vector2d tau;
   ControlOutput out;
-  // The plan Prepare solved for this sample (node 0 at `now`), if it is usable and for this set point.
-  if (prepared_.valid && request_.p0 == setpoint.p_pivot_W &&
-      follower_.Torque(prepared_, now, x, &tau)) {
+  // The plan Prepare solved for this sample (node 0 at `now`), if it is usable and for this set point; else
+  // the last plan that served, with its local feedback, while it is younger than max_plan_age; else the LQR.
+  if (prepared_.valid && request_.p0 == setpoint.p_pivot_W && follower_.Torque(prepared_, now, x, &tau)) {
     out = FromTorque(x, tau, ControlLaw::kMpc);
+    std::swap(followed_, prepared_);  // buffers exchanged, nothing allocated
+    followed_p0_ = request_.p0;
+  } else if (followed_.valid && followed_p0_ == setpoint.p_pivot_W && follower_.Torque(followed_, now, x, &tau)) {
+    out = FromTorque(x, tau, ControlLaw::kPlan);
   } else {
     ++fallbacks_;
     out = fallback_.Compute(estimate, setpoint);

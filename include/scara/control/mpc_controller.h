@@ -139,6 +139,10 @@ class MpcController final : public Controller {
     Eigen::Vector2d p0 = Eigen::Vector2d::Zero();
   } request_;
   Plan prepared_;
+  // Pipelined: the last plan that served a sample and its set point, followed (law kPlan) while the next
+  // sample's solve has not finished, within max_plan_age; then the LQR's command.
+  Plan followed_;
+  Eigen::Vector2d followed_p0_ = Eigen::Vector2d::Zero();
   double prepare_seconds_ = 0;  // s, wall clock of the last NmpcSolver::PrepareNext
   EquilibriumGain equilibrium_gain_;
   long fallbacks_ = 0;
