@@ -8,7 +8,9 @@ question: >-
 robot: ../../config/scara.yaml
 scenario: ../scenarios/tilt_recovery.yaml
 duration: 7.0
-set: {scenario.disturbances: [{push: {time: 2.5, duration: 0.05, force: [0.2, 0.1]}}]}
+# Uniform grids: every interval the swept `interval` long (first_interval 0).
+set: {scenario.disturbances: [{push: {time: 2.5, duration: 0.05, force: [0.2, 0.1]}}],
+      robot.control.mpc.first_interval: 0}
 controllers:
   - {label: synchronous, controller: mpc, set: {robot.control.mpc.mode: synchronous}}
   - {label: pipelined, controller: mpc, set: {robot.control.mpc.mode: pipelined}}
