@@ -36,7 +36,8 @@ def main():
     ax[0].set_xscale("log")
     ax[0].set_xlabel("solve time [ms] (wall clock)")
     ax[0].set_ylabel("solves at or below [%]")
-    ax[0].set_title(f"NMPC N = {info['horizon']}, {info['solver']}, {info['machine']['cpu']}", fontsize=9)
+    ax[0].set_title(f"NMPC, baseline N = 25 x 0.03 s, current N = {info['horizon']}, {info['solver']}, "
+                    f"{info['machine']['cpu']}", fontsize=8)
     ax[1].set_xlabel("Ipopt iterations per solve")
     ax[1].set_ylabel("solves")
     for a in ax:
