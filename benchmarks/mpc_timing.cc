@@ -8,14 +8,15 @@
 //             (control.mpc.prepare_next_solve false), the robot file as given otherwise
 //   current   the project's executables as they run (Ipopt's timers off), the robot file as given, plus
 //             --ipopt options
-// (and, with --cold yes, `current` with every solve cold). Then the threaded mode (the solver in its own
+// (and, with --cold yes, `current` with every solve cold; with --variant-ipopt, `variant`: `current` with those
+// Ipopt options as well, so that an option is compared with the default in the same run). Then the threaded mode (the solver in its own
 // thread, the loop paced to the wall clock) on tilt_recovery, with the age of the plans the loop applied and
 // the loop's own timing. Prints tables and writes JSON and the raw solve times (for
 // scripts/plot_mpc_timing.py). The deadline is lifted (max_solve_time 1 s) so that the natural distribution
 // is seen; the columns "> T" count the solves that would have missed the 2 ms sample period.
 // Usage: mpc_timing [--duration S] [--out DIR] [--scenario tilt_recovery|push|edge_setpoint]
 //                   [--seeds FIRST-LAST] [--config FILE] [--cold yes|no] [--threaded yes|no]
-//                   [--ipopt name=value]...
+//                   [--ipopt name=value]... [--variant-ipopt name=value]...
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -51,6 +52,7 @@ struct Variant {
   bool with_overrides = false;  // the --ipopt options apply
   bool prepare_next_solve = true;  // control.mpc.prepare_next_solve (as the robot file has it when true)
   bool baseline_problem = false;   // N = 25 x 0.03 s and the hard workspace in place of the robot file's
+  bool with_variant = false;       // the --variant-ipopt options apply (after --ipopt)
 };
 
 // The solves of one scenario under one configuration, pooled over the seeds.
@@ -82,7 +84,7 @@ bool ParseSeeds(const std::string& text, int* first, int* last) {
 int main(int argc, char** argv) {
   double duration = 6.0;
   std::string out_dir = "out/bench";
-  std::vector<std::pair<std::string, std::string>> ipopt;
+  std::vector<std::pair<std::string, std::string>> ipopt, variant_ipopt;
   std::string only;
   std::string config = SCARA_SOURCE_DIR "/config/scara.yaml";
   bool threaded = true;
@@ -90,7 +92,8 @@ int main(int argc, char** argv) {
   int first_seed = 1, last_seed = 1;
   const char* usage =
       "usage: mpc_timing [--duration S] [--out DIR] [--scenario tilt_recovery|push|edge_setpoint] "
-      "[--seeds FIRST-LAST] [--config FILE] [--cold yes|no] [--threaded yes|no] [--ipopt name=value]...\n";
+      "[--seeds FIRST-LAST] [--config FILE] [--cold yes|no] [--threaded yes|no] [--ipopt name=value]... "
+      "[--variant-ipopt name=value]...\n";
   if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
     std::cout << usage;
     return 0;
@@ -113,14 +116,14 @@ int main(int argc, char** argv) {
       duration = std::stod(argv[i + 1]);
     } else if (a == "--out") {
       out_dir = argv[i + 1];
-    } else if (a == "--ipopt") {  // name=value, an Ipopt option over the defaults (repeatable)
+    } else if (a == "--ipopt" || a == "--variant-ipopt") {  // name=value, an Ipopt option (repeatable)
       const std::string kv = argv[i + 1];
       const std::size_t eq = kv.find('=');
-      if (eq == std::string::npos) {
-        std::cerr << "mpc_timing: --ipopt expects name=value, got '" << kv << "'\n";
+      if (eq == std::string::npos || eq == 0) {
+        std::cerr << "mpc_timing: " << a << " expects name=value, got '" << kv << "'\n";
         return 2;
       }
-      ipopt.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
+      (a == "--ipopt" ? ipopt : variant_ipopt).emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
     } else if (a == "--scenario") {
       only = argv[i + 1];
       if (only != "tilt_recovery" && only != "push" && only != "edge_setpoint") {
@@ -176,6 +179,7 @@ int main(int argc, char** argv) {
                    {"threaded", scara::Json::array()}};
   std::vector<Variant> variants{{"baseline", true, true, false, false, true}, {"current", false, true, true, true}};
   if (cold) variants.push_back({"cold", false, false, true, true});
+  if (!variant_ipopt.empty()) variants.push_back({"variant", false, true, true, true, false, true});
   std::cout << "NMPC closed-loop solve times, baseline N = 25 x 0.03 s hard workspace, current N = "
             << m.problem.horizon << " x " << m.problem.interval << " s"
             << (m.problem.first_interval > 0 && m.problem.first_interval != m.problem.interval
@@ -214,6 +218,9 @@ int main(int argc, char** argv) {
         scara::MpcController mpc(rv);
         if (v.with_overrides) {
           for (const auto& [k, val] : ipopt) mpc.solver().SetIpoptOption(k, val);
+        }
+        if (v.with_variant) {
+          for (const auto& [k, val] : variant_ipopt) mpc.solver().SetIpoptOption(k, val);
         }
         const scara::ClosedLoopResult result = scara::RunClosedLoop(rv, rv.plant, scenario, mpc, friction);
         scara::internal::SetIpoptTimingStatistics(false);
@@ -258,6 +265,13 @@ int main(int argc, char** argv) {
               << b.time_p90 / c.time_p90 << std::setw(9) << b.time_p99 / c.time_p99 << std::setw(9)
               << b.time_p999 / c.time_p999 << std::setw(9) << b.time_max / c.time_max
               << "   (baseline / current)\n";
+    if (!variant_ipopt.empty()) {
+      const scara::MpcStatistics w = scara::Summarize(pools["variant"].records);
+      std::cout << std::left << std::setw(14) << name << std::setw(10) << "ratio" << std::right << std::setw(7) << ""
+                << std::setw(9) << c.time_median / w.time_median << std::setw(9) << c.time_p90 / w.time_p90
+                << std::setw(9) << c.time_p99 / w.time_p99 << std::setw(9) << c.time_p999 / w.time_p999
+                << std::setw(9) << c.time_max / w.time_max << "   (current / variant)\n";
+    }
   }
   // The threaded mode: wall-clock paced, so it takes the scenario's duration in real time.
   std::cout << "\nthreaded mode (solver thread, loop paced to the wall clock; plan age: controller time from the state a "
