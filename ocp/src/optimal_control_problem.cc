@@ -43,8 +43,8 @@ Eigen::Matrix<T, kStageResiduals, 1> Residual(const ArmParams& arm, const OcpPar
 // f(x, u) = (dQ, ddQ) and its Jacobian [df/dx, df/du] (8 x 10), exact. With M(Q) ddQ = b(Q, dQ) + (u, 0, 0):
 //   d ddQ/dx = M^-1 (db/dx - (dM/dx) ddQ),   d ddQ/du = M^-1 (I_2, 0)^T,
 // so one StateAutoDiff evaluation of the model's terms (M and b with their derivatives in the 8 states) and
-// eleven double solves with M replace the AutoDiff evaluation of ddQ (whose Jet division and products cost
-// twice as much). The rows of dQ are (0 I 0).
+// eleven double solves with M replace the AutoDiff evaluation of ddQ, its mass-matrix solve included, in
+// 10 directions (BM_StepWithJacobian, docs/performance.md). The rows of dQ are (0 I 0).
 void DerivativeWithJacobian(const CoupledModel& model, const State<double>& x, const Vec2<double>& u,
                             State<double>* f, StageJacobian* jacobian) {
   State<StateAutoDiff> xj;
