@@ -3,15 +3,14 @@
 // by the wall clock; each seed's run once per configuration, one after the other, so that the configurations
 // are compared on the same machine state:
 //   baseline  the problem of N = 25 uniform intervals of 0.03 s with the hard workspace, Ipopt 3.11's own
-//             timing statistics on
-//             (ocp/src/ipopt_timers.h), no preparation of the next solve between samples
-//             (control.mpc.prepare_next_solve false), the robot file as given otherwise
+//             timing statistics on (ocp/src/ipopt_timers.h), no preparation of the next solve between
+//             samples (control.mpc.prepare_next_solve false), the robot file as given otherwise
 //   current   the project's executables as they run (Ipopt's timers off), the robot file as given, plus
 //             --ipopt options
 // (and, with --cold yes, `current` with every solve cold; with --variant-ipopt, `variant`: `current` with those
-// Ipopt options as well, so that an option is compared with the default in the same run). Then the threaded mode (the solver in its own
-// thread, the loop paced to the wall clock) on tilt_recovery, with the age of the plans the loop applied and
-// the loop's own timing. Prints tables and writes JSON and the raw solve times (for
+// Ipopt options as well, so that an option is compared with the default in the same run). Then the threaded
+// mode (the solver in its own thread, the loop paced to the wall clock) on tilt_recovery, with the age of the
+// plans the loop applied and the loop's own timing. Prints tables and writes JSON and the raw solve times (for
 // scripts/plot_mpc_timing.py). The deadline is lifted (max_solve_time 1 s) so that the natural distribution
 // is seen; the columns "> T" count the solves that would have missed the 2 ms sample period.
 // Usage: mpc_timing [--duration S] [--out DIR] [--scenario tilt_recovery|push|edge_setpoint]
@@ -45,6 +44,10 @@ std::string CpuModel() {
 }
 
 // One configuration of the comparison.
+// The baseline's problem: N uniform intervals, s.
+constexpr int kBaselineHorizon = 25;
+constexpr double kBaselineInterval = 0.03;
+
 struct Variant {
   std::string name;
   bool ipopt_timing = false;  // Ipopt 3.11's own timers (getrusage, gettimeofday) on
@@ -180,8 +183,8 @@ int main(int argc, char** argv) {
   std::vector<Variant> variants{{"baseline", true, true, false, false, true}, {"current", false, true, true, true}};
   if (cold) variants.push_back({"cold", false, false, true, true});
   if (!variant_ipopt.empty()) variants.push_back({"variant", false, true, true, true, false, true});
-  std::cout << "NMPC closed-loop solve times, baseline N = 25 x 0.03 s hard workspace, current N = "
-            << m.problem.horizon << " x " << m.problem.interval << " s"
+  std::cout << "NMPC closed-loop solve times, baseline N = " << kBaselineHorizon << " x " << kBaselineInterval
+            << " s hard workspace, current N = " << m.problem.horizon << " x " << m.problem.interval << " s"
             << (m.problem.first_interval > 0 && m.problem.first_interval != m.problem.interval
                     ? " (the first " + std::to_string(m.problem.first_interval) + " s)"
                     : std::string())
@@ -208,9 +211,9 @@ int main(int argc, char** argv) {
         scara::RobotFile rv = r;
         rv.control.mpc.solver.warm_start = v.warm;
         if (v.baseline_problem) {
-          rv.control.mpc.problem.horizon = 25;
-          rv.control.mpc.problem.interval = 0.03;
-          rv.control.mpc.problem.first_interval = 0.03;
+          rv.control.mpc.problem.horizon = kBaselineHorizon;
+          rv.control.mpc.problem.interval = kBaselineInterval;
+          rv.control.mpc.problem.first_interval = kBaselineInterval;
           rv.control.mpc.problem.workspace_penalty = 0;
         }
         rv.control.mpc.schedule.prepare_next_solve = v.prepare_next_solve && robot.control.mpc.schedule.prepare_next_solve;
