@@ -175,7 +175,7 @@ int main(int argc, char** argv) {
                    {"solver", solver},
                    {"horizon", m.problem.horizon},
                    {"interval", m.problem.interval},
-                   {"first_interval", m.problem.first_interval > 0 ? m.problem.first_interval : m.problem.interval},
+                   {"first_interval", m.problem.first_interval_s()},
                    {"sample_period", T},
                    {"seeds", {first_seed, last_seed}},
                    {"runs", scara::Json::array()},
@@ -185,8 +185,8 @@ int main(int argc, char** argv) {
   if (!variant_ipopt.empty()) variants.push_back({"variant", false, true, true, true, false, true});
   std::cout << "NMPC closed-loop solve times, baseline N = " << kBaselineHorizon << " x " << kBaselineInterval
             << " s hard workspace, current N = " << m.problem.horizon << " x " << m.problem.interval << " s"
-            << (m.problem.first_interval > 0 && m.problem.first_interval != m.problem.interval
-                    ? " (the first " + std::to_string(m.problem.first_interval) + " s)"
+            << (m.problem.first_interval_s() != m.problem.interval
+                    ? " (the first " + std::to_string(m.problem.first_interval_s()) + " s)"
                     : std::string())
             << (m.problem.workspace_penalty > 0 ? ", soft workspace " + std::to_string(m.problem.workspace_penalty) + " per m"
                                                 : std::string(", hard workspace"))

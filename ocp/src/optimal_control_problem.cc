@@ -130,7 +130,7 @@ OptimalControlProblem::OptimalControlProblem(const ModelParams& nominal, const W
     : model_(nominal),
       workspace_(workspace),
       params_(mpc),
-      first_interval_(mpc.first_interval > 0 ? mpc.first_interval : mpc.interval) {
+      first_interval_(mpc.first_interval_s()) {
   SCARA_THROW_UNLESS(mpc.horizon >= 2 && mpc.interval > 0 && mpc.rk4_steps >= 1,
                      "OptimalControlProblem: horizon >= 2, interval > 0 s and rk4_steps >= 1 expected, got "
                          << mpc.horizon << ", " << mpc.interval << ", " << mpc.rk4_steps);

@@ -212,10 +212,9 @@ void CheckControl(const ControlParams& c, const Reporter& r) {
                                    m.first_interval <= m.interval),
         r, "control.mpc.first_interval", "must be 0 (control.mpc.interval) or lie in [control.sample_period, control.mpc.interval] s",
         m.first_interval);
-  const double first_interval = m.first_interval > 0 ? m.first_interval : m.interval;
   Check(m.rk4_steps >= 1 && m.rk4_steps <= 20, r, "control.mpc.rk4_steps", "must lie in [1, 20]", m.rk4_steps);
   Check(std::isfinite(sc.max_plan_age) && sc.max_plan_age >= 2 * sc.solver_period &&
-            sc.max_plan_age <= first_interval + (m.horizon - 1) * m.interval,
+            sc.max_plan_age <= m.first_interval_s() + (m.horizon - 1) * m.interval,
         r, "control.mpc.max_plan_age", "must lie in [2 control.mpc.solver_period, the horizon's length] s",
         sc.max_plan_age);
   for (const auto& [value, key] :

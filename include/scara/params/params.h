@@ -167,6 +167,8 @@ struct OcpParams {
   // s, length of interval 0, the one whose torque the controller applies next; 0: `interval`. The horizon is
   // first_interval + (N - 1) interval seconds.
   double first_interval = 0;
+  // s, the length interval 0 has: first_interval, or interval when that is 0.
+  double first_interval_s() const { return first_interval > 0 ? first_interval : interval; }
   int rk4_steps = 1;       // RK4 steps per interval
   // Defaults as in config/scara.yaml (the loader requires every key; these serve code that builds params).
   double w_tilt = 2000;           // 1/(rad^2 s)

@@ -94,10 +94,10 @@ class OptimalControlProblem {
   int path_row(int k) const { return dynamics_row(horizon()) + num_path_rows() * (k - 1); }  // k = 1..N
   int num_constraints() const { return (kStateSize + num_path_rows()) * horizon(); }
 
-  // F(x, u) over one interval, and [dF/dx, dF/du] when `jacobian` is not null (exact: the chain rule through
-  // the RK4 stages, each stage's derivative from the model's terms in StateAutoDiff and the mass-matrix solve in
-  // double; optimal_control_problem_test checks it against the AutoDiff RK4 and finite differences).
-  // F_k is interval k (k >= N: the regular interval).
+  // F_k(x, u) over interval k (k >= N: the regular interval), and [dF/dx, dF/du] when `jacobian` is not null
+  // (exact: the chain rule through the RK4 stages, each stage's derivative from the model's terms in
+  // StateAutoDiff and the mass-matrix solve in double; optimal_control_problem_test checks it against the
+  // AutoDiff RK4 and finite differences).
   State<double> Step(int k, const State<double>& x, const Vec2<double>& u, StageJacobian* jacobian = nullptr) const;
   // The state `duration` s into interval k (0 <= duration <= interval(k)) under the constant torque u, by RK4
   // with the same step length as Step (the last step shortened): used to shift a plan in time and to follow it.
@@ -143,7 +143,7 @@ class OptimalControlProblem {
   CoupledModel model_;
   WorkspaceParams workspace_;
   OcpParams params_;
-  double first_interval_;  // s, params_.first_interval or, when that is 0, params_.interval
+  double first_interval_;  // s, params_.first_interval_s()
 };
 
 }  // namespace scara
