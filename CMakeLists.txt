@@ -61,10 +61,9 @@ find_package(ZLIB REQUIRED)  # crc32 of the robot link's packets
 # Ipopt 3.11 (coinor-libipopt-dev, MUMPS inside) ships no CMake package: its header folder and library.
 find_path(IPOPT_INCLUDE_DIR coin/IpIpoptApplication.hpp REQUIRED)
 find_library(IPOPT_LIBRARY ipopt REQUIRED)
-# SuiteSparse (libsuitesparse-dev): CAMD and LDL behind the NMPC's KKT factorisation (ocp/src/kkt_ldlt.h).
+# SuiteSparse (libsuitesparse-dev): LDL behind the NMPC's KKT factorisation (ocp/src/kkt_ldlt.h).
 find_path(SUITESPARSE_INCLUDE_DIR suitesparse/ldl.h REQUIRED)
 find_library(LDL_LIBRARY ldl REQUIRED)
-find_library(CAMD_LIBRARY camd REQUIRED)
 find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
 
 include(GNUInstallDirs)

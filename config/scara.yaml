@@ -53,7 +53,7 @@ control:
     workspace_penalty: 300.0           # per m, the weight of an exact L1 penalty on workspace slacks; or "hard"
                                        # (docs/control.md "Workspace")
     hessian: gauss_newton              # or "exact" (with the constraints' curvature), "lbfgs" (Ipopt's limited-memory quasi-Newton)
-    linear_solver: ldl                 # KKT factorisation: "ldl" (SuiteSparse CAMD + LDL behind Ipopt's MA27 interface) or "mumps"
+    linear_solver: ldl                 # KKT factorisation: "ldl" (SuiteSparse LDL behind Ipopt's MA27 interface) or "mumps"
     mode: synchronous                  # a solve per sample from its estimate; or "pipelined": each sample answered at once with
                                        # the command solved during the previous period for the state predicted for it (with the
                                        # plan's local feedback on the prediction's error), then the solve for the next sample;

@@ -13,7 +13,7 @@ set_target_properties(scara_ocp PROPERTIES EXPORT_NAME ocp)
 target_include_directories(scara_ocp PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(scara_ocp PUBLIC scara::base PRIVATE ${IPOPT_LIBRARY} ${LDL_LIBRARY} ${CAMD_LIBRARY}
+target_link_libraries(scara_ocp PUBLIC scara::base PRIVATE ${IPOPT_LIBRARY} ${LDL_LIBRARY}
   ${SUITESPARSECONFIG_LIBRARY})
 # HAVE_CSTDDEF is what Ipopt's pkg-config file asks for.
 target_include_directories(scara_ocp PRIVATE ${IPOPT_INCLUDE_DIR}/coin)

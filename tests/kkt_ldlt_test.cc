@@ -2,7 +2,10 @@
 // it solves KKT matrices in Ipopt's layout [x, s | c, d] to rounding against Eigen's dense LU, reports the
 // inertia Eigen's eigenvalues give (also for an indefinite Hessian), and reports a zero pivot, too little
 // memory and a bad index as MA27 does.
+#include <algorithm>
+#include <functional>
 #include <random>
+#include <set>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -82,6 +85,37 @@ Eigen::MatrixXd Kkt(int stages, int m_in, bool indefinite, double delta, std::mt
   return K;
 }
 
+// The KKT matrix of a multiple-shooting optimal control problem in Ipopt's order [x, s | c, d]: per stage k
+// the state x_k (4; x_0 is fixed, so absent) and the control u_{k-1} (1), with a positive definite Hessian
+// block each; per stage one inequality on x_k with its slack; the dynamics rows x_k - A x_{k-1} - B u_{k-1}
+// (identity on x_k, dense on x_{k-1} and u_{k-1}).
+Eigen::MatrixXd OcpKkt(int stages, std::mt19937& rng) {
+  std::normal_distribution<double> g(0.0, 1.0);
+  const int nx = 4, nv = nx + 1;
+  const int primal = stages * nv + stages, nc = stages * nx;
+  const int dim = primal + nc + stages;
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(dim, dim);
+  const auto u = [&](int k) { return k * nv; };       // u_{k-1}, k = 1..stages, stored from stage 0
+  const auto x = [&](int k) { return (k - 1) * nv + 1; };  // x_k, k = 1..stages
+  for (int k = 1; k <= stages; ++k) {
+    Eigen::MatrixXd R = Eigen::MatrixXd::NullaryExpr(nv, nv, [&] { return g(rng); });
+    K.block(u(k - 1), u(k - 1), nv, nv) = R * R.transpose() + 0.5 * Eigen::MatrixXd::Identity(nv, nv);
+    K(stages * nv + k - 1, stages * nv + k - 1) = 0.1 + std::abs(g(rng));  // the slack's barrier term
+    for (int i = 0; i < nx; ++i) {
+      const int row = primal + (k - 1) * nx + i;
+      K(row, x(k) + i) = K(x(k) + i, row) = 1.0;
+      if (k > 1) {
+        for (int j = 0; j < nx; ++j) K(row, x(k - 1) + j) = K(x(k - 1) + j, row) = -g(rng);
+      }
+      K(row, u(k - 1)) = K(u(k - 1), row) = -g(rng);
+    }
+    const int row = primal + nc + k - 1;
+    for (int j = 0; j < 2; ++j) K(row, x(k) + j) = K(x(k) + j, row) = g(rng);
+    K(row, stages * nv + k - 1) = K(stages * nv + k - 1, row) = -1.0;
+  }
+  return K;
+}
+
 // Ipopt's calling sequence (Ma27TSolverInterface): analyse the pattern of `t`, allocate what INFO(5) and
 // INFO(6) ask for (times `la_factor`), then factor values on that pattern and solve, as often as wanted. The
 // workspace is not cleared between calls (Ipopt's is not either); it starts filled with `fill`.
@@ -97,12 +131,16 @@ class Ma27Calls {
     KktLdltAnalyse(&n_, &nz_, t.irn.data(), t.icn.data(), iw.data(), &liw, ikeep_.data(), iw1_.data(),
                    &nsteps_, &iflag, icntl_, cntl_, info_, &ops);
     analysis_ = info_[0];
+    ops_ = ops;
     la_ = std::max(nz_, static_cast<int>(la_factor * info_[4]));
     liw_ = info_[5];
     a_.assign(la_, fill);
     iw_.assign(liw_, fill == 0.0 ? 0 : -123456);  // garbage too when fill is not 0
   }
   int analysis() const { return analysis_; }
+  // The analysis' order (the pivot sequence, 0-based) and its OPS (the sum of L's squared column counts).
+  std::vector<int> order() const { return std::vector<int>(ikeep_.begin(), ikeep_.begin() + n_); }
+  double ops() const { return ops_; }
   // Factors `values` (one per triplet); returns INFO(1), and the negative pivots (INFO(15)).
   int Factor(const std::vector<double>& values, int* negative) {
     std::copy(values.begin(), values.end(), a_.begin());
@@ -128,6 +166,7 @@ class Ma27Calls {
   double cntl_[5];
   int info_[20] = {};
   int nsteps_ = 0, maxfrt_ = 0, la_ = 0, liw_ = 0, analysis_ = 0;
+  double ops_ = 0;
   std::vector<int> ikeep_, iw1_, iw_;
   std::vector<double> a_;
 };
@@ -167,6 +206,83 @@ TEST(KktLdlt, SolvesKktSystemsAndCountsTheConstraintRowsAsNegative) {
     const int rows = static_cast<int>(K.rows()) - (6 + trial % 5) * 4 - (3 + trial % 4);
     EXPECT_EQ(negative, rows) << "trial " << trial;
     EXPECT_EQ(negative, NegativeEigenvalues(K));
+  }
+}
+
+// The sum of the squared column counts of L for eliminating K's pattern in `order`, by elimination on the
+// graph (each pivot's remaining neighbours become a clique): an independent count of what the analysis
+// reports as OPS.
+double EliminationWork(const Eigen::MatrixXd& K, const std::vector<int>& order) {
+  const int n = static_cast<int>(K.rows());
+  std::vector<std::set<int>> graph(n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      if (i != j && K(i, j) != 0) graph[i].insert(j);
+    }
+  }
+  double work = 0;
+  for (int v : order) {
+    const std::set<int> clique = graph[v];
+    work += static_cast<double>(clique.size()) * clique.size();
+    for (int a : clique) {
+      graph[a].erase(v);
+      for (int b : clique) {
+        if (b != a) graph[a].insert(b);
+      }
+    }
+  }
+  return work;
+}
+
+TEST(KktLdlt, OrdersEachConstraintRowAfterAPrimalColumnOfItsOwn) {
+  // Without pivoting a leading block of A(P, P) must not be singular: every prefix of the order must give
+  // its constraint rows distinct primal columns of their own patterns, also among the prefix (checked here
+  // by bipartite matching with augmenting paths, independently of how the analysis chose). And on a
+  // multiple-shooting problem the rows interleaved with the stages keep L sparse: the work grows with the
+  // stages, where with all the primal variables first (Ipopt's order) it grows with their square.
+  std::mt19937 rng(17);
+  for (int trial = 0; trial < 6; ++trial) {
+    const int stages = 6 + 4 * trial;
+    const Eigen::MatrixXd K = OcpKkt(stages, rng);
+    const int n = static_cast<int>(K.rows()), primal = stages * 6;
+    const Triplets t = ToTriplets(K, rng);
+    Ma27Calls ma27(t);
+    ASSERT_EQ(ma27.analysis(), 0);
+    const std::vector<int> order = ma27.order();
+    std::vector<int> sorted = order;
+    std::sort(sorted.begin(), sorted.end());
+    for (int i = 0; i < n; ++i) ASSERT_EQ(sorted[i], i);
+
+    std::vector<int> row_of(n, -1);  // a prefix column's matched row
+    std::vector<char> in_prefix(n, 0);
+    std::function<bool(int, std::vector<char>&)> augment = [&](int row, std::vector<char>& seen) {
+      for (int c = 0; c < primal; ++c) {
+        if (!in_prefix[c] || K(row, c) == 0 || seen[c]) continue;
+        seen[c] = 1;
+        if (row_of[c] < 0 || augment(row_of[c], seen)) {
+          row_of[c] = row;
+          return true;
+        }
+      }
+      return false;
+    };
+    for (int v : order) {
+      if (v >= primal) {
+        std::vector<char> seen(n, 0);
+        EXPECT_TRUE(augment(v, seen)) << "trial " << trial << ": row " << v << " has no column of its own";
+      }
+      in_prefix[v] = 1;
+    }
+
+    std::vector<int> natural(n);
+    for (int i = 0; i < n; ++i) natural[i] = i;
+    EXPECT_DOUBLE_EQ(ma27.ops(), EliminationWork(K, order)) << "trial " << trial;
+    EXPECT_LT(ma27.ops(), 0.5 * EliminationWork(K, natural)) << "trial " << trial;
+
+    int negative = -1;
+    Eigen::VectorXd x;
+    ASSERT_EQ(FactorAndSolve(t, Eigen::VectorXd::Ones(n), &negative, &x), 0) << "trial " << trial;
+    EXPECT_EQ(negative, n - primal);
   }
 }
 

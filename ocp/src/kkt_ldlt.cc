@@ -6,7 +6,6 @@
 #include <vector>
 
 #include <coin/HSLLoader.h>
-#include <suitesparse/camd.h>
 extern "C" {  // ldl.h declares C functions without saying so
 #include <suitesparse/ldl.h>
 }
@@ -40,6 +39,75 @@ void Expand(int n, int nz, const int* irn, const int* icn, const double* values,
       const int q = next[i]++;
       Ai[q] = j;
       if (values) Ax[q] = values[t];
+    }
+  }
+}
+
+// A fill-reducing order P of the KKT pattern (Ap, Ai: both triangles, 0-based, repeated entries allowed) for
+// a factorisation without pivoting: minimum degree on the elimination graph (ties to the higher index, which
+// in Ipopt's layout eliminates the later stages first, as a backward Riccati recursion does), with one rule
+// for the constraint rows (indices >= split): a row is eliminated only after a primal column of its pattern
+// that no earlier row has taken, and takes it. Every leading block of A(P, P) then holds, for each of its
+// rows, a distinct primal column of that row; with a positive definite primal block it is nonsingular for
+// all but exceptional values, so no pivot is zero. The rows thus interleave with the stages' variables
+// instead of following all of them, which is what keeps L sparse (docs/performance.md "Linear solver"). A
+// row left without a column (an empty row, or more rows than columns) is ordered when nothing else is left;
+// its pivot is zero and the factorisation reports the matrix singular. O(n^2) for the choice of each pivot:
+// the analysis runs once per problem structure.
+void OrderKkt(int n, const int* Ap, const int* Ai, int split, int* P) {
+  std::vector<std::vector<int>> pattern(n);  // the matrix's neighbours of each index, without repeats
+  for (int j = 0; j < n; ++j) {
+    for (int p = Ap[j]; p < Ap[j + 1]; ++p) {
+      if (Ai[p] != j) pattern[j].push_back(Ai[p]);
+    }
+    std::sort(pattern[j].begin(), pattern[j].end());
+    pattern[j].erase(std::unique(pattern[j].begin(), pattern[j].end()), pattern[j].end());
+  }
+  std::vector<std::vector<int>> graph = pattern;  // the elimination graph: neighbours not yet eliminated
+  std::vector<char> eliminated(n, 0), untaken(n, 0);  // untaken: an eliminated primal column no row has taken
+  std::vector<int> columns_free(n, 0);  // per row: its untaken columns
+  std::vector<int> mark(n, -1);
+  for (int step = 0; step < n; ++step) {
+    int best = -1, fallback = -1;
+    for (int v = 0; v < n; ++v) {
+      if (eliminated[v]) continue;
+      const std::size_t degree = graph[v].size();
+      if (fallback < 0 || degree <= graph[fallback].size()) fallback = v;
+      if (v >= split && columns_free[v] == 0) continue;
+      if (best < 0 || degree <= graph[best].size()) best = v;
+    }
+    const int v = best >= 0 ? best : fallback;
+    P[step] = v;
+    eliminated[v] = 1;
+    if (v < split) {
+      untaken[v] = 1;
+      for (int r : pattern[v]) {
+        if (r >= split) ++columns_free[r];
+      }
+    } else if (best >= 0) {
+      for (int c : pattern[v]) {  // the lowest untaken column
+        if (c < split && untaken[c]) {
+          untaken[c] = 0;
+          for (int r : pattern[c]) {
+            if (r >= split) --columns_free[r];
+          }
+          break;
+        }
+      }
+    }
+    // Eliminating v joins its neighbours into a clique.
+    const std::vector<int> clique = std::move(graph[v]);
+    graph[v].clear();
+    for (int a : clique) {
+      std::vector<int>& ga = graph[a];
+      ga.erase(std::find(ga.begin(), ga.end(), v));
+      for (int b : ga) mark[b] = a;
+      for (int b : clique) {
+        if (b != a && mark[b] != a) {
+          mark[b] = a;
+          ga.push_back(b);
+        }
+      }
     }
   }
 }
@@ -79,19 +147,10 @@ void KktLdltAnalyse(int* n_in, int* nz_in, const int* irn, const int* icn, int* 
   for (int t = 0; t < nz; ++t) {
     if (irn[t] != icn[t]) split = std::max(split, std::min(irn[t], icn[t]));
   }
-  std::vector<int> set(n);  // CAMD's constraint sets (0 first); all 0 when nothing couples
-  for (int i = 0; i < n; ++i) set[i] = i < split || split == 0 ? 0 : 1;
-  double control[CAMD_CONTROL], camd_info[CAMD_INFO];
-  camd_defaults(control);
   int* P = ikeep;
   int* parent = ikeep + n;
   int* counts = ikeep + 2 * n;
-  const int status = camd_order(n, Ap.data(), Ai.data(), P, control, camd_info, set.data());
-  if (status != CAMD_OK && status != CAMD_OK_BUT_JUMBLED) {
-    info[0] = -10;
-    *iflag = -10;
-    return;
-  }
+  OrderKkt(n, Ap.data(), Ai.data(), split == 0 ? n : split, P);
   std::vector<int> Lp(n + 1), flag(n), Pinv(n);
   ldl_symbolic(n, Ap.data(), Ai.data(), Lp.data(), parent, counts, flag.data(), P, Pinv.data());
   const long lnz = Lp[n];

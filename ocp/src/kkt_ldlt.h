@@ -3,14 +3,15 @@
 // (docs/performance.md "Linear solver"). Private to ocp/src/.
 //
 // Ipopt's augmented system is ordered [x, s | c, d]: the primal variables and slacks first, then one row
-// per equality and inequality constraint, whose block is diagonal (-delta_c I). SuiteSparse's CAMD orders
-// the primal part first (fill-reducing within each part), and SuiteSparse's LDL factors A(P, P) = L D L^T
-// with 1 x 1 pivots and no pivoting: the Gauss-Newton Hessian plus the barrier terms is positive definite,
-// so the primal pivots are positive and the constraint rows' pivots (the negative definite Schur complement
-// -J H^-1 J^T) negative. Whatever the Hessian, a factorisation that exists has exactly the inertia of the
-// matrix (Sylvester), which is what Ipopt's inertia correction needs; a zero pivot is reported as singular
-// (MA27's iflag -5) and Ipopt regularises. Ipopt checks the residual of every solve itself
-// and refines or regularises when it is too large.
+// per equality and inequality constraint, whose block is diagonal (-delta_c I). The analysis orders it by
+// minimum degree with each constraint row after a primal column of its own (OrderKkt in kkt_ldlt.cc), and
+// SuiteSparse's LDL factors A(P, P) = L D L^T with 1 x 1 pivots and no pivoting. With the Gauss-Newton
+// Hessian plus the barrier terms positive definite, every leading block is a KKT matrix whose rows have full
+// rank, so the primal pivots are positive and the constraint rows' pivots negative. Whatever the Hessian, a
+// factorisation that exists has exactly the inertia of the matrix (Sylvester), which is what Ipopt's
+// inertia correction needs; a zero pivot, or one that cancelled to rounding, is reported as singular
+// (MA27's iflag -5) and Ipopt regularises. With the solver's fast_step_computation Ipopt computes no
+// residual of a solve, so this test is what keeps a meaningless factor from giving a step.
 //
 // Like MA27 the routines keep no state: the ordering and the elimination tree live in IKEEP, the factor in
 // Ipopt's arrays A and IW, whose sizes the analysis asks for (INFO(5), INFO(6)). Indices are MA27's 1-based
@@ -20,7 +21,7 @@
 namespace scara::internal {
 
 // MA27's four routines (ma27id, ma27ad, ma27bd, ma27cd), with MA27's argument lists. INFO(1) = 0 on success;
-// analysis: 1 (an index out of range), -1 (N < 1), -2 (NZ < 0), -10 (CAMD failed); factorisation: -3 / -4
+// analysis: 1 (an index out of range), -1 (N < 1), -2 (NZ < 0), factorisation: -3 / -4
 // (LIW / LA too small, INFO(2) the size needed), -5 (singular: a zero pivot, one that cancelled to rounding,
 // or one not finite; INFO(2) the rank found); INFO(15) the number of negative pivots. The pivot tolerance
 // (CNTL(1)) is not used: there is no pivoting.
