@@ -3,8 +3,9 @@
 // by the wall clock; each seed's run once per configuration, one after the other, so that the configurations
 // are compared on the same machine state:
 //   baseline  the problem of N = 25 uniform intervals of 0.03 s with the hard workspace, Ipopt 3.11's own
-//             timing statistics on (ocp/src/ipopt_timers.h), no preparation of the next solve between
-//             samples (control.mpc.prepare_next_solve false), the robot file as given otherwise
+//             timing statistics on (ocp/src/ipopt_timers.h), Ipopt's recalc_y at its default (no), no
+//             preparation of the next solve between samples (control.mpc.prepare_next_solve false), the
+//             robot file as given otherwise
 //   current   the project's executables as they run (Ipopt's timers off), the robot file as given, plus
 //             --ipopt options
 // (and, with --cold yes, `current` with every solve cold; with --variant-ipopt, `variant`: `current` with those
@@ -166,7 +167,7 @@ int main(int argc, char** argv) {
   const scara::MpcParams& m = robot.control.mpc;
   const std::string solver =
       std::string("Ipopt 3.11.9, ") +
-      (m.solver.linear_solver == scara::MpcParams::LinearSolver::kLdl ? "SuiteSparse CAMD + LDL (as MA27)"
+      (m.solver.linear_solver == scara::MpcParams::LinearSolver::kLdl ? "SuiteSparse LDL (as MA27)"
                                                                : "MUMPS 5.5 (sequential)") +
       (m.solver.hessian == scara::MpcParams::Hessian::kGaussNewton ? ", Gauss-Newton Hessian"
        : m.solver.hessian == scara::MpcParams::Hessian::kExact     ? ", exact Hessian"
@@ -219,6 +220,7 @@ int main(int argc, char** argv) {
         rv.control.mpc.schedule.prepare_next_solve = v.prepare_next_solve && robot.control.mpc.schedule.prepare_next_solve;
         scara::internal::SetIpoptTimingStatistics(v.ipopt_timing);
         scara::MpcController mpc(rv);
+        if (v.baseline_problem) mpc.solver().SetIpoptOption("recalc_y", "no");  // Ipopt's default
         if (v.with_overrides) {
           for (const auto& [k, val] : ipopt) mpc.solver().SetIpoptOption(k, val);
         }

@@ -84,6 +84,10 @@ struct NmpcSolver::Impl {
     o.SetNumericValue("constr_viol_tol", options.tolerance);
     // An acceptable-level result must also keep the constraints to the tolerance (Ipopt's default is 1e-2).
     o.SetNumericValue("acceptable_constr_viol_tol", options.tolerance);
+    // Once an iterate is feasible to 1e-6 (recalc_y_feas_tol), the equality multipliers are recomputed by
+    // least squares at each iteration: one solve with the same KKT pattern more, and from the shifted start
+    // one Gauss-Newton iteration fewer at p99 (docs/performance.md "The real-time levers").
+    o.SetStringValue("recalc_y", "yes");
     for (const char* push : {"warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push",
                              "warm_start_slack_bound_frac", "warm_start_mult_bound_push"}) {
       o.SetNumericValue(push, 1e-9);
