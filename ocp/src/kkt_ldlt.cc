@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <mutex>
 #include <vector>
 
@@ -52,60 +53,113 @@ void Expand(int n, int nz, const int* irn, const int* icn, const double* values,
 // all but exceptional values, so no pivot is zero. The rows thus interleave with the stages' variables
 // instead of following all of them, which is what keeps L sparse (docs/performance.md "Linear solver"). A
 // row left without a column (an empty row, or more rows than columns) is ordered when nothing else is left;
-// its pivot is zero and the factorisation reports the matrix singular. O(n^2) for the choice of each pivot:
-// the analysis runs once per problem structure.
+// its pivot is zero and the factorisation reports the matrix singular. The elimination graph is kept as bit
+// sets, n^2 / 8 bytes: for the NMPC's few hundred indices a few kilobytes, and a pivot's elimination is a
+// word-wise OR per neighbour.
 void OrderKkt(int n, const int* Ap, const int* Ai, int split, int* P) {
-  std::vector<std::vector<int>> pattern(n);  // the matrix's neighbours of each index, without repeats
+  using Word = std::uint64_t;
+  const std::size_t words = (static_cast<std::size_t>(n) + 63) / 64;
+  const auto add = [](Word* set, int i) { set[i >> 6] |= Word{1} << (i & 63); };
+  const auto remove = [](Word* set, int i) { set[i >> 6] &= ~(Word{1} << (i & 63)); };
+
+  // The elimination graph as one bit set per index (its neighbours not yet eliminated): eliminating v joins
+  // its neighbours into a clique, a word-wise OR per neighbour.
+  std::vector<Word> graph(static_cast<std::size_t>(n) * words, 0);
+  const auto neighbours = [&](int v) { return graph.data() + static_cast<std::size_t>(v) * words; };
   for (int j = 0; j < n; ++j) {
     for (int p = Ap[j]; p < Ap[j + 1]; ++p) {
-      if (Ai[p] != j) pattern[j].push_back(Ai[p]);
+      if (Ai[p] != j) add(neighbours(j), Ai[p]);
     }
-    std::sort(pattern[j].begin(), pattern[j].end());
-    pattern[j].erase(std::unique(pattern[j].begin(), pattern[j].end()), pattern[j].end());
   }
-  std::vector<std::vector<int>> graph = pattern;  // the elimination graph: neighbours not yet eliminated
-  std::vector<char> eliminated(n, 0), untaken(n, 0);  // untaken: an eliminated primal column no row has taken
-  std::vector<int> columns_free(n, 0);  // per row: its untaken columns
-  std::vector<int> mark(n, -1);
-  for (int step = 0; step < n; ++step) {
-    int best = -1, fallback = -1;
-    for (int v = 0; v < n; ++v) {
-      if (eliminated[v]) continue;
-      const std::size_t degree = graph[v].size();
-      if (fallback < 0 || degree <= graph[fallback].size()) fallback = v;
-      if (v >= split && columns_free[v] == 0) continue;
-      if (best < 0 || degree <= graph[best].size()) best = v;
+  // The matrix's own pattern between rows and primal columns, for the rule: a row's columns in ascending
+  // order, a column's rows.
+  std::vector<std::vector<int>> columns_of(n), rows_of(n);
+  for (int j = 0; j < n; ++j) {
+    const Word* nj = neighbours(j);
+    for (std::size_t w = 0; w < words; ++w) {
+      for (Word bits = nj[w]; bits != 0; bits &= bits - 1) {
+        const int i = static_cast<int>(64 * w) + __builtin_ctzll(bits);
+        if (j >= split && i < split) columns_of[j].push_back(i);
+        if (j < split && i >= split) rows_of[j].push_back(i);
+      }
     }
-    const int v = best >= 0 ? best : fallback;
+  }
+  std::vector<int> degree(n), columns_free(n, 0);  // per row: its eliminated columns no row has taken
+  std::vector<char> eliminated(n, 0), untaken(n, 0);
+  for (int v = 0; v < n; ++v) {
+    for (std::size_t w = 0; w < words; ++w) {
+      for (Word bits = neighbours(v)[w]; bits != 0; bits &= bits - 1) ++degree[v];
+    }
+  }
+  // The candidates: per degree d the set of indices that may be eliminated next, and how many it holds.
+  std::vector<Word> queue(static_cast<std::size_t>(n) * words, 0);
+  std::vector<int> queued(n, 0);
+  std::vector<char> in_queue(n, 0);
+  const auto enqueue = [&](int v) {
+    add(queue.data() + static_cast<std::size_t>(degree[v]) * words, v);
+    ++queued[degree[v]];
+    in_queue[v] = 1;
+  };
+  const auto dequeue = [&](int v) {
+    remove(queue.data() + static_cast<std::size_t>(degree[v]) * words, v);
+    --queued[degree[v]];
+    in_queue[v] = 0;
+  };
+  for (int v = 0; v < split; ++v) enqueue(v);
+  std::vector<Word> clique(words);
+  for (int step = 0; step < n; ++step) {
+    int v = -1;
+    for (int d = 0; d < n && v < 0; ++d) {  // the lowest degree, in it the highest index
+      if (queued[d] == 0) continue;
+      const Word* set = queue.data() + static_cast<std::size_t>(d) * words;
+      for (std::size_t w = words; w-- > 0 && v < 0;) {
+        if (set[w] != 0) v = static_cast<int>(64 * w) + 63 - __builtin_clzll(set[w]);
+      }
+    }
+    const bool by_rule = v >= 0;
+    if (!by_rule) {  // only rows without a column are left: the lowest degree, the highest index
+      for (int u = 0; u < n; ++u) {
+        if (!eliminated[u] && (v < 0 || degree[u] <= degree[v])) v = u;
+      }
+    } else {
+      dequeue(v);
+    }
     P[step] = v;
     eliminated[v] = 1;
     if (v < split) {
       untaken[v] = 1;
-      for (int r : pattern[v]) {
-        if (r >= split) ++columns_free[r];
+      for (int r : rows_of[v]) {
+        if (!eliminated[r] && ++columns_free[r] == 1) enqueue(r);
       }
-    } else if (best >= 0) {
-      for (int c : pattern[v]) {  // the lowest untaken column
-        if (c < split && untaken[c]) {
-          untaken[c] = 0;
-          for (int r : pattern[c]) {
-            if (r >= split) --columns_free[r];
-          }
-          break;
+    } else if (by_rule) {
+      for (int c : columns_of[v]) {  // the lowest untaken column
+        if (!untaken[c]) continue;
+        untaken[c] = 0;
+        for (int r : rows_of[c]) {
+          if (!eliminated[r] && --columns_free[r] == 0) dequeue(r);
         }
+        break;
       }
     }
-    // Eliminating v joins its neighbours into a clique.
-    const std::vector<int> clique = std::move(graph[v]);
-    graph[v].clear();
-    for (int a : clique) {
-      std::vector<int>& ga = graph[a];
-      ga.erase(std::find(ga.begin(), ga.end(), v));
-      for (int b : ga) mark[b] = a;
-      for (int b : clique) {
-        if (b != a && mark[b] != a) {
-          mark[b] = a;
-          ga.push_back(b);
+    std::copy(neighbours(v), neighbours(v) + words, clique.begin());
+    for (std::size_t w = 0; w < words; ++w) {
+      for (Word bits = clique[w]; bits != 0; bits &= bits - 1) {
+        const int a = static_cast<int>(64 * w) + __builtin_ctzll(bits);
+        // a's new neighbours are the clique's members it did not have (a itself aside); v is gone.
+        Word* na = neighbours(a);
+        int d = degree[a] - 1;
+        for (std::size_t k = 0; k < words; ++k) {
+          for (Word added = clique[k] & ~na[k]; added != 0; added &= added - 1) ++d;
+          na[k] |= clique[k];
+        }
+        remove(na, a);
+        remove(na, v);
+        --d;  // a's own bit, counted as added
+        if (d != degree[a]) {
+          const bool queued_a = in_queue[a];
+          if (queued_a) dequeue(a);
+          degree[a] = d;
+          if (queued_a) enqueue(a);
         }
       }
     }
