@@ -264,6 +264,32 @@ TEST(NmpcSolver, ALongRunOfFailuresDoesNotLockItOut) {
   EXPECT_FALSE(s.warm_started);
 }
 
+TEST(NmpcSolver, ADeadlineShorterThanTheSetUpStillMakesProgress) {
+  // A cold start whose set-up alone exceeds the deadline stops at its first iterate, with nothing to go on
+  // from; the solve after it takes its first iteration anyway and keeps that point, so that the solves
+  // continue from each other and converge once the deadline allows, instead of stopping at the first
+  // iterate for good.
+  Fixture f;
+  NmpcSolver& solver = f.solver;
+  const Eigen::Vector2d p0 = f.p0;
+  const State<double> x = RestOver(p0, 0.05);
+  const double tight = 1e-6;  // s: less than any set-up
+  const NmpcSolution& first = solver.Solve(x, p0, 0.0, true, tight);
+  EXPECT_EQ(first.status, SolveStatus::kDeadline);
+  EXPECT_EQ(first.iterations, 0);
+  EXPECT_FALSE(first.kept);
+  const NmpcSolution& second = solver.Solve(x, p0, 0.0, true, tight);
+  EXPECT_EQ(second.status, SolveStatus::kDeadline);
+  EXPECT_GE(second.iterations, 1);
+  EXPECT_TRUE(second.kept);
+  const NmpcSolution& third = solver.Solve(x, p0, 0.0, true, tight);  // from the kept point
+  EXPECT_TRUE(third.warm_started);
+  EXPECT_EQ(third.status, SolveStatus::kDeadline);
+  const NmpcSolution& relaxed = solver.Solve(x, p0, 0.0);
+  EXPECT_TRUE(Usable(relaxed.status)) << relaxed.ipopt_status;
+  EXPECT_TRUE(relaxed.warm_started);
+}
+
 TEST(NmpcSolver, SoftWorkspaceUsesNoSlackWhenTheHardProblemIsFeasible) {
   const RobotFile& robot = testing::DefaultRobot();
   MpcParams p = Unhurried();

@@ -399,10 +399,19 @@ bool OcpNlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter,
   longest_iteration_ = std::max(longest_iteration_, elapsed - last_callback_);
   last_callback_ = elapsed;
   const bool may_be_converged = inf_pr <= tolerance_ && inf_du <= 100 * tolerance_;
-  if (elapsed > max_seconds_ || (!may_be_converged && elapsed + longest_iteration_ > max_seconds_)) {
+  // A solve stopped at its first iterate leaves nothing to go on from: the next one starts from scratch, and
+  // where the set-up alone takes about the budget (a cold start) it would stop there too, every sample. So
+  // after such a stop the next solve takes its first iteration whatever the clock says, and stops at the
+  // iterate after it if the deadline has passed: it overruns by at most that iteration, and leaves a point
+  // that the solve after it continues from.
+  const bool must_iterate = iter == 0 && stopped_at_first_iterate_;
+  if (!must_iterate &&
+      (elapsed > max_seconds_ || (!may_be_converged && elapsed + longest_iteration_ > max_seconds_))) {
     deadline_hit_ = true;
+    stopped_at_first_iterate_ = iter == 0;
     return false;  // Ipopt stops with User_Requested_Stop
   }
+  if (iter > 0) stopped_at_first_iterate_ = false;
   (void)mode;
   (void)obj_value;
   (void)mu;

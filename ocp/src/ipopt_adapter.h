@@ -127,6 +127,7 @@ class OcpNlp final : public Ipopt::TNLP {
   bool used_prepared_ = false;
   double last_callback_ = 0;      // s after the solve's start, of the last intermediate callback
   double longest_iteration_ = 0;  // s, between two callbacks, in this solve
+  bool stopped_at_first_iterate_ = false;  // the last solve stopped by its deadline before an iteration
 };
 
 }  // namespace scara::internal
