@@ -189,15 +189,7 @@ bool OcpNlp::eval_f(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::N
   CallbackTimer timer(&callback_seconds_);
   if (fail_) return false;
   Load(x, new_x);
-  double f = 0;
-  for (int k = 0; k < N_; ++k) {
-    f += ocp_.StageResidual(k, point_.segment<kStateSize>(ocp_.state_index(k)),
-                            point_.segment<kControlSize>(ocp_.control_index(k)), p0_)
-             .squaredNorm();
-  }
-  const State<double> e = point_.segment<kStateSize>(ocp_.state_index(N_)) - terminal_.x_ref;
-  if (ocp_.soft_workspace()) f += ocp_.params().workspace_penalty * point_.tail(ocp_.num_slacks()).sum();
-  obj_value = f + 0.5 * e.dot(terminal_.P * e);
+  obj_value = ocp_.Objective(point_, p0_, terminal_);
   (void)n;
   return std::isfinite(obj_value);
 }

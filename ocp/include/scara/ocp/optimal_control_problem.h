@@ -136,7 +136,8 @@ class OptimalControlProblem {
   Vec2<double> control_lower() const { return -model_.params().arm.torque_limit; }
   Vec2<double> control_upper() const { return model_.params().arm.torque_limit; }
 
-  // The objective of a whole trajectory z (for tests and diagnostics).
+  // The objective of a whole trajectory z: the stage residuals' squares, the terminal cost and the slacks'
+  // penalty (the solver's eval_f).
   double Objective(const Eigen::VectorXd& z, const Eigen::Vector2d& p0, const TerminalCost& terminal) const;
 
  private:
