@@ -264,6 +264,26 @@ TEST(NmpcSolver, ALongRunOfFailuresDoesNotLockItOut) {
   EXPECT_FALSE(s.warm_started);
 }
 
+TEST(NmpcSolver, PrimingChangesNothingButTheFirstSolvesTime) {
+  // A primed solver's first solve is cold and the same solve as a fresh solver's, bit for bit; an injected
+  // fault waits for it (priming does not consume it).
+  Fixture f;
+  NmpcSolver fresh(f.ocp, Unhurried().solver);
+  const State<double> x = RestOver(f.p0, 0.04, -0.02);
+  EXPECT_TRUE(f.solver.Prime(RestOver(Eigen::Vector2d(0.35, 0.05), 0.05), Eigen::Vector2d(0.35, 0.05)));
+  const NmpcSolution& a = f.solver.Solve(x, f.p0, 0.0);
+  const NmpcSolution& b = fresh.Solve(x, f.p0, 0.0);
+  ASSERT_TRUE(Usable(a.status) && Usable(b.status));
+  EXPECT_FALSE(a.warm_started);
+  EXPECT_EQ(a.iterations, b.iterations);
+  EXPECT_EQ((a.z - b.z).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((a.lambda - b.lambda).cwiseAbs().maxCoeff(), 0.0);
+  f.solver.InjectFault(InjectedFault::kFail, 1);
+  EXPECT_TRUE(f.solver.Prime(x, f.p0));
+  EXPECT_FALSE(Usable(f.solver.Solve(x, f.p0, 0.0).status));
+  EXPECT_TRUE(Usable(f.solver.Solve(x, f.p0, 0.0).status));
+}
+
 TEST(NmpcSolver, ADeadlineShorterThanTheSetUpStillMakesProgress) {
   // A cold start whose set-up alone exceeds the deadline stops at its first iterate, with nothing to go on
   // from; the solve after it takes its first iteration anyway and keeps that point, so that the solves

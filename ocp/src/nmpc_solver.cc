@@ -51,6 +51,10 @@ std::string IpoptStatusName(Ipopt::ApplicationReturnStatus s) {
 }
 }  // namespace
 
+// Prime's solve runs before a run, off the sample clock: a generous bound instead of the options' deadline,
+// which on a robot is a fraction of the sample period.
+constexpr double kPrimingDeadline = 1.0;  // s
+
 struct NmpcSolver::Impl {
   Impl(const OptimalControlProblem& problem, const NmpcSolverOptions& solver_options)
       : ocp(problem), options(solver_options), nlp(new internal::OcpNlp(problem, solver_options)) {
@@ -221,6 +225,7 @@ struct NmpcSolver::Impl {
 
   const OptimalControlProblem& ocp;
   const NmpcSolverOptions options;
+  bool priming = false;  // Prime's solve: no injected fault, kPrimingDeadline
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
   Ipopt::SmartPtr<internal::OcpNlp> nlp;
   bool first = true;            // OptimizeTNLP once, ReOptimizeTNLP after
@@ -258,6 +263,18 @@ NmpcSolver::~NmpcSolver() = default;
 void NmpcSolver::Reset() {
   impl_->have_previous = false;
   impl_->have_prepared = false;
+}
+
+bool NmpcSolver::Prime(const State<double>& x0, const Eigen::Vector2d& p0) {
+  Impl& m = *impl_;
+  const int faults = m.fault_count;
+  m.fault_count = 0;
+  m.priming = true;
+  const bool usable = Usable(Solve(x0, p0, 0.0, false).status);
+  m.priming = false;
+  m.fault_count = faults;
+  Reset();
+  return usable;
 }
 
 bool NmpcSolver::PrepareNext(const Eigen::Vector2d& p0, double shift) {
@@ -316,7 +333,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   SCARA_THROW_UNLESS(x0.allFinite() && p0.allFinite() && std::isfinite(shift) && shift >= 0,
                      "NmpcSolver::Solve: the state, the set point and the shift (>= 0 s) must be finite");
   SCARA_THROW_UNLESS(!(max_seconds < 0), "NmpcSolver::Solve: max_seconds must be >= 0 s, got " << max_seconds);
-  const double deadline = std::min(m.options.max_solve_time, max_seconds);
+  const double deadline = m.priming ? kPrimingDeadline : std::min(m.options.max_solve_time, max_seconds);
   const Elbow elbow = x0[1] >= 0 ? Elbow::kPositive : Elbow::kNegative;
   if (!m.have_terminal || p0 != m.terminal_p0 || elbow != m.terminal_elbow) {
     m.terminal = ocp.Terminal(p0, elbow);

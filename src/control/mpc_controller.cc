@@ -27,6 +27,24 @@ NmpcSolverOptions SolverOptions(const MpcParams& m) {
   }
   return o;
 }
+
+// The priming solve's problem (NmpcSolver::Prime): the pendulum tilted by 0.05 rad (so that the solve takes
+// steps) at rest over the centre of the workspace's box, moved onto the middle of the reach annulus when the
+// centre lies outside it; the set point there.
+State<double> PrimingState(const RobotFile& robot, Eigen::Vector2d* p0) {
+  const WorkspaceParams& w = robot.workspace;
+  Eigen::Vector2d p(0.5 * (w.x_min + w.x_max), 0.5 * (w.y_min + w.y_max));
+  const double r = p.norm();
+  if (r < w.reach_min || r > w.reach_max) {
+    const double mid = 0.5 * (w.reach_min + w.reach_max);
+    p = r > 0 ? Eigen::Vector2d(p * (mid / r)) : Eigen::Vector2d(mid, 0.0);
+  }
+  *p0 = p;
+  State<double> x = State<double>::Zero();
+  x.head<2>() = InverseKinematics<double>(robot.model.arm, p, Elbow::kPositive);
+  x[2] = 0.05;
+  return x;
+}
 }  // namespace
 
 // The threaded mode's solver thread: it waits for a request (the newest estimate the loop posted, at most one
@@ -214,7 +232,11 @@ void MpcController::StopThread() {
 
 void MpcController::Reset() {
   StopThread();
-  solver_->Reset();
+  // Ipopt's set-up of the problem, the KKT analysis and first-touch memory are paid once, here, rather than
+  // by the run's first solve (which on a robot would miss its samples: docs/realtime.md).
+  Eigen::Vector2d p0;
+  const State<double> x0 = PrimingState(robot_, &p0);
+  solver_->Prime(x0, p0);
   since_kept_ = 0;
   kept_t0_ = NAN;
   fallbacks_ = 0;

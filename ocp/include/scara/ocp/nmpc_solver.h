@@ -95,6 +95,11 @@ class NmpcSolver {
   bool PrepareNext(const Eigen::Vector2d& p0, double shift);
   // Forgets the previous solution (the next solve is cold).
   void Reset();
+  // Solves once, cold, from x0 toward the pivot set point p0 (m), with no injected fault and 1 s instead of
+  // the options' deadline, and forgets the result (as Reset): what only the first solve pays — Ipopt's set-up of the problem
+  // (OptimizeTNLP), the KKT analysis, first-touch memory — is then paid before a run's first sample. Returns
+  // whether that solve was usable.
+  bool Prime(const State<double>& x0, const Eigen::Vector2d& p0);
   void InjectFault(InjectedFault fault, int count, double stall_seconds = 0.1);
   // Sets an Ipopt option for every later solve (over the defaults chosen here), for measuring levers;
   // `mu_init` sets the warm starts' barrier only (cold solves keep 0.1), `warm_start_init_point` and
