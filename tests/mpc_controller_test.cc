@@ -76,6 +76,24 @@ StateEstimate EstimateOf(const RobotFile& robot, const State<double>& x) {
   return e;
 }
 
+TEST(MpcController, TheSynchronousSolveKeepsWithinTheComputeBudget) {
+  // On the wall clock the loop hands Compute what is left of the answer's deadline: with nothing left the
+  // solve stops at once and the LQR answers; with time again the NMPC does; a negative budget is an error.
+  RobotFile robot = Robot();
+  MpcController mpc(robot);
+  mpc.Reset();
+  const Scenario s = Tilted(robot, 1.0);
+  const Setpoint setpoint{s.setpoint_W};
+  mpc.SetComputeBudget(0.0);
+  EXPECT_EQ(mpc.Compute(EstimateOf(robot, s.initial), setpoint).law, ControlLaw::kLqr);
+  ASSERT_EQ(mpc.records().size(), 1u);
+  EXPECT_FALSE(mpc.records()[0].applied);
+  EXPECT_EQ(mpc.records()[0].status, SolveStatus::kDeadline);
+  mpc.SetComputeBudget(std::numeric_limits<double>::infinity());
+  EXPECT_EQ(mpc.Compute(EstimateOf(robot, s.initial), setpoint).law, ControlLaw::kMpc);
+  EXPECT_THROW(mpc.SetComputeBudget(-1e-3), Error);
+}
+
 TEST(MpcController, PipelinedModeAnswersWithThePlanPreparedForThePredictedState) {
   RobotFile robot = Robot();
   robot.control.mpc.schedule.mode = MpcParams::Mode::kPipelined;

@@ -230,6 +230,11 @@ void MpcController::StopThread() {
   thread_.reset();
 }
 
+void MpcController::SetComputeBudget(double seconds) {
+  SCARA_THROW_UNLESS(seconds >= 0, "MpcController::SetComputeBudget: expected a budget >= 0 s, got " << seconds);
+  compute_budget_s_ = seconds;
+}
+
 void MpcController::Reset() {
   StopThread();
   // Ipopt's set-up of the problem, the KKT analysis and first-touch memory are paid once, here, rather than
@@ -253,6 +258,7 @@ void MpcController::Reset() {
   prepared_ = Plan{};
   followed_ = Plan{};
   prepare_seconds_ = 0;
+  compute_budget_s_ = std::numeric_limits<double>::infinity();
   // The threaded mode's solver thread starts here rather than in the first sample: creating a thread (under
   // mlockall every page of its stack is faulted in) costs about a sample period.
   if (robot_.control.mpc.schedule.mode == MpcParams::Mode::kThreaded) {
@@ -292,7 +298,8 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
   if (robot_.control.mpc.schedule.mode == MpcParams::Mode::kAsynchronous) return ComputeAsynchronous(estimate, setpoint);
   if (robot_.control.mpc.schedule.mode == MpcParams::Mode::kThreaded) return ComputeThreaded(estimate, setpoint);
   const State<double> x = estimate.AsState();
-  const NmpcSolution& s = solver_->Solve(x, setpoint.p_pivot_W, since_kept_, robot_.control.mpc.solver.warm_start);
+  const NmpcSolution& s =
+      solver_->Solve(x, setpoint.p_pivot_W, since_kept_, robot_.control.mpc.solver.warm_start, compute_budget_s_);
   records_.push_back(MpcSolveRecord::Of(s));
   const bool applied = Usable(s.status);
   since_kept_ = s.kept ? robot_.control.sample_period : since_kept_ + robot_.control.sample_period;
@@ -433,7 +440,7 @@ ControlOutput MpcController::ComputeAsynchronous(const StateEstimate& estimate, 
     const double shift = std::isnan(kept_t0_) ? 0.0 : std::max(0.0, now + ahead - kept_t0_);
     Plan plan;
     const MpcSolveRecord record =
-        SolveForPlan(*solver_, x0, setpoint.p_pivot_W, shift, std::numeric_limits<double>::infinity(), now + ahead,
+        SolveForPlan(*solver_, x0, setpoint.p_pivot_W, shift, compute_budget_s_, now + ahead,
                      now, m, T, &equilibrium_gain_, &plan);
     if (plan.valid) pending_ = std::move(plan);
     if (solver_->last().kept) kept_t0_ = now + ahead;

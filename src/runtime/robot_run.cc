@@ -125,6 +125,10 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
         tau = supervisor.Limit(safe_stop.BrakingTorque(estimate));
         ++s.braking_samples;
       } else {
+        // The answer's deadline runs from the state's arrival: a state that waited for the loop leaves the
+        // controller's solve that much less.
+        const double waited_s = static_cast<double>(MonotonicNs() - received) * 1e-9;
+        controller.SetComputeBudget(std::max(0.0, c.realtime.mpc_max_solve_time - waited_s));
         const ControlStep step = ComputeControlStep(controller, estimate, setpoint, friction_compensation,
                                                     supervisor, c.friction_lookahead);
         const ControlOutput& out = step.out;

@@ -41,6 +41,10 @@ class Controller {
   virtual std::string Name() const = 0;
   virtual void Reset() {}
   virtual ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) = 0;
+  // Called by a loop on the wall clock before each Compute: the wall-clock time (s, >= 0) left for this
+  // sample's answer, the real-time deadline less what has passed since the state arrived. A controller that
+  // solves inside Compute keeps its solve within it; the others ignore it. Simulated runs never call it.
+  virtual void SetComputeBudget(double /*seconds*/) {}
   // Called by the loop after each sample's command has gone out, with the wall-clock time until the next
   // sample's state is due less a margin (s; infinite in simulated time): the preparation phase, where a
   // controller may compute ahead for the next sample (the pipelined NMPC solves for it here).

@@ -27,6 +27,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -63,6 +64,8 @@ class MpcController final : public Controller {
   void Reset() override;
   ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) override;
   void Prepare(double available_s) override;
+  // Synchronous and asynchronous: the solves inside Compute stop within `seconds` (and max_solve_time).
+  void SetComputeBudget(double seconds) override;
   void Finish() override;
   bool RequiresRealTime() const override { return robot_.control.mpc.schedule.mode == MpcParams::Mode::kThreaded; }
   std::optional<MpcRunStatistics> SolverStatistics() const override;
@@ -144,6 +147,7 @@ class MpcController final : public Controller {
   Plan followed_;
   Eigen::Vector2d followed_p0_ = Eigen::Vector2d::Zero();
   double prepare_seconds_ = 0;  // s, wall clock of the last NmpcSolver::PrepareNext
+  double compute_budget_s_ = std::numeric_limits<double>::infinity();  // SetComputeBudget's, for Compute
   EquilibriumGain equilibrium_gain_;
   long fallbacks_ = 0;
   std::vector<MpcSolveRecord> records_;
