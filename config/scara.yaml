@@ -97,9 +97,10 @@ control:
     solver_cpu: 0                      # CPU of the threaded NMPC's solver thread; -1: any
     watchdog_samples: 10               # no valid state from the robot for this many samples: drives off, the run ends (exit 3)
     command_timeout: 0.02              # s, each command's timeout_us: the robot stops when the next command is later
-    mpc_max_solve_time: 0.001          # s, wall clock: the synchronous and asynchronous NMPC's deadline per solve on a robot;
-                                       # Ipopt checks it once per iteration, so a solve past it ends at its next iteration, and
-                                       # the LQR's command replaces it (the rest of the 2 ms cycle is left for the loop)
+    mpc_max_solve_time: 0.0015         # s, wall clock: the synchronous and asynchronous NMPC's deadline per solve on a robot;
+                                       # a solve starts no iteration that would not fit it, and the LQR's command replaces a
+                                       # solve that did not finish (the rest of the 2 ms cycle, 0.5 ms, is left for the loop and
+                                       # the link; docs/realtime.md)
     mpc_prepare_margin: 0.0001         # s: the pipelined NMPC's solve for the next sample ends this long before that sample's
                                        # state is due (the loop's own work; a solve does not start an iteration that would
                                        # not fit)

@@ -252,7 +252,7 @@ TEST(Params, SafeStopAndRealTimeSections) {
   ExpectRejected(Edit("watchdog_samples: 10", "watchdog_samples: 0"), {"control\\.realtime\\.watchdog_samples"});
   ExpectRejected(Edit("command_timeout: 0.02", "command_timeout: 0.001"),
                  {"control\\.realtime\\.command_timeout", "control\\.sample_period"});
-  ExpectRejected(Edit("mpc_max_solve_time: 0.001", "mpc_max_solve_time: 0.002"),
+  ExpectRejected(Edit("mpc_max_solve_time: 0.0015", "mpc_max_solve_time: 0.002"),
                  {"control\\.realtime\\.mpc_max_solve_time", "\\(0, control\\.sample_period\\)"});
   ExpectRejected(Edit("mpc_prepare_margin: 0.0001", "mpc_prepare_margin: -0.001"),
                  {"control\\.realtime\\.mpc_prepare_margin", "\\[0, control\\.sample_period\\)"});
