@@ -163,7 +163,7 @@ int main(int argc, char** argv) {
     std::cerr << "mpc_timing: cannot write to " << out_dir << " (does it exist?)\n";
     return 1;
   }
-  raw << "scenario,config,seed,start,status,solve_time,iterations,callback_time\n";
+  raw << "scenario,config,seed,start,status,solve_time,iterations,callback_time,workspace_slack\n";
   const scara::MpcParams& m = robot.control.mpc;
   const std::string solver =
       std::string("Ipopt 3.11.9, ") +
@@ -236,7 +236,7 @@ int main(int argc, char** argv) {
           pool.records.push_back(rec);
           raw << name << "," << v.name << "," << seed << "," << (v.warm ? "warm" : "cold") << ","
               << scara::ToString(rec.status) << "," << rec.solve_time << "," << rec.iterations << ","
-              << rec.callback_time << "\n";
+              << rec.callback_time << "," << rec.workspace_slack << "\n";
         }
       }
     }

@@ -277,6 +277,7 @@ MpcSolveRecord MpcSolveRecord::Of(const NmpcSolution& s) {
   rec.callback_time = s.callback_time;
   rec.warm_started = s.warm_started;
   rec.applied = Usable(s.status);
+  rec.workspace_slack = s.workspace_slack;
   return rec;
 }
 

@@ -50,6 +50,7 @@ struct MpcSolveRecord {
   double callback_time = 0;  // s
   bool warm_started = false;
   bool applied = false;      // the MPC's torque was used (not the LQR fallback)
+  double workspace_slack = 0;  // m, the solution's largest soft-workspace slack (NmpcSolution::workspace_slack)
 };
 
 // The distribution of a run's solves (benchmarks/ and the run summary).
