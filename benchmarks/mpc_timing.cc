@@ -263,20 +263,17 @@ int main(int argc, char** argv) {
                               {"solves_over_sample_period", over},
                               {"statistics", scara::ToJson(s, T)}});
     }
-    const scara::MpcStatistics b = scara::Summarize(pools["baseline"].records);
-    const scara::MpcStatistics c = scara::Summarize(pools["current"].records);
-    std::cout << std::left << std::setw(14) << name << std::setw(10) << "ratio" << std::right << std::setw(7) << ""
-              << std::setprecision(2) << std::setw(9) << b.time_median / c.time_median << std::setw(9)
-              << b.time_p90 / c.time_p90 << std::setw(9) << b.time_p99 / c.time_p99 << std::setw(9)
-              << b.time_p999 / c.time_p999 << std::setw(9) << b.time_max / c.time_max
-              << "   (baseline / current)\n";
-    if (!variant_ipopt.empty()) {
-      const scara::MpcStatistics w = scara::Summarize(pools["variant"].records);
+    // One line of ratios a / b of the solve-time columns.
+    const auto print_ratio = [&](const std::string& a, const std::string& b) {
+      const scara::MpcStatistics x = scara::Summarize(pools[a].records), y = scara::Summarize(pools[b].records);
       std::cout << std::left << std::setw(14) << name << std::setw(10) << "ratio" << std::right << std::setw(7) << ""
-                << std::setw(9) << c.time_median / w.time_median << std::setw(9) << c.time_p90 / w.time_p90
-                << std::setw(9) << c.time_p99 / w.time_p99 << std::setw(9) << c.time_p999 / w.time_p999
-                << std::setw(9) << c.time_max / w.time_max << "   (current / variant)\n";
-    }
+                << std::setprecision(2) << std::setw(9) << x.time_median / y.time_median << std::setw(9)
+                << x.time_p90 / y.time_p90 << std::setw(9) << x.time_p99 / y.time_p99 << std::setw(9)
+                << x.time_p999 / y.time_p999 << std::setw(9) << x.time_max / y.time_max << "   (" << a << " / " << b
+                << ")\n";
+    };
+    print_ratio("baseline", "current");
+    if (!variant_ipopt.empty()) print_ratio("current", "variant");
   }
   // The threaded mode: wall-clock paced, so it takes the scenario's duration in real time.
   std::cout << "\nthreaded mode (solver thread, loop paced to the wall clock; plan age: controller time from the state a "

@@ -61,6 +61,12 @@ void OrderKkt(int n, const int* Ap, const int* Ai, int split, int* P) {
   const std::size_t words = (static_cast<std::size_t>(n) + 63) / 64;
   const auto add = [](Word* set, int i) { set[i >> 6] |= Word{1} << (i & 63); };
   const auto remove = [](Word* set, int i) { set[i >> 6] &= ~(Word{1} << (i & 63)); };
+  // Calls f(i) for every index i in `set`, ascending.
+  const auto for_each = [words](const Word* set, auto&& f) {
+    for (std::size_t w = 0; w < words; ++w) {
+      for (Word bits = set[w]; bits != 0; bits &= bits - 1) f(static_cast<int>(64 * w) + __builtin_ctzll(bits));
+    }
+  };
 
   // The elimination graph as one bit set per index (its neighbours not yet eliminated): eliminating v joins
   // its neighbours into a clique, a word-wise OR per neighbour.
@@ -71,26 +77,19 @@ void OrderKkt(int n, const int* Ap, const int* Ai, int split, int* P) {
       if (Ai[p] != j) add(neighbours(j), Ai[p]);
     }
   }
-  // The matrix's own pattern between rows and primal columns, for the rule: a row's columns in ascending
-  // order, a column's rows.
+  // The matrix's own pattern between rows and primal columns, for the rule (a row's columns in ascending
+  // order, a column's rows), and each index's degree.
   std::vector<std::vector<int>> columns_of(n), rows_of(n);
+  std::vector<int> degree(n, 0);
+  std::vector<int> columns_free(n, 0);  // per row: its eliminated columns no row has taken
   for (int j = 0; j < n; ++j) {
-    const Word* nj = neighbours(j);
-    for (std::size_t w = 0; w < words; ++w) {
-      for (Word bits = nj[w]; bits != 0; bits &= bits - 1) {
-        const int i = static_cast<int>(64 * w) + __builtin_ctzll(bits);
-        if (j >= split && i < split) columns_of[j].push_back(i);
-        if (j < split && i >= split) rows_of[j].push_back(i);
-      }
-    }
+    for_each(neighbours(j), [&](int i) {
+      ++degree[j];
+      if (j >= split && i < split) columns_of[j].push_back(i);
+      if (j < split && i >= split) rows_of[j].push_back(i);
+    });
   }
-  std::vector<int> degree(n), columns_free(n, 0);  // per row: its eliminated columns no row has taken
   std::vector<char> eliminated(n, 0), untaken(n, 0);
-  for (int v = 0; v < n; ++v) {
-    for (std::size_t w = 0; w < words; ++w) {
-      for (Word bits = neighbours(v)[w]; bits != 0; bits &= bits - 1) ++degree[v];
-    }
-  }
   // The candidates: per degree d the set of indices that may be eliminated next, and how many it holds.
   std::vector<Word> queue(static_cast<std::size_t>(n) * words, 0);
   std::vector<int> queued(n, 0);
@@ -142,27 +141,24 @@ void OrderKkt(int n, const int* Ap, const int* Ai, int split, int* P) {
       }
     }
     std::copy(neighbours(v), neighbours(v) + words, clique.begin());
-    for (std::size_t w = 0; w < words; ++w) {
-      for (Word bits = clique[w]; bits != 0; bits &= bits - 1) {
-        const int a = static_cast<int>(64 * w) + __builtin_ctzll(bits);
-        // a's new neighbours are the clique's members it did not have (a itself aside); v is gone.
-        Word* na = neighbours(a);
-        int d = degree[a] - 1;
-        for (std::size_t k = 0; k < words; ++k) {
-          for (Word added = clique[k] & ~na[k]; added != 0; added &= added - 1) ++d;
-          na[k] |= clique[k];
-        }
-        remove(na, a);
-        remove(na, v);
-        --d;  // a's own bit, counted as added
-        if (d != degree[a]) {
-          const bool queued_a = in_queue[a];
-          if (queued_a) dequeue(a);
-          degree[a] = d;
-          if (queued_a) enqueue(a);
-        }
+    for_each(clique.data(), [&](int a) {
+      // a's new neighbours are the clique's members it did not have (a itself aside); v is gone.
+      Word* na = neighbours(a);
+      int d = degree[a] - 1;
+      for (std::size_t k = 0; k < words; ++k) {
+        for (Word added = clique[k] & ~na[k]; added != 0; added &= added - 1) ++d;
+        na[k] |= clique[k];
       }
-    }
+      remove(na, a);
+      remove(na, v);
+      --d;  // a's own bit, counted as added
+      if (d != degree[a]) {
+        const bool queued_a = in_queue[a];
+        if (queued_a) dequeue(a);
+        degree[a] = d;
+        if (queued_a) enqueue(a);
+      }
+    });
   }
 }
 
