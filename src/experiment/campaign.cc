@@ -494,7 +494,11 @@ CampaignResult RunCampaign(const ExperimentFile& experiment, const std::vector<E
     if (any) {
       report();
     } else {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      // The next poll: in 20 ms, or at the nearest deadline, so that a case still running at its deadline is
+      // stopped as timed out then, not let finish before the poll after it.
+      auto wake = std::chrono::steady_clock::now() + std::chrono::milliseconds(20);
+      for (const Running& r : running) wake = std::min(wake, r.process->deadline());
+      std::this_thread::sleep_until(wake);
     }
   }
 

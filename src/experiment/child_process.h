@@ -34,6 +34,8 @@ class ChildProcess {
   void Stop(std::chrono::steady_clock::duration grace);
   const ChildExit& exit() const { return exit_; }
   double wall_time() const;  // s from the start to the end (or to now while running)
+  // When Poll stops the child if it is still running (its start plus its timeout).
+  std::chrono::steady_clock::time_point deadline() const { return deadline_; }
 
  private:
   bool Reap(int options);
