@@ -35,11 +35,12 @@ TEST(MpcController, ThreadedModeSolvesBesideThePacedLoopAndBalances) {
     ASSERT_LT(r.log[k].x_true.segment<2>(2).cwiseAbs().maxCoeff(), 0.03) << "t = " << r.log[k].t;
   }
   EXPECT_LT(r.summary.final_pivot_error, 0.05);
-  // Many solves, each on the newest estimate, and never one per sample (a solve takes longer than 2 ms).
-  // (Counts, not times: a sanitizer build beside another test solves several times slower.)
+  // Many solves, each on the newest estimate, and at most one per solver period: a solve shorter than the
+  // period waits for the next one, a longer one skips samples. (Counts, not times: a sanitizer build beside
+  // another test solves several times slower, a fast machine finishes every solve inside its sample.)
   const std::size_t solves = mpc.records().size();
   EXPECT_GT(solves, 20u);
-  EXPECT_LT(solves, r.log.size());
+  EXPECT_LE(solves, r.log.size());
   long applied = 0;
   for (const MpcSolveRecord& rec : mpc.records()) applied += rec.applied;
   EXPECT_GE(applied, 0.9 * static_cast<double>(solves));
