@@ -9,14 +9,16 @@
 //   current   the project's executables as they run (Ipopt's timers off), the robot file as given, plus
 //             --ipopt options
 // (and, with --cold yes, `current` with every solve cold; with --variant-ipopt, `variant`: `current` with those
-// Ipopt options as well, so that an option is compared with the default in the same run). Then the threaded
+// Ipopt options as well, so that an option is compared with the default in the same run; with --variant-config
+// FILE, `variant`: `current` with the control section of FILE, the plant and the model as before, so that a
+// setting of the robot file is compared in the same run). Then the threaded
 // mode (the solver in its own thread, the loop paced to the wall clock) on tilt_recovery, with the age of the
 // plans the loop applied and the loop's own timing. Prints tables and writes JSON and the raw solve times (for
 // scripts/plot_mpc_timing.py). The deadline is lifted (max_solve_time 1 s) so that the natural distribution
 // is seen; the columns "> T" count the solves that would have missed the 2 ms sample period.
 // Usage: mpc_timing [--duration S] [--out DIR] [--scenario tilt_recovery|push|edge_setpoint]
 //                   [--seeds FIRST-LAST] [--config FILE] [--cold yes|no] [--threaded yes|no]
-//                   [--ipopt name=value]... [--variant-ipopt name=value]...
+//                   [--ipopt name=value]... [--variant-ipopt name=value]... [--variant-config FILE]
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -90,14 +92,14 @@ int main(int argc, char** argv) {
   std::string out_dir = "out/bench";
   std::vector<std::pair<std::string, std::string>> ipopt, variant_ipopt;
   std::string only;
-  std::string config = SCARA_SOURCE_DIR "/config/scara.yaml";
+  std::string config = SCARA_SOURCE_DIR "/config/scara.yaml", variant_config;
   bool threaded = true;
   bool cold = false;
   int first_seed = 1, last_seed = 1;
   const char* usage =
       "usage: mpc_timing [--duration S] [--out DIR] [--scenario tilt_recovery|push|edge_setpoint] "
       "[--seeds FIRST-LAST] [--config FILE] [--cold yes|no] [--threaded yes|no] [--ipopt name=value]... "
-      "[--variant-ipopt name=value]...\n";
+      "[--variant-ipopt name=value]... [--variant-config FILE]\n";
   if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
     std::cout << usage;
     return 0;
@@ -143,6 +145,8 @@ int main(int argc, char** argv) {
       }
     } else if (a == "--config") {
       config = argv[i + 1];
+    } else if (a == "--variant-config") {
+      variant_config = argv[i + 1];
     } else if (a == "--threaded") {
       if (!yes_no(a, argv[i + 1], &threaded)) return 2;
     } else if (a == "--cold") {
@@ -154,6 +158,12 @@ int main(int argc, char** argv) {
   }
   scara::RobotFile robot = scara::LoadRobotFile(config);
   robot.control.mpc.solver.max_solve_time = 1.0;
+  scara::ControlParams variant_control = robot.control;
+  if (!variant_config.empty()) {
+    variant_control = scara::LoadRobotFile(variant_config).control;
+    variant_control.mpc.solver.max_solve_time = 1.0;
+  }
+  const bool with_variant = !variant_ipopt.empty() || !variant_config.empty();
   const double T = robot.control.sample_period;
   const scara::FrictionCompensation friction(
       scara::MakeFrictionCompensationModel(robot.control.friction_compensation));
@@ -183,7 +193,7 @@ int main(int argc, char** argv) {
                    {"threaded", scara::Json::array()}};
   std::vector<Variant> variants{{"baseline", true, true, false, false, true}, {"current", false, true, true, true}};
   if (cold) variants.push_back({"cold", false, false, true, true});
-  if (!variant_ipopt.empty()) variants.push_back({"variant", false, true, true, true, false, true});
+  if (with_variant) variants.push_back({"variant", false, true, true, true, false, true});
   std::cout << "NMPC closed-loop solve times, baseline N = " << kBaselineHorizon << " x " << kBaselineInterval
             << " s hard workspace, current N = " << m.problem.horizon << " x " << m.problem.interval << " s"
             << (m.problem.first_interval_s() != m.problem.interval
@@ -210,6 +220,7 @@ int main(int argc, char** argv) {
       scenario.duration = std::min(scenario.duration, duration);
       for (const Variant& v : variants) {
         scara::RobotFile rv = r;
+        if (v.with_variant) rv.control = variant_control;
         rv.control.mpc.solver.warm_start = v.warm;
         if (v.baseline_problem) {
           rv.control.mpc.problem.horizon = kBaselineHorizon;
@@ -217,7 +228,7 @@ int main(int argc, char** argv) {
           rv.control.mpc.problem.first_interval = kBaselineInterval;
           rv.control.mpc.problem.workspace_penalty = 0;
         }
-        rv.control.mpc.schedule.prepare_next_solve = v.prepare_next_solve && robot.control.mpc.schedule.prepare_next_solve;
+        rv.control.mpc.schedule.prepare_next_solve = v.prepare_next_solve && rv.control.mpc.schedule.prepare_next_solve;
         scara::internal::SetIpoptTimingStatistics(v.ipopt_timing);
         scara::MpcController mpc(rv);
         if (v.baseline_problem) mpc.solver().SetIpoptOption("recalc_y", "no");  // Ipopt's default
@@ -273,7 +284,7 @@ int main(int argc, char** argv) {
                 << ")\n";
     };
     print_ratio("baseline", "current");
-    if (!variant_ipopt.empty()) print_ratio("current", "variant");
+    if (with_variant) print_ratio("current", "variant");
   }
   // The threaded mode: wall-clock paced, so it takes the scenario's duration in real time.
   std::cout << "\nthreaded mode (solver thread, loop paced to the wall clock; plan age: controller time from the state a "

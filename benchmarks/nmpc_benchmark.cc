@@ -142,11 +142,13 @@ BENCHMARK(BM_Solve)->ArgsProduct({{25}, {0, 1}, {1}})->Unit(benchmark::kMillisec
 
 }  // namespace
 
-// The local feedback's gains of one solution (the asynchronous and threaded modes compute them after every
-// usable solve, in the solver's thread): range(0) the ConstraintCurvature (0 none, 1 torque limits, 2 all).
+// The local feedback's gains of one solution (every plan-making mode computes them after a usable solve:
+// the synchronous one in Prepare, the threaded one in the solver's thread): range(0) the ConstraintCurvature
+// (0 none, 1 torque limits, 2 all), range(1) N (Params; 0 the robot file's own problem).
 void BM_PlanFeedbackGains(benchmark::State& st) {
-  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(25).problem);
-  scara::NmpcSolver solver(ocp, Params(25).solver);
+  const int N = static_cast<int>(st.range(1));
+  const scara::OptimalControlProblem ocp(Robot().model, Robot().workspace, Params(N).problem);
+  scara::NmpcSolver solver(ocp, Params(N).solver);
   const Eigen::Vector2d p0(0.45, 0.1);
   const scara::NmpcSolution s = solver.Solve(TiltedState(), p0, 0.0, false);
   if (!scara::Usable(s.status)) st.SkipWithError("the solve failed");
@@ -156,6 +158,6 @@ void BM_PlanFeedbackGains(benchmark::State& st) {
         scara::PlanFeedbackGains(ocp, s.primal_dual(), p0, solver.terminal(), curvature));
   }
 }
-BENCHMARK(BM_PlanFeedbackGains)->DenseRange(0, 2)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PlanFeedbackGains)->ArgsProduct({{0, 1, 2}, {0, 25}})->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

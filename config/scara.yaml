@@ -62,7 +62,8 @@ control:
                                        # the solver in its own thread, the newest plan used with the same feedback, the
                                        # loop paced to the wall clock
     solver_period: 0.01                # s, asynchronous: between solves; threaded: at least between solve starts
-    local_feedback: plan               # pipelined, asynchronous and threaded: between solves u = u_plan + K (x_plan - x), K the plan's own
+    local_feedback: plan               # while a plan is followed (a sample whose solve is not usable; pipelined, asynchronous and
+                                       # threaded: between solves) u = u_plan + K (x_plan - x), K the plan's own
                                        # time-varying LQR (N m per state unit; none for a saturated torque); "plan_constrained" (with
                                        # every active constraint's curvature), "equilibrium" (the set point's LQR at the sample period)
                                        # or "none" (docs/control.md "Following a plan")
@@ -71,7 +72,7 @@ control:
                                        # of the recent solve times); false: from the estimate
     prepare_next_solve: true           # synchronous and pipelined: after each command, while time is left, the next solve's
                                        # shifted start and interval Jacobians are prepared (NmpcSolver::PrepareNext)
-    max_plan_age: 0.05                 # s, asynchronous and threaded: an older plan is not followed (the LQR's command is);
+    max_plan_age: 0.05                 # s, an older plan is not followed (the LQR's command is);
                                        # threaded: also the solve deadline when shorter than max_solve_time
     warm_start: true                   # from the previous solution shifted in time, primal and dual (false: always cold)
     max_solve_time: 0.5                # s, wall clock per solve; a late or failed solve is replaced by the LQR's command.

@@ -94,6 +94,61 @@ TEST(MpcController, TheSynchronousSolveKeepsWithinTheComputeBudget) {
   EXPECT_THROW(mpc.SetComputeBudget(-1e-3), Error);
 }
 
+TEST(MpcController, TheSynchronousModeFollowsTheLastAppliedPlanWhileItsSolvesAreNotUsable) {
+  RobotFile robot = Robot();
+  MpcController mpc(robot);
+  mpc.Reset();
+  const Scenario s = Tilted(robot, 1.0);
+  const Setpoint setpoint{s.setpoint_W};
+  const double T = robot.control.sample_period;
+  const double inf = std::numeric_limits<double>::infinity();
+  // A solve applied but no Prepare after it: no plan was made, so a failed solve next gets the LQR.
+  const State<double> x0 = s.initial;
+  ASSERT_EQ(mpc.Compute(EstimateOf(robot, x0), setpoint).law, ControlLaw::kMpc);
+  mpc.solver().InjectFault(InjectedFault::kFail, 1);
+  EXPECT_EQ(mpc.Compute(EstimateOf(robot, x0), setpoint).law, ControlLaw::kLqr);
+  EXPECT_EQ(mpc.fallbacks(), 1);
+  // With no time left in Prepare the plan is not made either.
+  mpc.Reset();
+  ASSERT_EQ(mpc.Compute(EstimateOf(robot, x0), setpoint).law, ControlLaw::kMpc);
+  mpc.Prepare(0.0);
+  mpc.solver().InjectFault(InjectedFault::kFail, 1);
+  EXPECT_EQ(mpc.Compute(EstimateOf(robot, x0), setpoint).law, ControlLaw::kLqr);
+  // Prepare with time: the applied solve's plan is followed, with its local feedback, by the samples whose
+  // solves fail, until it is older than max_plan_age; then the LQR's, counted.
+  mpc.Reset();
+  const ControlOutput first = mpc.Compute(EstimateOf(robot, x0), setpoint);
+  ASSERT_EQ(first.law, ControlLaw::kMpc);
+  mpc.Prepare(inf);
+  mpc.solver().InjectFault(InjectedFault::kFail, 1000);
+  // The next state exactly on the plan: the plan's own torque (the local feedback sees no error).
+  State<double> x = mpc.ocp().Integrate(x0, first.tau_rigid_body, T);
+  ControlOutput out = mpc.Compute(EstimateOf(robot, x), setpoint);
+  ASSERT_EQ(out.law, ControlLaw::kPlan);
+  EXPECT_LT((out.tau_rigid_body - first.tau_rigid_body).norm(), 1e-9);
+  int followed = 0;
+  while (out.law == ControlLaw::kPlan && followed < 1000) {
+    ++followed;
+    mpc.Prepare(inf);  // nothing applied: the plan stays
+    x = mpc.ocp().Integrate(x, out.tau_rigid_body, T);
+    out = mpc.Compute(EstimateOf(robot, x), setpoint);
+  }
+  EXPECT_EQ(out.law, ControlLaw::kLqr);
+  EXPECT_EQ(mpc.fallbacks(), 1);
+  // Solved at t = 0, followed for the samples t = T .. max_plan_age.
+  const int samples = static_cast<int>(std::floor(robot.control.mpc.schedule.max_plan_age / T + 1e-9));
+  EXPECT_NEAR(followed, samples, 1) << "max_plan_age " << robot.control.mpc.schedule.max_plan_age << " s";
+  for (std::size_t k = 1; k < mpc.records().size(); ++k) EXPECT_FALSE(mpc.records()[k].applied);
+  // Another set point: the plan is not followed.
+  mpc.solver().InjectFault(InjectedFault::kNone, 0);
+  mpc.Reset();
+  ASSERT_EQ(mpc.Compute(EstimateOf(robot, x0), setpoint).law, ControlLaw::kMpc);
+  mpc.Prepare(inf);
+  mpc.solver().InjectFault(InjectedFault::kFail, 1);
+  const Setpoint moved{setpoint.p_pivot_W + Eigen::Vector2d(0.01, 0.0)};
+  EXPECT_EQ(mpc.Compute(EstimateOf(robot, x0), moved).law, ControlLaw::kLqr);
+}
+
 TEST(MpcController, PipelinedModeAnswersWithThePlanPreparedForThePredictedState) {
   RobotFile robot = Robot();
   robot.control.mpc.schedule.mode = MpcParams::Mode::kPipelined;

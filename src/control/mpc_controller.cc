@@ -258,6 +258,7 @@ void MpcController::Reset() {
   prepared_ = Plan{};
   followed_ = Plan{};
   prepare_seconds_ = 0;
+  plan_seconds_ = 0;
   compute_budget_s_ = std::numeric_limits<double>::infinity();
   // The threaded mode's solver thread starts here rather than in the first sample: creating a thread (under
   // mlockall every page of its stack is faulted in) costs about a sample period.
@@ -299,17 +300,22 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
   if (robot_.control.mpc.schedule.mode == MpcParams::Mode::kAsynchronous) return ComputeAsynchronous(estimate, setpoint);
   if (robot_.control.mpc.schedule.mode == MpcParams::Mode::kThreaded) return ComputeThreaded(estimate, setpoint);
   const State<double> x = estimate.AsState();
+  const double now = time_;
+  time_ += robot_.control.sample_period;
   const NmpcSolution& s =
       solver_->Solve(x, setpoint.p_pivot_W, since_kept_, robot_.control.mpc.solver.warm_start, compute_budget_s_);
   records_.push_back(MpcSolveRecord::Of(s));
   const bool applied = Usable(s.status);
   since_kept_ = s.kept ? robot_.control.sample_period : since_kept_ + robot_.control.sample_period;
-  request_ = PrepareRequest{true, x, s.u0(), setpoint.p_pivot_W};  // for Prepare: the next solve's set point
-  if (!applied) {
-    ++fallbacks_;
-    return fallback_.Compute(estimate, setpoint);
+  // For Prepare: the next solve's set point, and the plan of this solve when it is applied.
+  request_ = PrepareRequest{true, x, s.u0(), setpoint.p_pivot_W, applied ? now : NAN};
+  if (applied) return FromTorque(x, s.u0(), ControlLaw::kMpc);
+  Eigen::Vector2d tau;
+  if (followed_.valid && followed_p0_ == setpoint.p_pivot_W && follower_.Torque(followed_, now, x, &tau)) {
+    return FromTorque(x, tau, ControlLaw::kPlan);
   }
-  return FromTorque(x, s.u0(), ControlLaw::kMpc);
+  ++fallbacks_;
+  return fallback_.Compute(estimate, setpoint);
 }
 
 ControlOutput MpcController::ComputePipelined(const StateEstimate& estimate, const Setpoint& setpoint) {
@@ -339,7 +345,10 @@ void MpcController::Prepare(double available_s) {
   const auto start = std::chrono::steady_clock::now();
   const MpcParams::Mode mode = robot_.control.mpc.schedule.mode;
   if (mode == MpcParams::Mode::kSynchronous) {
-    if (request_.valid) PrepareNextSolve(available_s, start);
+    if (request_.valid) {
+      if (!std::isnan(request_.applied_t0)) MakeFollowedPlan(available_s, start);
+      PrepareNextSolve(available_s, start);
+    }
     request_.valid = false;
     return;
   }
@@ -355,6 +364,23 @@ void MpcController::Prepare(double available_s) {
   const NmpcSolution& s = solver_->last();
   since_kept_ = s.kept ? T : since_kept_ + T;
   PrepareNextSolve(available_s, start);
+}
+
+void MpcController::MakeFollowedPlan(double available_s, std::chrono::steady_clock::time_point start) {
+  // Only while it fits before the next sample: with a margin of half again the last plan's time. Otherwise
+  // the plan that served before stays the one to follow (within max_plan_age).
+  const auto now = std::chrono::steady_clock::now();
+  const double left = available_s - std::chrono::duration<double>(now - start).count();
+  if (left < 1.5 * plan_seconds_) return;
+  // The applied solve's record is left as it is: its torque has gone out. A plan whose gains are not finite
+  // is not made.
+  MpcSolveRecord unused = records_.back();
+  if (MakePlan(*solver_, solver_->last(), request_.applied_t0, request_.applied_t0, request_.p0, robot_.control.mpc,
+               robot_.control.sample_period, &equilibrium_gain_, &prepared_, &unused)) {
+    std::swap(followed_, prepared_);  // buffers exchanged
+    followed_p0_ = request_.p0;
+  }
+  plan_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - now).count();
 }
 
 void MpcController::PrepareNextSolve(double available_s, std::chrono::steady_clock::time_point start) {

@@ -1,11 +1,13 @@
 // The NMPC in place of the LQR. Four modes (control.mpc.mode):
 //  - synchronous: every sample it solves the OptimalControlProblem on the full coupled model from the current
-//    estimate, warm-started from its previous solution, and applies the first planned torque;
+//    estimate, warm-started from its previous solution, and applies the first planned torque; in Prepare
+//    (after the command has gone out) that solution becomes the plan a later sample follows, with its local
+//    feedback, when its own solve is not usable in time;
 //  - pipelined: every sample is answered at once with the plan solved during the previous period for the
 //    state predicted for this sample (the previous estimate carried one sample ahead under the previous
 //    command, on the nominal model), with the plan's local feedback on the prediction's error; then, in
-//    Prepare (after the command has gone out), it solves for the next sample with the time left until that
-//    sample as the deadline. A solve that is not usable by then leaves the next sample to the LQR;
+//    Prepare, it solves for the next sample with the time left until that sample as the deadline. A solve
+//    that is not usable by then leaves the next sample to the last plan that served;
 //  - asynchronous (simulated time, deterministic): a solve starts every solver_period and its plan becomes
 //    the active one a solver_period later (the time a solver thread is given; the solve itself takes no
 //    simulated time);
@@ -19,10 +21,10 @@
 // predicted for when its plan will be followed (asynchronous: a solver_period ahead; threaded: the median of
 // the recent solve times), on the nominal model with the active plan followed. Its torques go through the
 // same friction compensation and supervisor as the LQR's (RunClosedLoop adds them). A solve that is late,
-// fails, is non-finite or violates a constraint is never applied: the LQR's command is, for that sample
-// (synchronous) or while no usable plan younger than max_plan_age covers the present, and the event is
-// counted; the next solve tries again, warm-started from the last good solution. In the threaded mode
-// max_plan_age is also the solve deadline (if shorter).
+// fails, is non-finite or violates a constraint is never applied: the last plan (synchronous and pipelined:
+// the last that served; law kPlan) is followed while it is younger than max_plan_age and covers the present,
+// then the LQR's command is applied and counted; the next solve tries again, warm-started from the last good
+// solution. In the threaded mode max_plan_age is also the solve deadline (if shorter).
 #pragma once
 
 #include <chrono>
@@ -76,8 +78,7 @@ class MpcController final : public Controller {
   // Asynchronous and threaded modes: how old the applied plan was at each sample it served (s, controller
   // time since the state it was solved from).
   const std::vector<double>& plan_ages() const { return plan_ages_; }
-  // Samples that got the LQR's command (synchronous: a solve not usable; asynchronous: no usable plan
-  // covering the sample).
+  // Samples that got the LQR's command (no usable solve for the sample and no plan to follow).
   long fallbacks() const { return fallbacks_; }
   // Threaded mode: the CPU the solver thread is pinned to (-1, the default: any); set before the run.
   void SetSolverThreadCpu(int cpu) { solver_cpu_ = cpu; }
@@ -97,6 +98,9 @@ class MpcController final : public Controller {
 
   ControlOutput FromTorque(const State<double>& x, const Eigen::Vector2d& tau, ControlLaw law) const;
   ControlOutput ComputePipelined(const StateEstimate& estimate, const Setpoint& setpoint);
+  // Synchronous: the plan of the solve the last sample applied (node 0 at request_.applied_t0) becomes
+  // followed_, if it fits in what is left of available_s (s) since `start`.
+  void MakeFollowedPlan(double available_s, std::chrono::steady_clock::time_point start);
   // Synchronous and pipelined: NmpcSolver::PrepareNext for the next sample's solve (toward request_'s set
   // point, shifted by since_kept_), if prepare_next_solve and it fits in what is left of available_s (s)
   // since `start`.
@@ -134,20 +138,24 @@ class MpcController final : public Controller {
   double time_ = 0;          // s, the controller's clock (one sample per Compute)
   double next_solve_ = 0;    // s, asynchronous: when the next solve starts
   Plan active_, pending_;    // pending_: the next plan, followed from its activation (below)
-  // Synchronous and pipelined: what the last sample left for Prepare (its estimate, command and set point);
-  // pipelined: the plan Prepare solved for the next sample.
+  // Synchronous and pipelined: what the last sample left for Prepare (its estimate, command and set point;
+  // synchronous: node 0's time of the solve it applied, NaN when none).
   struct PrepareRequest {
     bool valid = false;
     State<double> x = State<double>::Zero();
     Eigen::Vector2d tau = Eigen::Vector2d::Zero();  // N m, the rigid-body torque of that sample
     Eigen::Vector2d p0 = Eigen::Vector2d::Zero();
+    double applied_t0 = NAN;  // s
   } request_;
+  // Pipelined: the plan Prepare solved for the next sample; synchronous: the buffer Prepare makes the applied
+  // solve's plan in.
   Plan prepared_;
-  // Pipelined: the last plan that served a sample and its set point, followed (law kPlan) while the next
-  // sample's solve has not finished, within max_plan_age; then the LQR's command.
+  // Synchronous and pipelined: the last plan that served a sample and its set point, followed (law kPlan)
+  // while a sample's own solve is not usable, within max_plan_age; then the LQR's command.
   Plan followed_;
   Eigen::Vector2d followed_p0_ = Eigen::Vector2d::Zero();
   double prepare_seconds_ = 0;  // s, wall clock of the last NmpcSolver::PrepareNext
+  double plan_seconds_ = 0;     // s, synchronous: wall clock of the last plan made in Prepare
   double compute_budget_s_ = std::numeric_limits<double>::infinity();  // SetComputeBudget's, for Compute
   EquilibriumGain equilibrium_gain_;
   long fallbacks_ = 0;

@@ -198,7 +198,8 @@ struct NmpcSolverOptions {
 // When the controller solves, and how it follows a plan between solves.
 struct MpcSchedule {
   enum class Mode { kSynchronous, kPipelined, kAsynchronous, kThreaded };
-  // Pipelined, asynchronous and threaded modes: the local feedback between solves (docs/control.md
+  // The local feedback while a plan is followed (every mode: a sample whose own solve is not usable;
+  // pipelined, asynchronous and threaded: also between solves; docs/control.md
   // "Following a plan"): the plan's own time-varying LQR (plan_feedback.h; saturated torques get none), the
   // same with every active constraint's curvature (the solution's sensitivity), the equilibrium LQR of the
   // set point at the sample period, or none (the plan's torque alone).
@@ -214,9 +215,8 @@ struct MpcSchedule {
   // prepare the next solve (NmpcSolver::PrepareNext: its shifted start and every interval Jacobian but the
   // first), so that the solve itself evaluates only stage 0 at its first point.
   bool prepare_next_solve = true;
-  double max_plan_age = 0.05;    // s, pipelined, asynchronous and threaded modes: a plan older than this is not
-                                 // followed (the LQR's command is); threaded: also the solve deadline when
-                                 // shorter than max_solve_time
+  double max_plan_age = 0.05;    // s, a plan older than this is not followed (the LQR's command is); threaded:
+                                 // also the solve deadline when shorter than max_solve_time
 };
 
 // The robot file's control.mpc block: the three parts.
