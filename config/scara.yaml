@@ -50,8 +50,9 @@ control:
       joint_rate: 0.1                  # 1/((rad/s)^2 s)
       torque: 0.1                      # 1/((N m)^2 s), rigid-body joint torque
     tilt_bound: 0.4                    # rad, |alpha|, |beta| at every node; or "none"
-    workspace_penalty: 300.0           # per m, the weight of an exact L1 penalty on workspace slacks; or "hard"
-                                       # (docs/control.md "Workspace")
+    workspace_penalty: 300.0           # per m, the weight of the penalty on leaving the workspace; or "hard" (constraints)
+    workspace_penalty_width: 0.005     # m, the penalty smoothed over this width in the cost (softplus); 0: the exact L1
+                                       # penalty on slack variables (docs/control.md "Workspace")
     hessian: gauss_newton              # or "exact" (with the constraints' curvature), "lbfgs" (Ipopt's limited-memory quasi-Newton)
     linear_solver: ldl                 # KKT factorisation: "ldl" (SuiteSparse LDL behind Ipopt's MA27 interface) or "mumps"
     mode: synchronous                  # a solve per sample from its estimate; or "pipelined": each sample answered at once with

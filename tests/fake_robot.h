@@ -30,6 +30,12 @@ struct FakeRobot {
     ADD_FAILURE() << "no command from the controller";
     return c;
   }
+  // Drops every command already sent: start-up repeats its enable = 0 command each sample period until a
+  // state arrives, so a loaded machine can leave a second one queued behind the first.
+  void DiscardPending() {
+    std::array<std::uint8_t, 64> b{};
+    while (socket.Readable()) socket.Receive(b, &controller);
+  }
   void Send(std::span<const std::uint8_t> bytes) { socket.SendTo(bytes, controller); }
   void Send(const link::State& s) { Send(link::Encode(s)); }
 };

@@ -1,7 +1,8 @@
 // The NMPC's Ipopt TNLP (ocp/src/ipopt_adapter.h), called as Ipopt calls it, on the robot file's problem
-// with the soft workspace and on the hard one: the objective's gradient and the constraints' Jacobian (the
-// sparse pattern with its values) agree with central differences of eval_f and eval_g at a point off the
-// trajectory, so that the derivatives Ipopt steps with are those of the functions it measures progress by.
+// (the smooth workspace penalty), with the workspace slacks and with the hard workspace: the objective's
+// gradient and the constraints' Jacobian (the sparse pattern with its values) agree with central differences
+// of eval_f and eval_g at a point off the trajectory whose nodes straddle the workspace's x and reach limits,
+// so that the derivatives Ipopt steps with are those of the functions it measures progress by.
 #include <cmath>
 #include <random>
 #include <vector>
@@ -20,11 +21,11 @@ void ExpectDerivativesMatchDifferences(const OcpParams& problem) {
   const RobotFile& robot = testing::DefaultRobot();
   const OptimalControlProblem ocp(robot.model, robot.workspace, problem);
   internal::OcpNlp nlp(ocp, robot.control.mpc.solver);
-  const Eigen::Vector2d p0(0.45, 0.30);
+  const Eigen::Vector2d p0(0.69, 0.25);  // m: 1 cm inside x_max, 1.6 cm inside the reach
   const TerminalCost terminal = ocp.Terminal(p0, Elbow::kPositive);
 
-  // A trajectory near the set point's rest, perturbed: joint angles of the pivot (0.45, 0.30), tilts, rates
-  // and torques at random, slacks positive.
+  // A trajectory near the set point's rest, perturbed: joint angles of the pivot p0 (the perturbations move
+  // it by a few cm, across the limits), tilts, rates and torques at random, slacks positive.
   std::mt19937 rng(21);
   std::normal_distribution<double> g(0.0, 1.0);
   const State<double> rest = terminal.x_ref;
@@ -83,6 +84,12 @@ void ExpectDerivativesMatchDifferences(const OcpParams& problem) {
 
 TEST(OcpNlp, GradientAndJacobianAreTheDifferencesOfTheObjectiveAndConstraints) {
   ExpectDerivativesMatchDifferences(testing::DefaultRobot().control.mpc.problem);
+}
+
+TEST(OcpNlp, GradientAndJacobianAreTheDifferencesOfTheObjectiveAndConstraintsWithTheWorkspaceSlacks) {
+  OcpParams slacks = testing::DefaultRobot().control.mpc.problem;
+  slacks.workspace_penalty_width = 0;
+  ExpectDerivativesMatchDifferences(slacks);
 }
 
 TEST(OcpNlp, GradientAndJacobianAreTheDifferencesOfTheObjectiveAndConstraintsWithTheHardWorkspace) {

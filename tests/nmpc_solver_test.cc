@@ -126,20 +126,27 @@ TEST(NmpcSolver, TheLdlFactorisationFindsMumpsOptimum) {
   const Eigen::Vector2d p0(robot.workspace.x_max - 0.04, 0.1);
   State<double> x = RestOver(p0);
   x[3] = 0.05;
-  for (const auto& [hessian, penalty] : {std::pair{MpcParams::Hessian::kGaussNewton, 0.0},
-                                         std::pair{MpcParams::Hessian::kExact, 0.0},
-                                         std::pair{MpcParams::Hessian::kGaussNewton, 1000.0}}) {
+  struct Case {
+    MpcParams::Hessian hessian;
+    double penalty, width;  // per m, m: hard, slacks, smooth
+  };
+  for (const auto& [hessian, penalty, width] : {Case{MpcParams::Hessian::kGaussNewton, 0.0, 0.0},
+                                                Case{MpcParams::Hessian::kExact, 0.0, 0.0},
+                                                Case{MpcParams::Hessian::kGaussNewton, 1000.0, 0.0},
+                                                Case{MpcParams::Hessian::kGaussNewton, 300.0, 0.005},
+                                                Case{MpcParams::Hessian::kExact, 300.0, 0.005}}) {
     MpcParams ldl = Unhurried();
     ldl.solver.tolerance = 1e-8;
     ldl.solver.hessian = hessian;
     ldl.problem.workspace_penalty = penalty;
+    ldl.problem.workspace_penalty_width = width;
     MpcParams mumps = ldl;
     ldl.solver.linear_solver = MpcParams::LinearSolver::kLdl;
     mumps.solver.linear_solver = MpcParams::LinearSolver::kMumps;
     const OptimalControlProblem ocp_ldl(robot.model, robot.workspace, ldl.problem), ocp_mumps(robot.model, robot.workspace, mumps.problem);
     NmpcSolver a(ocp_ldl, ldl.solver), b(ocp_mumps, mumps.solver);
     const std::string what = std::string(hessian == MpcParams::Hessian::kExact ? "exact" : "Gauss-Newton") +
-                             (penalty > 0 ? ", soft workspace" : "");
+                             (penalty == 0 ? "" : width == 0 ? ", workspace slacks" : ", smooth workspace");
     State<double> xi = x;
     double shift = 0;
     for (int solve = 0; solve < 2; ++solve) {  // cold, then warm one sample later
@@ -156,7 +163,9 @@ TEST(NmpcSolver, TheLdlFactorisationFindsMumpsOptimum) {
 
 TEST(NmpcSolver, KeepsTheWorkspaceAndTorqueLimitsWithThemActive) {
   const RobotFile& robot = testing::DefaultRobot();
-  const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried().problem);
+  OcpParams exact_penalty = Unhurried().problem;  // the L1 penalty on slacks: the hard plan where it is feasible
+  exact_penalty.workspace_penalty_width = 0;
+  const OptimalControlProblem ocp(robot.model, robot.workspace, exact_penalty);
   NmpcSolver solver(ocp, Unhurried().solver);
   // The set point 4 cm inside the box's x_max and the pendulum tilted toward it (beta > 0: toward +x): to
   // catch it the unconstrained plan takes the pivot 4.7 cm past the set point (measured with a 15 cm margin).
@@ -310,10 +319,42 @@ TEST(NmpcSolver, ADeadlineShorterThanTheSetUpStillMakesProgress) {
   EXPECT_TRUE(relaxed.warm_started);
 }
 
+TEST(NmpcSolver, TheSmoothWorkspaceKeepsThePlanWithinAFewWidthsOfTheBound) {
+  const RobotFile& robot = testing::DefaultRobot();
+  const MpcParams p = Unhurried();
+  const OptimalControlProblem ocp(robot.model, robot.workspace, p.problem);
+  ASSERT_TRUE(ocp.smooth_workspace());  // the robot file's form
+  const double w = p.problem.workspace_penalty_width;
+  NmpcSolver solver(ocp, p.solver);
+  const Eigen::Vector2d p0(robot.workspace.x_max - 0.04, 0.1);  // the edge case of the hard test
+  State<double> x = RestOver(p0);
+  x[3] = 0.05;
+  const NmpcSolution& s = solver.Solve(x, p0, 0.0);
+  ASSERT_TRUE(Usable(s.status)) << s.ipopt_status;
+  double largest_x = -1e9;
+  for (int k = 1; k <= ocp.horizon(); ++k) {
+    largest_x = std::max(largest_x, ocp.PathConstraint(s.z.segment<kStateSize>(ocp.state_index(k)))[1]);
+  }
+  // The hard plan touches x_max (KeepsTheWorkspaceAndTorqueLimitsWithThemActive); the smooth one stays near
+  // it (measured: 3.5 mm inside, with w = 5 mm).
+  EXPECT_LE(largest_x, robot.workspace.x_max + w) << "w = " << w;
+  EXPECT_GT(largest_x, robot.workspace.x_max - 4 * w);
+  EXPECT_NEAR(s.workspace_slack, std::max(0.0, largest_x - robot.workspace.x_max), 1e-12);
+  // Started 2 cm past x_max: the hard problem is infeasible at node 1; the smooth one solves and reports
+  // how far its plan leaves the workspace.
+  solver.Reset();
+  const NmpcSolution& o =
+      solver.Solve(RestOver(Eigen::Vector2d(robot.workspace.x_max + 0.02, 0.1)),
+                   Eigen::Vector2d(robot.workspace.x_max - 0.05, 0.1), 0.0);
+  ASSERT_TRUE(Usable(o.status)) << o.ipopt_status;
+  EXPECT_GT(o.workspace_slack, 1e-3);
+}
+
 TEST(NmpcSolver, SoftWorkspaceUsesNoSlackWhenTheHardProblemIsFeasible) {
   const RobotFile& robot = testing::DefaultRobot();
   MpcParams p = Unhurried();
   p.problem.workspace_penalty = 1e3;  // per m (1e4 left the start outside the box unsolved in 200 iterations)
+  p.problem.workspace_penalty_width = 0;
   const OptimalControlProblem ocp(robot.model, robot.workspace, p.problem);
   ASSERT_EQ(ocp.num_slacks(), 3 * ocp.horizon());
   NmpcSolver solver(ocp, p.solver);

@@ -10,6 +10,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "scara/common/riccati.h"
+#include "scara/model/arm_kinematics.h"
 #include "scara/ocp/optimal_control_problem.h"
 #include "test_util.h"
 
@@ -121,6 +122,75 @@ TEST(OptimalControlProblem, ResidualAndPathJacobiansMatchFiniteDifferences) {
         [&](const State<double>& a, const Vec2<double>&) { return ocp.PathConstraint(a); }, x, u);
     EXPECT_LT((Jg - gnum.leftCols<2>()).cwiseAbs().maxCoeff(), 1e-7);
     EXPECT_LT(gnum.rightCols<8>().cwiseAbs().maxCoeff(), 1e-9);  // only q enters
+  }
+}
+
+// The smooth workspace penalty: the L1 penalty's values far from the bound (0 well inside, penalty times the
+// distance well outside), penalty * w * log 2 on it; its gradient in q against central differences of the
+// value, and against differences of that gradient its exact Hessian, the Gauss-Newton part plus the
+// constraints' curvature under the slopes. Points along x across x_max and along the reach across its maximum.
+TEST(OptimalControlProblem, TheSmoothWorkspacePenaltyIsTheL1PenaltySmoothed) {
+  const RobotFile& robot = testing::DefaultRobot();
+  OcpParams params = robot.control.mpc.problem;
+  params.workspace_penalty = 300;
+  params.workspace_penalty_width = 0.005;
+  const OptimalControlProblem ocp(robot.model, robot.workspace, params);
+  ASSERT_TRUE(ocp.smooth_workspace());
+  ASSERT_FALSE(ocp.workspace_slacks());
+  EXPECT_EQ(ocp.num_slacks(), 0);
+  EXPECT_EQ(ocp.num_path_rows(), 0);
+  EXPECT_EQ(ocp.num_constraints(), kStateSize * ocp.horizon());  // the dynamics only
+  const double rho = 300, w = 0.005, x_max = robot.workspace.x_max;
+  const auto at = [&](double px, double py) {
+    State<double> x = State<double>::Zero();
+    x.head<2>() = InverseKinematics<double>(robot.model.arm, Eigen::Vector2d(px, py), Elbow::kPositive);
+    return x;
+  };
+  // penalty * w * log(1 + exp(v / w)) summed over the six bounds, v from the pivot's position.
+  const WorkspaceParams& ws = robot.workspace;
+  const auto formula = [&](double px, double py, double width) {
+    const double r = std::hypot(px, py);
+    double f = 0;
+    for (double v : {r - ws.reach_max, ws.reach_min - r, px - ws.x_max, ws.x_min - px, py - ws.y_max, ws.y_min - py}) {
+      f += rho * width * std::log1p(std::exp(v / width));
+    }
+    return f;
+  };
+  for (const Eigen::Vector2d& p : {Eigen::Vector2d(0.45, 0.1), Eigen::Vector2d(x_max, 0.0),
+                                   Eigen::Vector2d(x_max + 0.01, -0.1), Eigen::Vector2d(0.52, 0.53)}) {
+    EXPECT_NEAR(ocp.WorkspacePenalty(at(p.x(), p.y())), formula(p.x(), p.y(), w), 1e-9) << p.transpose();
+  }
+  EXPECT_LT(ocp.WorkspacePenalty(at(0.45, 0.1)), 1e-12);  // 25 cm inside every bound
+  // Narrow, it is the L1 penalty: penalty times the distance outside, nothing inside.
+  params.workspace_penalty_width = 1e-4;
+  const OptimalControlProblem narrow(robot.model, robot.workspace, params);
+  EXPECT_NEAR(narrow.WorkspacePenalty(at(x_max + 0.02, 0.0)), rho * 0.02, 1e-9);  // 3 cm inside the reach
+  EXPECT_LT(narrow.WorkspacePenalty(at(x_max - 0.01, 0.0)), 1e-12);
+  EXPECT_NEAR(ocp.WorkspaceExcess(at(x_max + 0.02, 0.1)), 0.02, 1e-9);
+  EXPECT_EQ(ocp.WorkspaceExcess(at(x_max - 0.02, 0.1)), 0.0);
+  for (const Eigen::Vector2d& p : {Eigen::Vector2d(x_max - 0.004, 0.1), Eigen::Vector2d(x_max + 0.003, 0.1),
+                                   Eigen::Vector2d(0.52, 0.52), Eigen::Vector2d(0.535, 0.53)}) {
+    const State<double> x = at(p.x(), p.y());
+    Eigen::Vector2d grad;
+    Eigen::Matrix2d gauss_newton;
+    ocp.WorkspacePenalty(x, &grad, &gauss_newton);
+    const Eigen::Matrix2d exact =
+        gauss_newton + ocp.PathHessian(x, ocp.WorkspacePenaltySlopes(x)).topLeftCorner<2, 2>();
+    const double h = 1e-6;
+    for (int j = 0; j < 2; ++j) {
+      State<double> xp = x, xm = x;
+      xp[j] += h;
+      xm[j] -= h;
+      const double df = (ocp.WorkspacePenalty(xp) - ocp.WorkspacePenalty(xm)) / (2 * h);
+      EXPECT_NEAR(grad[j], df, 1e-6 * (1 + std::abs(df))) << "p = " << p.transpose() << ", q" << j + 1;
+      Eigen::Vector2d gp, gm;
+      ocp.WorkspacePenalty(xp, &gp);
+      ocp.WorkspacePenalty(xm, &gm);
+      const Eigen::Vector2d dgrad = (gp - gm) / (2 * h);
+      EXPECT_LT((exact.col(j) - dgrad).cwiseAbs().maxCoeff(), 1e-4 * (1 + dgrad.cwiseAbs().maxCoeff()))
+          << "p = " << p.transpose() << ", q" << j + 1;
+    }
+    EXPECT_GE(gauss_newton.eigenvalues().real().minCoeff(), -1e-9);  // positive semi-definite
   }
 }
 

@@ -267,7 +267,17 @@ TEST(Params, TheMpcBlockIsCheckedLikeTheRest) {
   EXPECT_DOUBLE_EQ(f.control.mpc.problem.interval, 0.07);
   EXPECT_DOUBLE_EQ(f.control.mpc.problem.first_interval, 0.03);
   EXPECT_EQ(f.control.mpc.solver.hessian, MpcParams::Hessian::kGaussNewton);
-  EXPECT_EQ(f.control.mpc.problem.workspace_penalty, 300.0);  // per m, exact L1
+  EXPECT_EQ(f.control.mpc.problem.workspace_penalty, 300.0);          // per m
+  EXPECT_EQ(f.control.mpc.problem.workspace_penalty_width, 0.005);    // m, smooth
+  EXPECT_EQ(ParseRobotFile(Edit("workspace_penalty_width: 0.005", "workspace_penalty_width: 0"), "scara.yaml")
+                .control.mpc.problem.workspace_penalty_width,
+            0.0);  // the exact L1 penalty on slacks
+  ExpectRejected(Edit("    workspace_penalty_width: 0.005", ""),
+                 {"missing key 'control\\.mpc\\.workspace_penalty_width'"});
+  ExpectRejected(Edit("workspace_penalty_width: 0.005", "workspace_penalty_width: -0.001"),
+                 {"control\\.mpc\\.workspace_penalty_width", "must lie in \\[0, 0\\.1\\] m"});
+  ExpectRejected(Edit("workspace_penalty: 300.0", "workspace_penalty: hard"),
+                 {"control\\.mpc\\.workspace_penalty_width", "0 with workspace_penalty 'hard'"});
   EXPECT_TRUE(f.control.mpc.solver.warm_start);
   ExpectRejected(Edit("hessian: gauss_newton", "hessian: newton"),
                  {"control\\.mpc\\.hessian", "expected 'gauss_newton', 'exact' or 'lbfgs'"});

@@ -129,6 +129,7 @@ TEST(PlanFeedback, WithTheWorkspaceLimitActiveTheBarrierCurvatureMakesItTheConst
 TEST(PlanFeedback, WithTheSoftWorkspaceItsSlackCombinesWithTheConstraint) {
   MpcParams soft = Tight();
   soft.problem.workspace_penalty = 5.0;  // per m: low enough that the plan uses slack (measured: 1.6 mm)
+  soft.problem.workspace_penalty_width = 0;
   const Solved edge(soft, EdgeSetPoint(), LeaningToTheEdge());
   ASSERT_TRUE(Usable(edge.s.status)) << edge.s.ipopt_status;
   ASSERT_GT(edge.s.workspace_slack, 1e-4);  // m: the slack is in use

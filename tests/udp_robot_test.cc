@@ -25,7 +25,7 @@ std::vector<std::uint8_t> Bytes(const link::State& s) {
 
 using testing::FixCrc;
 
-// A controller connected to `robot`, whose start-up state was seq 1.
+// A controller connected to `robot`, whose start-up state was seq 1; the start-up commands are read.
 struct Connected {
   FakeRobot robot;
   UdpRobot link;
@@ -42,6 +42,7 @@ struct Connected {
     EXPECT_EQ(hello.tau[0], 0.0);
     robot.Send(Bytes(StateNumber(1)));
     connect.join();
+    robot.DiscardPending();
   }
 };
 

@@ -55,7 +55,7 @@ bool OcpNlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_ja
   n = ocp_.num_variables();
   m = ocp_.num_constraints();
   nnz_jac_g = N_ * (kStateSize * kStageVars + kStateSize) +
-              N_ * ocp_.num_path_rows() * (ocp_.soft_workspace() ? 3 : 2);
+              N_ * ocp_.num_path_rows() * (ocp_.workspace_slacks() ? 3 : 2);
   nnz_h_lag = N_ * (kStageVars * (kStageVars + 1) / 2) + kStateSize * (kStateSize + 1) / 2;
   index_style = TNLP::C_STYLE;
   return true;
@@ -84,9 +84,9 @@ bool OcpNlp::get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* 
   }
   for (int i = 0; i < ocp_.dynamics_row(N_); ++i) g_l[i] = g_u[i] = 0.0;
   const Eigen::Vector3d plo = ocp_.path_lower(), phi = ocp_.path_upper();
-  for (int k = 1; k <= N_; ++k) {
+  for (int k = 1; k <= N_ && ocp_.num_path_rows() > 0; ++k) {
     for (int i = 0; i < kPathConstraints; ++i) {
-      if (ocp_.soft_workspace()) {
+      if (ocp_.workspace_slacks()) {
         g_l[ocp_.path_row(k) + i] = -kInfinity;  // g - s <= upper
         g_u[ocp_.path_row(k) + i] = phi[i];
         g_l[ocp_.path_row(k) + kPathConstraints + i] = plo[i];  // g + s >= lower
@@ -206,7 +206,14 @@ bool OcpNlp::eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipo
   }
   const State<double> e = point_.segment<kStateSize>(ocp_.state_index(N_)) - terminal_.x_ref;
   grad.segment<kStateSize>(ocp_.state_index(N_)) += terminal_.P * e;
-  if (ocp_.soft_workspace()) grad.tail(ocp_.num_slacks()).setConstant(ocp_.params().workspace_penalty);
+  if (ocp_.workspace_slacks()) grad.tail(ocp_.num_slacks()).setConstant(ocp_.params().workspace_penalty);
+  if (ocp_.smooth_workspace()) {
+    for (int k = 1; k <= N_; ++k) {
+      Eigen::Vector2d dq;
+      ocp_.WorkspacePenalty(point_.segment<kStateSize>(ocp_.state_index(k)), &dq);
+      grad.segment<2>(ocp_.state_index(k)) += dq;
+    }
+  }
   return grad.allFinite();
 }
 
@@ -219,8 +226,8 @@ bool OcpNlp::eval_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::I
   for (int k = 0; k < N_; ++k) {
     c.segment<kStateSize>(ocp_.dynamics_row(k)) = point_.segment<kStateSize>(ocp_.state_index(k + 1)) - at_.F[k];
   }
-  for (int k = 1; k <= N_; ++k) {
-    if (ocp_.soft_workspace()) {
+  for (int k = 1; k <= N_ && ocp_.num_path_rows() > 0; ++k) {
+    if (ocp_.workspace_slacks()) {
       const Eigen::Vector3d s = point_.segment<kPathConstraints>(ocp_.slack_index(k));
       c.segment<kPathConstraints>(ocp_.path_row(k)) = at_.g[k] - s;
       c.segment<kPathConstraints>(ocp_.path_row(k) + kPathConstraints) = at_.g[k] + s;
@@ -255,7 +262,7 @@ bool OcpNlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipop
           iRow[e] = ocp_.path_row(k) + r;
           jCol[e++] = ocp_.state_index(k) + j;
         }
-        if (ocp_.soft_workspace()) {
+        if (ocp_.workspace_slacks()) {
           iRow[e] = ocp_.path_row(k) + r;
           jCol[e++] = ocp_.slack_index(k) + i;
         }
@@ -277,7 +284,7 @@ bool OcpNlp::eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipop
     for (int r = 0; r < ocp_.num_path_rows(); ++r) {
       const int i = r % kPathConstraints;
       for (int j = 0; j < 2; ++j) values[e++] = at_.dg[k](i, j);
-      if (ocp_.soft_workspace()) values[e++] = r < kPathConstraints ? -1.0 : 1.0;
+      if (ocp_.workspace_slacks()) values[e++] = r < kPathConstraints ? -1.0 : 1.0;
     }
   }
   (void)n;
@@ -315,13 +322,16 @@ bool OcpNlp::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::N
   EnsureDerivatives();
   int e = 0;
   for (int k = 0; k < N_; ++k) {
-    const StageHessian H = 2.0 * obj_factor * at_.dr[k].transpose() * at_.dr[k];
+    StageHessian H = 2.0 * obj_factor * at_.dr[k].transpose() * at_.dr[k];
+    if (k >= 1) H.topLeftCorner<2, 2>() += obj_factor * WorkspaceGaussNewton(k);
     for (int i = 0; i < kStageVars; ++i) {
       for (int j = 0; j <= i; ++j) values[e++] = H(i, j);
     }
   }
+  StateMatrix HN = obj_factor * terminal_.P;
+  HN.topLeftCorner<2, 2>() += obj_factor * WorkspaceGaussNewton(N_);
   for (int i = 0; i < kStateSize; ++i) {
-    for (int j = 0; j <= i; ++j) values[e++] = obj_factor * terminal_.P(i, j);
+    for (int j = 0; j <= i; ++j) values[e++] = HN(i, j);
   }
   (void)n;
   (void)m;
@@ -329,10 +339,19 @@ bool OcpNlp::eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::N
   return true;
 }
 
-Eigen::Vector3d OcpNlp::PathMultipliers(const Ipopt::Number* lambda, int k) const {
+Eigen::Matrix2d OcpNlp::WorkspaceGaussNewton(int k) const {
+  Eigen::Matrix2d H = Eigen::Matrix2d::Zero();
+  if (ocp_.smooth_workspace()) ocp_.WorkspacePenalty(point_.segment<kStateSize>(ocp_.state_index(k)), nullptr, &H);
+  return H;
+}
+
+Eigen::Vector3d OcpNlp::PathMultipliers(const Ipopt::Number* lambda, double obj_factor, int k) const {
+  // Smooth: no rows; the penalty's slopes in g (scaled as the objective) take the multipliers' place.
+  if (ocp_.smooth_workspace())
+    return obj_factor * ocp_.WorkspacePenaltySlopes(point_.segment<kStateSize>(ocp_.state_index(k)));
   Eigen::Vector3d mu = Eigen::Map<const Eigen::Vector3d>(lambda + ocp_.path_row(k));
   // Soft: the rows g - s and g + s both carry g's curvature.
-  if (ocp_.soft_workspace())
+  if (ocp_.workspace_slacks())
     mu += Eigen::Map<const Eigen::Vector3d>(lambda + ocp_.path_row(k) + kPathConstraints);
   return mu;
 }
@@ -344,16 +363,18 @@ bool OcpNlp::ExactHessian(double obj_factor, const Ipopt::Number* lambda, Ipopt:
   int e = 0;
   for (int k = 0; k < N_; ++k) {
     const State<double> nu = -Eigen::Map<const State<double>>(lambda + ocp_.dynamics_row(k));
-    const Eigen::Vector3d mu = k >= 1 ? PathMultipliers(lambda, k) : Eigen::Vector3d::Zero();
-    const StageHessian H = ocp_.StageLagrangianHessian(k, point_.segment<kStateSize>(ocp_.state_index(k)),
-                                                       point_.segment<kControlSize>(ocp_.control_index(k)), p0_,
-                                                       obj_factor, nu, mu);
+    const Eigen::Vector3d mu = k >= 1 ? PathMultipliers(lambda, obj_factor, k) : Eigen::Vector3d::Zero();
+    StageHessian H = ocp_.StageLagrangianHessian(k, point_.segment<kStateSize>(ocp_.state_index(k)),
+                                                 point_.segment<kControlSize>(ocp_.control_index(k)), p0_,
+                                                 obj_factor, nu, mu);
+    if (k >= 1) H.topLeftCorner<2, 2>() += obj_factor * WorkspaceGaussNewton(k);
     for (int i = 0; i < kStageVars; ++i) {
       for (int j = 0; j <= i; ++j) values[e++] = H(i, j);
     }
   }
-  const StateMatrix HN = obj_factor * terminal_.P +
-                         ocp_.PathHessian(point_.segment<kStateSize>(ocp_.state_index(N_)), PathMultipliers(lambda, N_));
+  StateMatrix HN = obj_factor * terminal_.P +
+                   ocp_.PathHessian(point_.segment<kStateSize>(ocp_.state_index(N_)), PathMultipliers(lambda, obj_factor, N_));
+  HN.topLeftCorner<2, 2>() += obj_factor * WorkspaceGaussNewton(N_);
   for (int i = 0; i < kStateSize; ++i) {
     for (int j = 0; j <= i; ++j) values[e++] = HN(i, j);
   }

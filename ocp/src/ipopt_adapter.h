@@ -84,8 +84,11 @@ class OcpNlp final : public Ipopt::TNLP {
   void EnsureDerivatives();  // F_k, dF_k, r_k, dr_k, g_k, dg_k
   // The Lagrangian's exact Hessian into `values` (the pattern of eval_h); false if not finite.
   bool ExactHessian(double obj_factor, const Ipopt::Number* lambda, Ipopt::Number* values) const;
-  // Node k's path-constraint multipliers, per constraint g_i (soft: the two rows' sum).
-  Eigen::Vector3d PathMultipliers(const Ipopt::Number* lambda, int k) const;
+  // Node k's path-constraint multipliers, per constraint g_i (slacks: the two rows' sum; smooth: the
+  // penalty's slopes times obj_factor, the weight Ipopt gives the objective).
+  Eigen::Vector3d PathMultipliers(const Ipopt::Number* lambda, double obj_factor, int k) const;
+  // Node k's smooth workspace penalty's Gauss-Newton Hessian in q (zero in the other forms).
+  Eigen::Matrix2d WorkspaceGaussNewton(int k) const;
 
   const OptimalControlProblem& ocp_;
   const NmpcSolverOptions::Hessian hessian_;

@@ -172,7 +172,7 @@ struct NmpcSolver::Impl {
         const int jp = std::min(std::max(j, 1), N);
         const int rows = ocp.num_path_rows();
         lambda->segment(ocp.path_row(k), rows) = prev_lambda.segment(ocp.path_row(jp), rows);
-        if (ocp.soft_workspace()) {
+        if (ocp.workspace_slacks()) {
           z->segment<kPathConstraints>(ocp.slack_index(k)) = p.segment<kPathConstraints>(ocp.slack_index(jp));
           zl->segment<kPathConstraints>(ocp.slack_index(k)) = prev_zl.segment<kPathConstraints>(ocp.slack_index(jp));
           zu->segment<kPathConstraints>(ocp.slack_index(k)) = prev_zu.segment<kPathConstraints>(ocp.slack_index(jp));
@@ -211,13 +211,14 @@ struct NmpcSolver::Impl {
       if (k >= 1) {
         v = std::max(v, (x - shi).maxCoeff());
         v = std::max(v, (slo - x).maxCoeff());
+        if (ocp.smooth_workspace()) continue;  // a cost, not a constraint (its excess is reported apart)
         const Eigen::Vector3d g = ocp.PathConstraint(x);
         // Soft workspace: the slacks are part of the solution (reported apart); what they cover is allowed.
-        const Eigen::Vector3d s = ocp.soft_workspace() ? Eigen::Vector3d(z.segment<kPathConstraints>(ocp.slack_index(k)))
+        const Eigen::Vector3d s = ocp.workspace_slacks() ? Eigen::Vector3d(z.segment<kPathConstraints>(ocp.slack_index(k)))
                                                        : Eigen::Vector3d::Zero();
         v = std::max(v, (g - s - phi).maxCoeff());
         v = std::max(v, (plo - g - s).maxCoeff());
-        if (ocp.soft_workspace()) v = std::max(v, -s.minCoeff());
+        if (ocp.workspace_slacks()) v = std::max(v, -s.minCoeff());
       }
     }
     return v;
@@ -357,7 +358,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   if (!warm) {
     z = Eigen::VectorXd::Zero(ocp.num_variables());
     for (int k = 0; k <= N; ++k) z.segment<kStateSize>(ocp.state_index(k)) = x0;
-    if (ocp.soft_workspace()) {  // slacks that make the held state feasible
+    if (ocp.workspace_slacks()) {  // slacks that make the held state feasible
       const Eigen::Vector3d g = ocp.PathConstraint(x0);
       const Eigen::Vector3d s0 = (g - ocp.path_upper()).cwiseMax(ocp.path_lower() - g).cwiseMax(0.0);
       for (int k = 1; k <= N; ++k) z.segment<kPathConstraints>(ocp.slack_index(k)) = s0;
@@ -420,7 +421,10 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
       s.status = SolveStatus::kNonFinite;
     } else {
       s.max_violation = m.Violation(s.z, x0);
-      s.workspace_slack = ocp.soft_workspace() ? s.z.tail(ocp.num_slacks()).maxCoeff() : 0.0;
+      if (ocp.workspace_slacks()) s.workspace_slack = s.z.tail(ocp.num_slacks()).maxCoeff();
+      for (int k = 1; k <= N && ocp.smooth_workspace(); ++k) {
+        s.workspace_slack = std::max(s.workspace_slack, ocp.WorkspaceExcess(s.z.segment<kStateSize>(ocp.state_index(k))));
+      }
       // Ipopt promises constr_viol_tol (= tolerance) on success; twice that is a violation.
       if (s.max_violation > 2 * m.options.tolerance) s.status = SolveStatus::kConstraintViolation;
     }

@@ -1,5 +1,6 @@
 #include "scara/ocp/optimal_control_problem.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -138,6 +139,10 @@ OptimalControlProblem::OptimalControlProblem(const ModelParams& nominal, const W
                      "OptimalControlProblem: first_interval must be 0 (the interval) or lie in (0, interval = "
                          << mpc.interval << "] s, got " << mpc.first_interval);
   SCARA_THROW_UNLESS(mpc.w_torque > 0, "OptimalControlProblem: the torque weight must be > 0, got " << mpc.w_torque);
+  // (The width is the smooth form's; with the hard workspace it has no effect.)
+  SCARA_THROW_UNLESS(mpc.workspace_penalty >= 0 && mpc.workspace_penalty_width >= 0,
+                     "OptimalControlProblem: workspace_penalty >= 0 and workspace_penalty_width >= 0 expected, got "
+                         << mpc.workspace_penalty << ", " << mpc.workspace_penalty_width);
   SCARA_THROW_UNLESS(workspace.reach_min < workspace.reach_max && workspace.x_min < workspace.x_max &&
                          workspace.y_min < workspace.y_max,
                      "OptimalControlProblem: the workspace limits must be ordered (min < max)");
@@ -269,6 +274,56 @@ Eigen::Vector3d OptimalControlProblem::PathConstraint(const State<double>& x, Pa
   return g;
 }
 
+namespace {
+
+// phi(v) = w log(1 + exp(v / w)) and its first two derivatives, without overflow for |v| >> w.
+struct Softplus {
+  double value, slope, curvature;
+};
+Softplus SmoothPlus(double v, double w) {
+  const double t = v / w;
+  const double e = std::exp(-std::abs(t));  // in (0, 1]
+  const double sigma = t >= 0 ? 1.0 / (1.0 + e) : e / (1.0 + e);
+  return {std::max(v, 0.0) + w * std::log1p(e), sigma, sigma * (1.0 - sigma) / w};
+}
+
+}  // namespace
+
+double OptimalControlProblem::WorkspaceExcess(const State<double>& x) const {
+  const Eigen::Vector3d g = PathConstraint(x);
+  return std::max({0.0, (g - path_upper()).maxCoeff(), (path_lower() - g).maxCoeff()});
+}
+
+double OptimalControlProblem::WorkspacePenalty(const State<double>& x, Eigen::Vector2d* gradient_q,
+                                               Eigen::Matrix2d* gauss_newton_q) const {
+  PathJacobian dg;
+  const Eigen::Vector3d g = PathConstraint(x, &dg);
+  const Eigen::Vector3d lo = path_lower(), hi = path_upper();
+  const double rho = params_.workspace_penalty, w = params_.workspace_penalty_width;
+  double f = 0;
+  Eigen::Vector3d slope, curvature;
+  for (int i = 0; i < kPathConstraints; ++i) {
+    const Softplus up = SmoothPlus(g[i] - hi[i], w), down = SmoothPlus(lo[i] - g[i], w);
+    f += rho * (up.value + down.value);
+    slope[i] = rho * (up.slope - down.slope);
+    curvature[i] = rho * (up.curvature + down.curvature);
+  }
+  if (gradient_q != nullptr) *gradient_q = dg.transpose() * slope;
+  if (gauss_newton_q != nullptr) *gauss_newton_q = dg.transpose() * curvature.asDiagonal() * dg;
+  return f;
+}
+
+Eigen::Vector3d OptimalControlProblem::WorkspacePenaltySlopes(const State<double>& x) const {
+  const Eigen::Vector3d g = PathConstraint(x);
+  const Eigen::Vector3d lo = path_lower(), hi = path_upper();
+  const double rho = params_.workspace_penalty, w = params_.workspace_penalty_width;
+  Eigen::Vector3d slope;
+  for (int i = 0; i < kPathConstraints; ++i) {
+    slope[i] = rho * (SmoothPlus(g[i] - hi[i], w).slope - SmoothPlus(lo[i] - g[i], w).slope);
+  }
+  return slope;
+}
+
 Eigen::Vector3d OptimalControlProblem::path_lower() const {
   return {workspace_.reach_min, workspace_.x_min, workspace_.y_min};
 }
@@ -304,7 +359,10 @@ double OptimalControlProblem::Objective(const Eigen::VectorXd& z, const Eigen::V
              .squaredNorm();
   }
   const State<double> e = z.segment<kStateSize>(state_index(horizon())) - terminal.x_ref;
-  if (soft_workspace()) f += params_.workspace_penalty * z.tail(num_slacks()).sum();
+  if (workspace_slacks()) f += params_.workspace_penalty * z.tail(num_slacks()).sum();
+  if (smooth_workspace()) {
+    for (int k = 1; k <= horizon(); ++k) f += WorkspacePenalty(z.segment<kStateSize>(state_index(k)));
+  }
   return f + 0.5 * e.dot(terminal.P * e);
 }
 

@@ -59,13 +59,19 @@ std::vector<ControlGain> PlanFeedbackGains(const OptimalControlProblem& ocp, con
     StateMatrix C = StateMatrix::Zero();
     C.diagonal() = BoundCurvature<kStateSize>(x, xlo, xhi, sol.z_lower.segment<kStateSize>(ix),
                                               sol.z_upper.segment<kStateSize>(ix));
+    if (ocp.smooth_workspace()) {  // the penalty in place of the rows: its Gauss-Newton curvature
+      Eigen::Matrix2d H;
+      ocp.WorkspacePenalty(x, nullptr, &H);
+      C.topLeftCorner<2, 2>() += H;
+      return C;
+    }
     PathJacobian dg;
     const Eigen::Vector3d g = ocp.PathConstraint(x, &dg);
     const int row = ocp.path_row(k);
     Eigen::Vector3d sigma;
     for (int i = 0; i < kPathConstraints; ++i) {
       const double l1 = sol.lambda[row + i];
-      if (!ocp.soft_workspace()) {  // lo <= g <= hi: lambda > 0 at the upper bound, < 0 at the lower
+      if (!ocp.workspace_slacks()) {  // lo <= g <= hi: lambda > 0 at the upper bound, < 0 at the lower
         sigma[i] = Barrier(l1, ghi[i] - g[i]) + Barrier(-l1, g[i] - glo[i]);
         continue;
       }

@@ -229,6 +229,10 @@ void CheckControl(const ControlParams& c, const Reporter& r) {
         "must lie in (0, 1.5) rad or be 'none'", m.tilt_bound);
   Check(std::isfinite(m.workspace_penalty) && m.workspace_penalty >= 0, r, "control.mpc.workspace_penalty",
         "must be > 0 or 'hard'", m.workspace_penalty);
+  Check(std::isfinite(m.workspace_penalty_width) && m.workspace_penalty_width >= 0 && m.workspace_penalty_width <= 0.1 &&
+            (m.workspace_penalty_width == 0 || m.workspace_penalty > 0),
+        r, "control.mpc.workspace_penalty_width",
+        "must lie in [0, 0.1] m, and be 0 with workspace_penalty 'hard'", m.workspace_penalty_width);
   Check(std::isfinite(so.max_solve_time) && so.max_solve_time > 0 && so.max_solve_time <= 1.0, r,
         "control.mpc.max_solve_time", "must lie in (0, 1] s", so.max_solve_time);
   Check(so.max_iterations >= 1 && so.max_iterations <= 3000, r, "control.mpc.max_iterations", "must lie in [1, 3000]",
@@ -439,7 +443,8 @@ E ReadChoice(const YamlValue& v) {
 }
 
 MpcParams ReadMpc(const YamlValue& v) {
-  v.AllowOnly({"horizon", "interval", "first_interval", "rk4_steps", "weights", "tilt_bound", "workspace_penalty", "hessian",
+  v.AllowOnly({"horizon", "interval", "first_interval", "rk4_steps", "weights", "tilt_bound", "workspace_penalty",
+               "workspace_penalty_width", "hessian",
                "linear_solver", "mode", "solver_period", "local_feedback", "delay_compensation",
                "max_plan_age", "warm_start", "max_solve_time", "max_iterations", "tolerance", "prepare_next_solve"});
   MpcParams m;
@@ -457,6 +462,7 @@ MpcParams ReadMpc(const YamlValue& v) {
   m.problem.w_torque = w.At("torque").Number();
   m.problem.tilt_bound = v.At("tilt_bound").IsWord("none") ? 0.0 : v.At("tilt_bound").Number();
   m.problem.workspace_penalty = v.At("workspace_penalty").IsWord("hard") ? 0.0 : v.At("workspace_penalty").Number();
+  m.problem.workspace_penalty_width = v.At("workspace_penalty_width").Number();
   m.solver.hessian = ReadChoice<MpcParams::Hessian>(v.At("hessian"));
   m.solver.linear_solver = ReadChoice<MpcParams::LinearSolver>(v.At("linear_solver"));
   m.schedule.mode = ReadChoice<MpcParams::Mode>(v.At("mode"));

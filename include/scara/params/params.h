@@ -179,6 +179,7 @@ struct OcpParams {
   double w_torque = 0.1;          // 1/((N m)^2 s)
   double tilt_bound = 0.4;       // rad, |alpha|, |beta| at every node; 0: none
   double workspace_penalty = 0;  // per m of workspace violation (exact L1 penalty on slacks); 0: hard
+  double workspace_penalty_width = 0;  // m, > 0: the penalty smoothed over this width, in the cost (no slacks)
 };
 
 // How Ipopt solves it.

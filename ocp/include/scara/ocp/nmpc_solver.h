@@ -43,7 +43,9 @@ struct NmpcSolution {
   double callback_time = 0;    // s, of it inside our callbacks (model, derivatives, Hessian)
   double objective = 0;
   double max_violation = 0;    // largest constraint or bound violation of z (state units, m, N m)
-  double workspace_slack = 0;  // m, the largest slack of the soft workspace constraints (0 when hard)
+  // m, how far the plan leaves the workspace: the largest slack (slacks), the largest excess of a node
+  // (smooth), 0 (hard).
+  double workspace_slack = 0;
   bool warm_started = false;
   // The next warm start shifts from this solution: a usable one, or one stopped at its deadline with a
   // finite point (not applied, but the next solve goes on from where it stopped instead of from scratch).

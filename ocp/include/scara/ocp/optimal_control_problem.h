@@ -76,20 +76,30 @@ class OptimalControlProblem {
   const CoupledModel& model() const { return model_; }
   const WorkspaceParams& workspace() const { return workspace_; }
 
-  // With workspace_penalty > 0 the workspace constraints are soft: per node k = 1..N three slacks s_k >= 0
-  // (after the trajectory in z) relax them, lower - s <= g <= upper + s, at the cost penalty * sum(s) (an
-  // exact L1 penalty: with the penalty above the constraints' multipliers, no slack is used unless the hard
-  // problem is infeasible).
-  bool soft_workspace() const { return params_.workspace_penalty > 0; }
+  // The workspace g(q) in [lower, upper] at every node k = 1..N, in one of three forms:
+  //  - hard (workspace_penalty 0): constraint rows lower <= g <= upper;
+  //  - slacks (workspace_penalty > 0, workspace_penalty_width 0): per node three slacks s_k >= 0 (after the
+  //    trajectory in z) relax the rows, lower - s <= g <= upper + s, at the cost penalty * sum(s) (an exact
+  //    L1 penalty: with the penalty above the constraints' multipliers, no slack is used unless the hard
+  //    problem is infeasible);
+  //  - smooth (workspace_penalty > 0, workspace_penalty_width w > 0): no rows and no slacks, the cost
+  //    WorkspacePenalty instead, the L1 penalty smoothed over w. Twice differentiable, it has no kink where a
+  //    slack leaves zero, the degenerate point that costs the interior point its long solves at the edge; it
+  //    is not exact: where the hard problem's multiplier lambda exceeds penalty / 2 a plan passes the bound by
+  //    about w log(lambda / (penalty - lambda)).
+  bool workspace_slacks() const { return params_.workspace_penalty > 0 && params_.workspace_penalty_width == 0; }
+  bool smooth_workspace() const { return params_.workspace_penalty > 0 && params_.workspace_penalty_width > 0; }
   int num_trajectory_variables() const { return kStageVars * horizon() + kStateSize; }
-  int num_slacks() const { return soft_workspace() ? kPathConstraints * horizon() : 0; }
+  int num_slacks() const { return workspace_slacks() ? kPathConstraints * horizon() : 0; }
   int num_variables() const { return num_trajectory_variables() + num_slacks(); }
   int state_index(int k) const { return kStageVars * k; }                // k = 0..N
   int control_index(int k) const { return kStageVars * k + kStateSize; }  // k = 0..N-1
   int slack_index(int k) const { return num_trajectory_variables() + kPathConstraints * (k - 1); }  // k = 1..N
   // Constraint rows: the dynamics defects, 8 per interval, then per node k = 1..N its path rows, g (hard) or
   // g - s <= upper and g + s >= lower (soft).
-  int num_path_rows() const { return soft_workspace() ? 2 * kPathConstraints : kPathConstraints; }
+  int num_path_rows() const {
+    return smooth_workspace() ? 0 : workspace_slacks() ? 2 * kPathConstraints : kPathConstraints;
+  }
   int dynamics_row(int k) const { return kStateSize * k; }                                   // k = 0..N-1
   int path_row(int k) const { return dynamics_row(horizon()) + num_path_rows() * (k - 1); }  // k = 1..N
   int num_constraints() const { return (kStateSize + num_path_rows()) * horizon(); }
@@ -129,6 +139,17 @@ class OptimalControlProblem {
   Eigen::Vector3d PathConstraint(const State<double>& x, PathJacobian* jacobian = nullptr) const;
   Eigen::Vector3d path_lower() const;
   Eigen::Vector3d path_upper() const;
+  // How far past its bounds g(x) is (m; 0 inside): the largest of g - upper, lower - g and 0.
+  double WorkspaceExcess(const State<double>& x) const;
+  // The smooth workspace's cost at one node: for each bound, with v its distance past it (m, > 0 outside)
+  // and w the width, penalty * w * log(1 + exp(v / w)); its gradient in q and its Gauss-Newton Hessian in q
+  // (penalty * sum phi''(v) dv/dq^T dv/dq, positive semi-definite) when not null. Nodes k = 1..N.
+  double WorkspacePenalty(const State<double>& x, Eigen::Vector2d* gradient_q = nullptr,
+                          Eigen::Matrix2d* gauss_newton_q = nullptr) const;
+  // The penalty's first derivatives in g, per component of g (the multipliers mu of the rows it replaces):
+  // penalty * (phi'(g - upper) - phi'(lower - g)); its exact Hessian in q is the Gauss-Newton one plus
+  // PathHessian(x, WorkspacePenaltySlopes(x)).
+  Eigen::Vector3d WorkspacePenaltySlopes(const State<double>& x) const;
 
   // Bounds of a node's state and of the torques (+-inf where none).
   State<double> state_lower() const;
@@ -136,8 +157,8 @@ class OptimalControlProblem {
   Vec2<double> control_lower() const { return -model_.params().arm.torque_limit; }
   Vec2<double> control_upper() const { return model_.params().arm.torque_limit; }
 
-  // The objective of a whole trajectory z: the stage residuals' squares, the terminal cost and the slacks'
-  // penalty (the solver's eval_f).
+  // The objective of a whole trajectory z: the stage residuals' squares, the terminal cost and the
+  // workspace's penalty (slacks or smooth; the solver's eval_f).
   double Objective(const Eigen::VectorXd& z, const Eigen::Vector2d& p0, const TerminalCost& terminal) const;
 
  private:

@@ -8,7 +8,8 @@
 //  - constraints (ConstraintCurvature): the interior point's barrier curvature at its solution,
 //    Sigma = z / (distance to the bound), the eliminated slack of Ipopt's KKT system. An active constraint
 //    (z of order one, distance of order mu) weighs like an equality, an inactive one (z ~ mu / distance)
-//    nothing; soft workspace rows combine with their slack's. With the torque limits only, a saturated
+//    nothing; soft workspace rows combine with their slack's, and the smooth workspace's penalty enters
+//    with its Gauss-Newton curvature, as the rows it stands for. With the torque limits only, a saturated
 //    torque gets no feedback; with all of them the gains are the solution's sensitivity to the state with
 //    the active set held (plan_feedback_test: within 1 % of re-solved differences, also with the workspace
 //    limit active, where without the curvature they are 55 % off). As a feedback between solves that
