@@ -29,6 +29,15 @@ State<double> RestOver(const Eigen::Vector2d& p0, double alpha = 0, double beta 
   return x;
 }
 
+// The largest pivot x of a plan's nodes 1..N, m.
+double LargestPivotX(const OptimalControlProblem& ocp, const NmpcSolution& s) {
+  double largest = -1e9;
+  for (int k = 1; k <= ocp.horizon(); ++k) {
+    largest = std::max(largest, ocp.PathConstraint(s.z.segment<kStateSize>(ocp.state_index(k)))[1]);
+  }
+  return largest;
+}
+
 // A solver on the default problem without a deadline, and the pivot set point the tests use.
 struct Fixture {
   const RobotFile& robot = testing::DefaultRobot();
@@ -174,10 +183,7 @@ TEST(NmpcSolver, KeepsTheWorkspaceAndTorqueLimitsWithThemActive) {
   x[3] = 0.05;
   const NmpcSolution edge = solver.Solve(x, p0, 0.0);
   ASSERT_TRUE(Usable(edge.status)) << edge.ipopt_status;
-  double largest_x = -1e9;
-  for (int k = 1; k <= ocp.horizon(); ++k) {
-    largest_x = std::max(largest_x, ocp.PathConstraint(edge.z.segment<kStateSize>(ocp.state_index(k)))[1]);
-  }
+  const double largest_x = LargestPivotX(ocp, edge);
   EXPECT_LE(largest_x, robot.workspace.x_max + 1e-6);
   EXPECT_GT(largest_x, robot.workspace.x_max - 1e-4);  // active
   // A large tilt in the middle of the workspace: the plan uses the full torque of a joint.
@@ -331,10 +337,7 @@ TEST(NmpcSolver, TheSmoothWorkspaceKeepsThePlanWithinAFewWidthsOfTheBound) {
   x[3] = 0.05;
   const NmpcSolution& s = solver.Solve(x, p0, 0.0);
   ASSERT_TRUE(Usable(s.status)) << s.ipopt_status;
-  double largest_x = -1e9;
-  for (int k = 1; k <= ocp.horizon(); ++k) {
-    largest_x = std::max(largest_x, ocp.PathConstraint(s.z.segment<kStateSize>(ocp.state_index(k)))[1]);
-  }
+  const double largest_x = LargestPivotX(ocp, s);
   // The hard plan touches x_max (KeepsTheWorkspaceAndTorqueLimitsWithThemActive); the smooth one stays near
   // it (measured: 3.5 mm inside, with w = 5 mm).
   EXPECT_LE(largest_x, robot.workspace.x_max + w) << "w = " << w;
@@ -364,10 +367,7 @@ TEST(NmpcSolver, SoftWorkspaceUsesNoSlackWhenTheHardProblemIsFeasible) {
   const NmpcSolution& s = solver.Solve(x, p0, 0.0);
   ASSERT_TRUE(Usable(s.status)) << s.ipopt_status;
   EXPECT_LT(s.workspace_slack, 1e-6);  // the exact penalty: no slack while the hard problem is feasible
-  double largest_x = -1e9;
-  for (int k = 1; k <= ocp.horizon(); ++k) {
-    largest_x = std::max(largest_x, ocp.PathConstraint(s.z.segment<kStateSize>(ocp.state_index(k)))[1]);
-  }
+  const double largest_x = LargestPivotX(ocp, s);
   EXPECT_LE(largest_x, robot.workspace.x_max + 1e-5);
   EXPECT_GT(largest_x, robot.workspace.x_max - 1e-3);
   // Started outside the box (2 cm past x_max), the hard problem is infeasible at node 1; the soft one
