@@ -199,8 +199,10 @@ int main(int argc, char** argv) {
             << (m.problem.first_interval_s() != m.problem.interval
                     ? " (the first " + std::to_string(m.problem.first_interval_s()) + " s)"
                     : std::string())
-            << (m.problem.workspace_penalty > 0 ? ", soft workspace " + std::to_string(m.problem.workspace_penalty) + " per m"
-                                                : std::string(", hard workspace"))
+            << (m.problem.workspace_penalty == 0         ? std::string(", hard workspace")
+                : m.problem.workspace_penalty_width == 0 ? ", workspace slacks at " + std::to_string(m.problem.workspace_penalty) + " per m"
+                                                         : ", smooth workspace penalty " + std::to_string(m.problem.workspace_penalty) +
+                                                               " per m over " + std::to_string(m.problem.workspace_penalty_width) + " m")
             << ", sample period " << T * 1e3 << " ms, " << solver << ", " << CpuModel() << ", plant seeds "
             << first_seed << "-" << last_seed << "\n\n"
             << std::left << std::setw(14) << "scenario" << std::setw(10) << "config" << std::right
