@@ -367,11 +367,11 @@ void MpcController::Prepare(double available_s) {
 }
 
 void MpcController::MakeFollowedPlan(double available_s, std::chrono::steady_clock::time_point start) {
-  // Only while it fits before the next sample: with a margin of half again the last plan's time. Otherwise
-  // the plan that served before stays the one to follow (within max_plan_age).
+  // Only while it fits before the next sample: with a margin of half again the last plan's time, and never
+  // with no time left. Otherwise the plan that served before stays the one to follow (within max_plan_age).
   const auto now = std::chrono::steady_clock::now();
   const double left = available_s - std::chrono::duration<double>(now - start).count();
-  if (left < 1.5 * plan_seconds_) return;
+  if (left <= 1.5 * plan_seconds_) return;
   // The applied solve's record is left as it is: its torque has gone out. A plan whose gains are not finite
   // is not made.
   MpcSolveRecord unused = records_.back();
@@ -385,10 +385,11 @@ void MpcController::MakeFollowedPlan(double available_s, std::chrono::steady_clo
 
 void MpcController::PrepareNextSolve(double available_s, std::chrono::steady_clock::time_point start) {
   if (!robot_.control.mpc.schedule.prepare_next_solve) return;
-  // Only while it fits before the next sample: with a margin of half again the last preparation's time.
+  // Only while it fits before the next sample: with a margin of half again the last preparation's time, and
+  // never with no time left.
   const auto now = std::chrono::steady_clock::now();
   const double left = available_s - std::chrono::duration<double>(now - start).count();
-  if (left < 1.5 * prepare_seconds_) return;
+  if (left <= 1.5 * prepare_seconds_) return;
   solver_->PrepareNext(request_.p0, since_kept_);
   prepare_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - now).count();
 }
