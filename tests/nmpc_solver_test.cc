@@ -111,8 +111,7 @@ TEST(NmpcSolver, ExactHessianFindsTheGaussNewtonOptimumInFewerIterations) {
   const OptimalControlProblem ocp_gn(robot.model, robot.workspace, gn.problem), ocp_exact(robot.model, robot.workspace, exact.problem);
   NmpcSolver solver_gn(ocp_gn, gn.solver), solver_exact(ocp_exact, exact.solver);
   const Eigen::Vector2d p0(robot.workspace.x_max - 0.04, 0.1);
-  State<double> x = RestOver(p0);
-  x[3] = 0.05;
+  const State<double> x = RestOver(p0, 0.0, 0.05);  // leaning toward x_max
   const NmpcSolution a = solver_gn.Solve(x, p0, 0.0), b = solver_exact.Solve(x, p0, 0.0);
   ASSERT_TRUE(Usable(a.status)) << a.ipopt_status;
   ASSERT_TRUE(Usable(b.status)) << b.ipopt_status;
@@ -133,8 +132,7 @@ TEST(NmpcSolver, ExactHessianFindsTheGaussNewtonOptimumInFewerIterations) {
 TEST(NmpcSolver, TheLdlFactorisationFindsMumpsOptimum) {
   const RobotFile& robot = testing::DefaultRobot();
   const Eigen::Vector2d p0(robot.workspace.x_max - 0.04, 0.1);
-  State<double> x = RestOver(p0);
-  x[3] = 0.05;
+  const State<double> x = RestOver(p0, 0.0, 0.05);  // leaning toward x_max
   struct Case {
     MpcParams::Hessian hessian;
     double penalty, width;  // per m, m: hard, slacks, smooth
@@ -179,8 +177,7 @@ TEST(NmpcSolver, KeepsTheWorkspaceAndTorqueLimitsWithThemActive) {
   // The set point 4 cm inside the box's x_max and the pendulum tilted toward it (beta > 0: toward +x): to
   // catch it the unconstrained plan takes the pivot 4.7 cm past the set point (measured with a 15 cm margin).
   const Eigen::Vector2d p0(robot.workspace.x_max - 0.04, 0.1);
-  State<double> x = RestOver(p0);
-  x[3] = 0.05;
+  const State<double> x = RestOver(p0, 0.0, 0.05);  // leaning toward x_max
   const NmpcSolution edge = solver.Solve(x, p0, 0.0);
   ASSERT_TRUE(Usable(edge.status)) << edge.ipopt_status;
   const double largest_x = LargestPivotX(ocp, edge);
@@ -333,8 +330,7 @@ TEST(NmpcSolver, TheSmoothWorkspaceKeepsThePlanWithinAFewWidthsOfTheBound) {
   const double w = p.problem.workspace_penalty_width;
   NmpcSolver solver(ocp, p.solver);
   const Eigen::Vector2d p0(robot.workspace.x_max - 0.04, 0.1);  // the edge case of the hard test
-  State<double> x = RestOver(p0);
-  x[3] = 0.05;
+  const State<double> x = RestOver(p0, 0.0, 0.05);  // leaning toward x_max
   const NmpcSolution& s = solver.Solve(x, p0, 0.0);
   ASSERT_TRUE(Usable(s.status)) << s.ipopt_status;
   const double largest_x = LargestPivotX(ocp, s);
@@ -362,8 +358,7 @@ TEST(NmpcSolver, SoftWorkspaceUsesNoSlackWhenTheHardProblemIsFeasible) {
   ASSERT_EQ(ocp.num_slacks(), 3 * ocp.horizon());
   NmpcSolver solver(ocp, p.solver);
   const Eigen::Vector2d p0(robot.workspace.x_max - 0.04, 0.1);  // the edge case of the hard test
-  State<double> x = RestOver(p0);
-  x[3] = 0.05;
+  const State<double> x = RestOver(p0, 0.0, 0.05);  // leaning toward x_max
   const NmpcSolution& s = solver.Solve(x, p0, 0.0);
   ASSERT_TRUE(Usable(s.status)) << s.ipopt_status;
   EXPECT_LT(s.workspace_slack, 1e-6);  // the exact penalty: no slack while the hard problem is feasible
