@@ -173,9 +173,9 @@ TEST(OptimalControlProblem, TheSmoothWorkspacePenaltyIsTheL1PenaltySmoothed) {
     const State<double> x = at(p.x(), p.y());
     Eigen::Vector2d grad;
     Eigen::Matrix2d gauss_newton;
-    ocp.WorkspacePenalty(x, &grad, &gauss_newton);
-    const Eigen::Matrix2d exact =
-        gauss_newton + ocp.PathHessian(x, ocp.WorkspacePenaltySlopes(x)).topLeftCorner<2, 2>();
+    Eigen::Vector3d slopes;
+    ocp.WorkspacePenalty(x, &grad, &gauss_newton, &slopes);
+    const Eigen::Matrix2d exact = gauss_newton + ocp.PathHessian(x, slopes).topLeftCorner<2, 2>();
     const double h = 1e-6;
     for (int j = 0; j < 2; ++j) {
       State<double> xp = x, xm = x;

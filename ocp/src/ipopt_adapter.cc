@@ -347,8 +347,11 @@ Eigen::Matrix2d OcpNlp::WorkspaceGaussNewton(int k) const {
 
 Eigen::Vector3d OcpNlp::PathMultipliers(const Ipopt::Number* lambda, double obj_factor, int k) const {
   // Smooth: no rows; the penalty's slopes in g (scaled as the objective) take the multipliers' place.
-  if (ocp_.smooth_workspace())
-    return obj_factor * ocp_.WorkspacePenaltySlopes(point_.segment<kStateSize>(ocp_.state_index(k)));
+  if (ocp_.smooth_workspace()) {
+    Eigen::Vector3d slopes;
+    ocp_.WorkspacePenalty(point_.segment<kStateSize>(ocp_.state_index(k)), nullptr, nullptr, &slopes);
+    return obj_factor * slopes;
+  }
   Eigen::Vector3d mu = Eigen::Map<const Eigen::Vector3d>(lambda + ocp_.path_row(k));
   // Soft: the rows g - s and g + s both carry g's curvature.
   if (ocp_.workspace_slacks())

@@ -295,7 +295,7 @@ double OptimalControlProblem::WorkspaceExcess(const State<double>& x) const {
 }
 
 double OptimalControlProblem::WorkspacePenalty(const State<double>& x, Eigen::Vector2d* gradient_q,
-                                               Eigen::Matrix2d* gauss_newton_q) const {
+                                               Eigen::Matrix2d* gauss_newton_q, Eigen::Vector3d* slopes_g) const {
   PathJacobian dg;
   const Eigen::Vector3d g = PathConstraint(x, &dg);
   const Eigen::Vector3d lo = path_lower(), hi = path_upper();
@@ -310,18 +310,8 @@ double OptimalControlProblem::WorkspacePenalty(const State<double>& x, Eigen::Ve
   }
   if (gradient_q != nullptr) *gradient_q = dg.transpose() * slope;
   if (gauss_newton_q != nullptr) *gauss_newton_q = dg.transpose() * curvature.asDiagonal() * dg;
+  if (slopes_g != nullptr) *slopes_g = slope;
   return f;
-}
-
-Eigen::Vector3d OptimalControlProblem::WorkspacePenaltySlopes(const State<double>& x) const {
-  const Eigen::Vector3d g = PathConstraint(x);
-  const Eigen::Vector3d lo = path_lower(), hi = path_upper();
-  const double rho = params_.workspace_penalty, w = params_.workspace_penalty_width;
-  Eigen::Vector3d slope;
-  for (int i = 0; i < kPathConstraints; ++i) {
-    slope[i] = rho * (SmoothPlus(g[i] - hi[i], w).slope - SmoothPlus(lo[i] - g[i], w).slope);
-  }
-  return slope;
 }
 
 Eigen::Vector3d OptimalControlProblem::path_lower() const {

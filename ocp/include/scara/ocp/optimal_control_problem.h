@@ -142,14 +142,12 @@ class OptimalControlProblem {
   // How far past its bounds g(x) is (m; 0 inside): the largest of g - upper, lower - g and 0.
   double WorkspaceExcess(const State<double>& x) const;
   // The smooth workspace's cost at one node: for each bound, with v its distance past it (m, > 0 outside)
-  // and w the width, penalty * w * log(1 + exp(v / w)); its gradient in q and its Gauss-Newton Hessian in q
-  // (penalty * sum phi''(v) dv/dq^T dv/dq, positive semi-definite) when not null. Nodes k = 1..N.
+  // and w the width, penalty * w * log(1 + exp(v / w)). When not null: its gradient in q, its Gauss-Newton
+  // Hessian in q (penalty * sum phi''(v) dv/dq^T dv/dq, positive semi-definite), and its slopes in g, per
+  // component of g (the multipliers mu of the rows it replaces: penalty * (phi'(g - upper) - phi'(lower -
+  // g))); its exact Hessian in q is the Gauss-Newton one plus PathHessian(x, slopes). Nodes k = 1..N.
   double WorkspacePenalty(const State<double>& x, Eigen::Vector2d* gradient_q = nullptr,
-                          Eigen::Matrix2d* gauss_newton_q = nullptr) const;
-  // The penalty's first derivatives in g, per component of g (the multipliers mu of the rows it replaces):
-  // penalty * (phi'(g - upper) - phi'(lower - g)); its exact Hessian in q is the Gauss-Newton one plus
-  // PathHessian(x, WorkspacePenaltySlopes(x)).
-  Eigen::Vector3d WorkspacePenaltySlopes(const State<double>& x) const;
+                          Eigen::Matrix2d* gauss_newton_q = nullptr, Eigen::Vector3d* slopes_g = nullptr) const;
 
   // Bounds of a node's state and of the torques (+-inf where none).
   State<double> state_lower() const;
