@@ -149,6 +149,78 @@ TEST(MpcController, TheSynchronousModeFollowsTheLastAppliedPlanWhileItsSolvesAre
   EXPECT_EQ(mpc.Compute(EstimateOf(robot, x0), moved).law, ControlLaw::kLqr);
 }
 
+TEST(MpcController, StartSolvesForTheStartUpStateSoThatTheFirstSampleIsTheNmpcs) {
+  // On a robot the loop hands Start the state before the first sample (nothing moves until that sample's
+  // command): the unhurried solve of that state, which a reference solver repeats.
+  RobotFile robot = Robot();
+  const Scenario s = Tilted(robot, 1.0);
+  const Setpoint setpoint{s.setpoint_W};
+  const StateEstimate start = EstimateOf(robot, s.initial);
+  const double inf = std::numeric_limits<double>::infinity();
+  const OptimalControlProblem reference_ocp(robot.model, robot.workspace, robot.control.mpc.problem);
+  NmpcSolver reference(reference_ocp, robot.control.mpc.solver);
+  ASSERT_TRUE(Usable(reference.SolveUnhurried(s.initial, setpoint.p_pivot_W).status));
+  const Eigen::Vector2d u0 = reference.last().u0();
+  {
+    // Synchronous: the first sample's solve is warm, from it, and converged at once; a first solve that
+    // fails follows its plan (at the start-up state, its own first torque), not for another set point.
+    MpcController mpc(robot);
+    mpc.Reset();
+    mpc.Start(start, setpoint);
+    EXPECT_TRUE(mpc.records().empty());  // not a sample's solve
+    EXPECT_EQ(mpc.Compute(start, setpoint).law, ControlLaw::kMpc);
+    ASSERT_EQ(mpc.records().size(), 1u);
+    EXPECT_TRUE(mpc.records()[0].warm_started);
+    EXPECT_LE(mpc.records()[0].iterations, 2);
+    EXPECT_THROW(mpc.Start(start, setpoint), Error);  // after a sample
+    mpc.Reset();
+    mpc.Start(start, setpoint);
+    mpc.solver().InjectFault(InjectedFault::kFail, 1);
+    const ControlOutput followed = mpc.Compute(start, setpoint);
+    EXPECT_EQ(followed.law, ControlLaw::kPlan);
+    EXPECT_LT((followed.tau_rigid_body - u0).norm(), 1e-9);
+    EXPECT_EQ(mpc.fallbacks(), 0);
+    mpc.Reset();
+    mpc.Start(start, setpoint);
+    mpc.solver().InjectFault(InjectedFault::kFail, 1);
+    EXPECT_EQ(mpc.Compute(start, Setpoint{setpoint.p_pivot_W + Eigen::Vector2d(0.01, 0.0)}).law, ControlLaw::kLqr);
+    // Without Start the first failed solve has no plan to follow.
+    mpc.Reset();
+    mpc.solver().InjectFault(InjectedFault::kFail, 1);
+    EXPECT_EQ(mpc.Compute(start, setpoint).law, ControlLaw::kLqr);
+  }
+  {
+    // Pipelined: the first sample is answered with it (its state is the start-up state: the first torque),
+    // and the solve for the second sample goes on from it, one sample later.
+    robot.control.mpc.schedule.mode = MpcParams::Mode::kPipelined;
+    MpcController mpc(robot);
+    mpc.Reset();
+    mpc.Start(start, setpoint);
+    const ControlOutput first = mpc.Compute(start, setpoint);
+    EXPECT_EQ(first.law, ControlLaw::kMpc);
+    EXPECT_LT((first.tau_rigid_body - u0).norm(), 1e-9);
+    EXPECT_EQ(mpc.fallbacks(), 0);
+    mpc.Prepare(inf);
+    ASSERT_EQ(mpc.records().size(), 1u);
+    EXPECT_TRUE(mpc.records()[0].applied);
+    EXPECT_TRUE(mpc.records()[0].warm_started);
+    EXPECT_EQ(mpc.solver().last().prepared, robot.control.mpc.schedule.prepare_next_solve);
+  }
+  {
+    // Asynchronous: its plan serves from the first sample until the first solve's plan takes over.
+    robot.control.mpc.schedule.mode = MpcParams::Mode::kAsynchronous;
+    MpcController mpc(robot);
+    mpc.Reset();
+    mpc.Start(start, setpoint);
+    const ControlOutput first = mpc.Compute(start, setpoint);
+    EXPECT_EQ(first.law, ControlLaw::kPlan);
+    EXPECT_LT((first.tau_rigid_body - u0).norm(), 1e-9);
+    ASSERT_EQ(mpc.records().size(), 1u);
+    EXPECT_TRUE(mpc.records()[0].warm_started);
+    EXPECT_EQ(mpc.fallbacks(), 0);
+  }
+}
+
 TEST(MpcController, PipelinedModeAnswersWithThePlanPreparedForThePredictedState) {
   RobotFile robot = Robot();
   robot.control.mpc.schedule.mode = MpcParams::Mode::kPipelined;

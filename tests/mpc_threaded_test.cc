@@ -3,7 +3,9 @@
 // tests take their duration in real time and assert counts that a slow build or a busy machine cannot
 // change (solves started, samples served by each law, plan ages against their bound), not solve times.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -55,6 +57,35 @@ TEST(MpcController, ThreadedModeSolvesBesideThePacedLoopAndBalances) {
   EXPECT_EQ(served_by(ControlLaw::kLqr), mpc.fallbacks());
   EXPECT_EQ(served_by(ControlLaw::kPlan), static_cast<long>(mpc.plan_ages().size()));
   for (double age : mpc.plan_ages()) ASSERT_LT(age, mpc.ocp().horizon_time());
+}
+
+TEST(MpcController, ThreadedModeStartsFromTheStartUpStatesSolve) {
+  // Start's unhurried solve serves the first sample (its state is the start-up state: the plan's first
+  // torque), and the solver thread's first solve goes on from it.
+  RobotFile robot = Robot();
+  robot.control.mpc.schedule.mode = MpcParams::Mode::kThreaded;
+  const Scenario s = Tilted(robot, 1.0);
+  const Setpoint setpoint{s.setpoint_W};
+  StateEstimate start;
+  start.q = s.initial.head<2>();
+  start.theta_W = s.initial.segment<2>(2);
+  const OptimalControlProblem reference_ocp(robot.model, robot.workspace, robot.control.mpc.problem);
+  NmpcSolver reference(reference_ocp, robot.control.mpc.solver);
+  ASSERT_TRUE(Usable(reference.SolveUnhurried(s.initial, setpoint.p_pivot_W).status));
+  MpcController mpc(robot);
+  mpc.Reset();
+  mpc.Start(start, setpoint);
+  const ControlOutput first = mpc.Compute(start, setpoint);
+  EXPECT_EQ(first.law, ControlLaw::kPlan);
+  EXPECT_LT((first.tau_rigid_body - reference.last().u0()).norm(), 1e-9);
+  EXPECT_EQ(mpc.fallbacks(), 0);
+  // The solver thread's first solve, on the estimate the sample posted (a millisecond; 0.2 s of room), is
+  // finished before Finish hands over its records.
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  mpc.Finish();
+  ASSERT_GE(mpc.records().size(), 1u);
+  EXPECT_TRUE(mpc.records()[0].warm_started);
+  EXPECT_TRUE(mpc.records()[0].applied);
 }
 
 TEST(MpcController, ThreadedModeKeepsSamplingWhileItsSolverStalls) {

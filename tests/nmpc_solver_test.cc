@@ -296,6 +296,46 @@ TEST(NmpcSolver, PrimingChangesNothingButTheFirstSolvesTime) {
   EXPECT_TRUE(Usable(f.solver.Solve(x, f.p0, 0.0).status));
 }
 
+TEST(NmpcSolver, TheUnhurriedSolveIgnoresTheDeadlineAndIsKeptAsTheNextWarmStart) {
+  // A solver whose deadline no cold solve meets: its unhurried solve converges anyway (1 s), is the same
+  // solve as a cold one without a deadline, is kept, and the next solve continues from it; an injected fault
+  // waits for the next solve.
+  const RobotFile& robot = testing::DefaultRobot();
+  MpcParams tight = Unhurried();
+  tight.solver.max_solve_time = 1e-6;  // s
+  const OptimalControlProblem ocp(robot.model, robot.workspace, tight.problem);
+  NmpcSolver solver(ocp, tight.solver);
+  const Eigen::Vector2d p0(0.45, 0.1);
+  const State<double> x = RestOver(p0, 0.04, -0.02);
+  EXPECT_EQ(solver.Solve(x, p0, 0.0).status, SolveStatus::kDeadline);
+  solver.InjectFault(InjectedFault::kFail, 1);
+  const NmpcSolution& s = solver.SolveUnhurried(x, p0);
+  ASSERT_TRUE(Usable(s.status)) << s.ipopt_status;
+  EXPECT_FALSE(s.warm_started);
+  EXPECT_TRUE(s.kept);
+  const Eigen::VectorXd z = s.z;
+  Fixture f;
+  const NmpcSolution& reference = f.solver.Solve(x, p0, 0.0, false);
+  ASSERT_TRUE(Usable(reference.status));
+  EXPECT_LT((z - reference.z).cwiseAbs().maxCoeff(), 1e-9);
+  const NmpcSolution& failed = solver.Solve(x, p0, 0.0);  // the injected fault
+  EXPECT_FALSE(Usable(failed.status));
+  EXPECT_TRUE(failed.warm_started);  // from the unhurried solve
+  // A call that throws (a state that is not finite) leaves the deadline and the faults as they were.
+  solver.InjectFault(InjectedFault::kFail, 1);
+  EXPECT_THROW(solver.SolveUnhurried(State<double>::Constant(NAN), p0), Error);
+  const SolveStatus faulted = solver.Solve(x, p0, 0.0).status;
+  EXPECT_FALSE(Usable(faulted) || faulted == SolveStatus::kDeadline) << ToString(faulted);
+  EXPECT_EQ(solver.Solve(x, p0, 0.0).status, SolveStatus::kDeadline);
+  // With a deadline that allows iterations, the solve after an unhurried one at the same state is warm and
+  // at the optimum already.
+  ASSERT_TRUE(Usable(f.solver.SolveUnhurried(x, p0).status));
+  const NmpcSolution& next = f.solver.Solve(x, p0, 0.0);
+  ASSERT_TRUE(Usable(next.status)) << next.ipopt_status;
+  EXPECT_TRUE(next.warm_started);
+  EXPECT_LE(next.iterations, 2);
+}
+
 TEST(NmpcSolver, ADeadlineShorterThanTheSetUpStillMakesProgress) {
   // A cold start whose set-up alone exceeds the deadline stops at its first iterate, with nothing to go on
   // from; the solve after it takes its first iteration anyway and keeps that point, so that the solves

@@ -141,6 +141,68 @@ std::uint32_t FirstStopSeq(const RobotServerResult& r) {
   return 0;
 }
 
+// The LQR's commands, and a record of what the loop handed Start: a start-up that takes 0.1 s, as an NMPC's
+// unhurried solve may.
+class StartRecorder final : public Controller {
+ public:
+  explicit StartRecorder(const RobotFile& robot) : lqr_(robot.model, robot.control.lqr, robot.control.sample_period) {}
+  std::string Name() const override { return "start_recorder"; }
+  void Reset() override { ++resets; }
+  void Start(const StateEstimate& estimate, const Setpoint& setpoint) override {
+    ++starts;
+    started_after_reset_before_compute = resets == 1 && computes == 0;
+    start = estimate;
+    start_setpoint = setpoint;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) override {
+    if (computes++ == 0) {
+      first = estimate;
+      first_setpoint = setpoint;
+    }
+    return lqr_.Compute(estimate, setpoint);
+  }
+
+  int resets = 0, starts = 0, computes = 0;
+  bool started_after_reset_before_compute = false;
+  StateEstimate start, first;
+  Setpoint start_setpoint, first_setpoint;
+
+ private:
+  LqrController lqr_;
+};
+
+TEST(RobotLoopback, TheControllerStartsFromTheStartUpStateBeforeTheFirstSample) {
+  const RobotFile robot = Robot();
+  ServerThread server(robot, 3.0);
+  UdpRobot link(LinkTo(server.address(), /*timeout_us=*/100'000));
+  link.Connect();
+  StartRecorder controller(robot);
+  const FrictionCompensation friction(MakeFrictionCompensationModel(robot.control.friction_compensation));
+  RobotRunOptions options;
+  options.duration = 0.5;
+  const RobotRunResult run = RunOnRobot(robot, link, controller, friction, options, RealTimeSetup{});
+  server.Stop();
+  server.Join();
+  EXPECT_EQ(run.summary.stop_reason, StopReason::kDuration) << run.summary.message;
+  EXPECT_EQ(controller.starts, 1);
+  EXPECT_TRUE(controller.started_after_reset_before_compute);
+  // The drives were off and the pendulum held: the start-up state is the first sample's (the same encoder
+  // angles, the tilts within the Hall sensors' noise, 0.5 mrad), at rest over the scenario's pivot; the set
+  // point is where the pivot was, the same for Start and the samples.
+  const Scenario scenario = DefaultScenario(robot);
+  EXPECT_LT((controller.start.q - scenario.initial.head<2>()).cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_LT((controller.start.q - controller.first.q).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((controller.start.theta_W - controller.first.theta_W).cwiseAbs().maxCoeff(), 5e-3);
+  EXPECT_EQ(controller.start.dq, Eigen::Vector2d::Zero());
+  EXPECT_EQ(controller.start_setpoint.p_pivot_W, controller.first_setpoint.p_pivot_W);
+  EXPECT_LT((controller.start_setpoint.p_pivot_W - scenario.setpoint_W).norm(), 1e-3);
+  // The 50 states that came during the 0.1 s start-up were dropped, not counted as missed or superseded.
+  ASSERT_FALSE(run.log.empty());
+  EXPECT_GE(run.log.front().seq, 45u);
+  EXPECT_LT(run.summary.cycle.states_missed, 40);
+}
+
 TEST(RobotLoopback, RobotStopsAfterTwentyMissingCommands) {
   const RobotFile robot = Robot();
   ServerThread server(robot, 0.4);

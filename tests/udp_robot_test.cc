@@ -125,6 +125,34 @@ TEST(UdpRobot, ReadsTheNewestOfQueuedStatesAndCountsTheRestSuperseded) {
   EXPECT_EQ(c.link.statistics().answered_late, 1);
 }
 
+TEST(UdpRobot, DiscardsTheStatesQueuedBeforeTheRunWithoutCountingThem) {
+  UdpRobot unconnected(UdpRobotOptions{});
+  EXPECT_THROW(unconnected.last_measurement(), Error);
+  EXPECT_THROW(unconnected.DiscardPending(), Error);
+  Connected c;
+  // The start-up state (seq 1) is the last one received until a Read.
+  const Measurement start = c.link.last_measurement();
+  EXPECT_DOUBLE_EQ(start.t, 0.002);
+  EXPECT_DOUBLE_EQ(start.q_encoder[0], 0.1);
+  // States that came during the controller's start-up work: dropped unanswered, and counted as nothing.
+  for (std::uint32_t k = 2; k <= 4; ++k) c.robot.Send(Bytes(StateNumber(k)));
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const long sent = c.link.statistics().commands_sent;
+  c.link.DiscardPending();
+  EXPECT_EQ(c.link.statistics().commands_sent, sent);  // none of them answered
+  EXPECT_DOUBLE_EQ(c.link.last_measurement().q_encoder[0], 0.4);
+  EXPECT_EQ(c.link.statistics().states_accepted, 0);
+  EXPECT_EQ(c.link.statistics().states_superseded, 0);
+  EXPECT_EQ(c.link.statistics().states_missed, 0);
+  // The run's first Read is the next new state.
+  c.robot.Send(Bytes(StateNumber(5)));
+  const Measurement m = c.link.Read();
+  EXPECT_DOUBLE_EQ(m.q_encoder[0], 0.5);
+  EXPECT_EQ(c.link.statistics().states_accepted, 1);
+  EXPECT_EQ(c.link.statistics().states_missed, 0);
+  EXPECT_EQ(c.link.statistics().last_seq, 5u);
+}
+
 TEST(UdpRobot, IgnoresStatesFromAnotherSource) {
   Connected c;
   UdpSocket impostor;

@@ -226,7 +226,7 @@ struct NmpcSolver::Impl {
 
   const OptimalControlProblem& ocp;
   const NmpcSolverOptions options;
-  bool priming = false;  // Prime's solve: no injected fault, kPrimingDeadline
+  bool priming = false;  // SolveUnhurried's solve: no injected fault, kPrimingDeadline
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
   Ipopt::SmartPtr<internal::OcpNlp> nlp;
   bool first = true;            // OptimizeTNLP once, ReOptimizeTNLP after
@@ -266,14 +266,27 @@ void NmpcSolver::Reset() {
   impl_->have_prepared = false;
 }
 
-bool NmpcSolver::Prime(const State<double>& x0, const Eigen::Vector2d& p0) {
+const NmpcSolution& NmpcSolver::SolveUnhurried(const State<double>& x0, const Eigen::Vector2d& p0) {
   Impl& m = *impl_;
-  const int faults = m.fault_count;
-  m.fault_count = 0;
-  m.priming = true;
-  const bool usable = Usable(Solve(x0, p0, 0.0, false).status);
-  m.priming = false;
-  m.fault_count = faults;
+  // Restored however Solve ends (it throws on a non-finite state).
+  struct Unhurried {
+    Impl& m;
+    const int faults;
+    explicit Unhurried(Impl& impl) : m(impl), faults(impl.fault_count) {
+      m.fault_count = 0;
+      m.priming = true;
+    }
+    ~Unhurried() {
+      m.priming = false;
+      m.fault_count = faults;
+    }
+  } unhurried(m);
+  Reset();
+  return Solve(x0, p0, 0.0, false);
+}
+
+bool NmpcSolver::Prime(const State<double>& x0, const Eigen::Vector2d& p0) {
+  const bool usable = Usable(SolveUnhurried(x0, p0).status);
   Reset();
   return usable;
 }

@@ -54,12 +54,15 @@ State<double> PrimingState(const RobotFile& robot, Eigen::Vector2d* p0) {
 // never waits for a solve.
 class MpcController::SolverThread {
  public:
-  SolverThread(NmpcSolver& solver, const MpcParams& params, double sample_period, int cpu)
+  // `start`: a plan the solver's kept solution made before the first sample (MpcController::Start; node 0 at
+  // start.t0), which the first solves predict along and warm-start from; or none (start.valid false).
+  SolverThread(NmpcSolver& solver, const MpcParams& params, double sample_period, int cpu, const Plan& start)
       : solver_(solver),
         follower_(solver.ocp(), params.schedule.max_plan_age),
         params_(params),
         T_(sample_period),
         cpu_(cpu),
+        start_(start),
         worker_([this] { Run(); }) {}
   ~SolverThread() { Stop(); }
 
@@ -118,13 +121,13 @@ class MpcController::SolverThread {
       pthread_setaffinity_np(pthread_self(), sizeof set, &set);  // not permitted / no such CPU: any core
     }
     double last_start = -std::numeric_limits<double>::infinity();
-    double last_usable_t0 = 0;
-    bool have_usable = false;
-    double last_kept_t0 = 0;  // s, node 0's time of the solve the next warm start shifts from
-    bool have_kept = false;
+    double last_usable_t0 = start_.valid ? start_.t0 : 0.0;
+    bool have_usable = start_.valid;
+    double last_kept_t0 = last_usable_t0;  // s, node 0's time of the solve the next warm start shifts from
+    bool have_kept = start_.valid;
     // The plans the loop follows while the next is solved: `last`, the newest published, and before its
     // node 0's time `previous`.
-    Plan previous, last;
+    Plan previous, last = start_;
     EquilibriumGain cache;
     std::vector<double> latencies;  // s, the last kLatencyWindow solve times (wall clock = controller time)
     for (;;) {
@@ -202,6 +205,7 @@ class MpcController::SolverThread {
   const MpcParams params_;
   const double T_;  // s, the loop's sample period
   const int cpu_;   // -1: any
+  const Plan start_;
   std::mutex mutex_;
   std::condition_variable wake_;
   bool stop_ = false;
@@ -264,7 +268,49 @@ void MpcController::Reset() {
   // mlockall every page of its stack is faulted in) costs about a sample period.
   if (robot_.control.mpc.schedule.mode == MpcParams::Mode::kThreaded) {
     thread_ = std::make_unique<SolverThread>(*solver_, robot_.control.mpc, robot_.control.sample_period,
-                                             solver_cpu_);
+                                             solver_cpu_, Plan{});
+  }
+}
+
+void MpcController::Start(const StateEstimate& estimate, const Setpoint& setpoint) {
+  SCARA_THROW_UNLESS(time_ == 0 && records_.empty(),
+                     "MpcController::Start: expected after Reset and before the first sample (" << records_.size()
+                                                                                              << " solves made)");
+  const MpcParams& m = robot_.control.mpc;
+  const double T = robot_.control.sample_period;
+  const State<double> x = estimate.AsState();
+  const Eigen::Vector2d& p0 = setpoint.p_pivot_W;
+  const MpcParams::Mode mode = m.schedule.mode;
+  if (mode == MpcParams::Mode::kThreaded) StopThread();  // restarted below, from this solve
+  // Nothing moves before the first sample's command: its state is this one, so the solve's node 0 is the
+  // first sample (controller time 0). Not a sample's solve: no record.
+  const NmpcSolution& s = solver_->SolveUnhurried(x, p0);
+  Plan plan;
+  MpcSolveRecord unused = MpcSolveRecord::Of(s);
+  if (Usable(s.status)) MakePlan(*solver_, s, time_, time_, p0, m, T, &equilibrium_gain_, &plan, &unused);
+  switch (mode) {
+    case MpcParams::Mode::kSynchronous:  // the first sample's solve continues from it, else follows its plan
+      since_kept_ = 0;
+      followed_ = plan;
+      followed_p0_ = p0;
+      request_ = PrepareRequest{true, x, s.u0(), p0, NAN};
+      PrepareNextSolve(std::numeric_limits<double>::infinity(), std::chrono::steady_clock::now());
+      request_.valid = false;
+      break;
+    case MpcParams::Mode::kPipelined:  // the first sample is answered with it; the next solve shifts by T
+      since_kept_ = s.kept ? T : 0.0;
+      prepared_ = plan;
+      request_ = PrepareRequest{false, x, s.u0(), p0, NAN};
+      PrepareNextSolve(std::numeric_limits<double>::infinity(), std::chrono::steady_clock::now());
+      break;
+    case MpcParams::Mode::kAsynchronous:  // followed from the first sample until the first solve's plan
+      active_ = plan;
+      if (s.kept) kept_t0_ = time_;
+      break;
+    case MpcParams::Mode::kThreaded:  // followed from the first sample; the solver thread goes on from it
+      active_ = plan;
+      thread_ = std::make_unique<SolverThread>(*solver_, m, T, solver_cpu_, plan);
+      break;
   }
 }
 
@@ -483,7 +529,7 @@ ControlOutput MpcController::ComputeThreaded(const StateEstimate& estimate, cons
   time_ += robot_.control.sample_period;
   if (!thread_)
     thread_ = std::make_unique<SolverThread>(*solver_, robot_.control.mpc, robot_.control.sample_period,
-                                             solver_cpu_);
+                                             solver_cpu_, Plan{});
   // A plan solved from a predicted state waits for its node 0's time (pending_); a newer one replaces it.
   Plan newest;
   if (thread_->Take(&newest)) {

@@ -96,9 +96,34 @@ void UdpRobot::Connect(bool rearm) {
     if (socket_.WaitReadable(std::min(give_up, next_send))) Drain(give_up);
   }
   // The state that answered start-up is not a sample of the run: Read() waits for the next.
+  RestartCounts();
+}
+
+void UdpRobot::RestartCounts() {
   stats_.states_accepted = 0;
   stats_.states_missed = 0;
   stats_.states_superseded = 0;
+}
+
+void UdpRobot::DiscardPending() {
+  SCARA_THROW_UNLESS(have_state_, "UdpRobot::DiscardPending: not connected (no state yet)");
+  // Batches until nothing new is queued, a bounded number of them: the robot sends one state per period.
+  for (int i = 0; i < 16 && Drain(MonotonicNs()); ++i) {
+  }
+  RestartCounts();
+}
+
+Measurement UdpRobot::last_measurement() const {
+  SCARA_THROW_UNLESS(have_state_, "UdpRobot::last_measurement: not connected (no state yet)");
+  return ToMeasurement(last_);
+}
+
+Measurement UdpRobot::ToMeasurement(const link::State& s) {
+  Measurement m;
+  m.t = static_cast<double>(s.t_ns) * 1e-9;
+  m.q_encoder = Eigen::Vector2d(s.q[0], s.q[1]);
+  m.tilt_E = Eigen::Vector2d(s.tilt_E[0], s.tilt_E[1]);
+  return m;
 }
 
 Measurement UdpRobot::Read() {
@@ -128,11 +153,7 @@ Measurement UdpRobot::Read() {
   stats_.last_flags = last_.flags;
   stats_.last_seq = last_.seq;
   tau_applied_ = Eigen::Vector2d(last_.tau_applied[0], last_.tau_applied[1]);
-  Measurement m;
-  m.t = static_cast<double>(last_.t_ns) * 1e-9;
-  m.q_encoder = Eigen::Vector2d(last_.q[0], last_.q[1]);
-  m.tilt_E = Eigen::Vector2d(last_.tilt_E[0], last_.tilt_E[1]);
-  return m;
+  return ToMeasurement(last_);
 }
 
 void UdpRobot::Write(const Eigen::Vector2d& tau_joint) {

@@ -40,6 +40,18 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
   Supervisor supervisor(robot.model.arm);
   SafeStop safe_stop(c.safe_stop, robot.model.arm, robot.workspace, c.sample_period);
   controller.Reset();
+  // The state that answered start-up (UdpRobot::Connect): the drives are off, and nothing moves until the
+  // first command enables them, so the first sample's state is this one. The set point comes from it (or the
+  // options), and the controller may compute for it without a deadline; the states that arrived meanwhile
+  // are dropped, not counted.
+  Setpoint setpoint;
+  {
+    Estimator at_start(c.estimation, robot.model, T);
+    const StateEstimate start = at_start.Update(robot_link.last_measurement(), Eigen::Vector2d::Zero());
+    setpoint.p_pivot_W = options.setpoint_W ? *options.setpoint_W : start.p_pivot_W;
+    controller.Start(start, setpoint);
+    robot_link.DiscardPending();
+  }
 
   RobotRunResult result;
   RobotRunSummary& s = result.summary;
@@ -55,7 +67,6 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
   latencies.reserve(capacity);
 
   Eigen::Vector2d last_pivot_acceleration = Eigen::Vector2d::Zero();
-  Setpoint setpoint;
   double t_first = 0;
   bool first = true;
   std::uint32_t last_seq = 0;
@@ -70,7 +81,6 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
       if (first) t_first = m.t;
       const StateEstimate estimate = estimator.Update(m, last_pivot_acceleration);
       if (first) {
-        setpoint.p_pivot_W = options.setpoint_W ? *options.setpoint_W : estimate.p_pivot_W;
         first = false;
       } else if (link.last_seq > last_seq + 1) {
         late_run += static_cast<long>(link.last_seq - last_seq - 1);

@@ -65,6 +65,11 @@ class MpcController final : public Controller {
 
   std::string Name() const override { return "mpc"; }
   void Reset() override;
+  // One unhurried solve from the start-up state (NmpcSolver::SolveUnhurried), its node 0 the first sample:
+  // synchronous, the first solve warm-starts from it and a first solve that is not usable follows its plan;
+  // pipelined, it answers the first sample; asynchronous and threaded, its plan is followed until the first
+  // solve's (threaded: the solver thread warm-starts from it). Throws after a sample.
+  void Start(const StateEstimate& estimate, const Setpoint& setpoint) override;
   ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) override;
   void Prepare(double available_s) override;
   // Synchronous and asynchronous: the solves inside Compute stop within `seconds` (and max_solve_time).

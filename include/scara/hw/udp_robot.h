@@ -50,6 +50,13 @@ class UdpRobot final : public RobotInterface {
   // Sends enable = 0 commands (seq 0) every sample period until the first state arrives; RobotLinkLost when
   // none does within options.connect_timeout. `rearm` asks the robot to clear a latched safe torque off.
   void Connect(bool rearm = false);
+  // Reads the states queued since the last one taken, answers none of them, and starts the run's counts
+  // afresh (as Connect does): after start-up work of the controller's with the drives off, so that the run's
+  // first Read() waits for a new state and those states count neither as missed nor as superseded.
+  void DiscardPending();
+  // The last state received, as a measurement (after Connect: the one that answered start-up). Throws before
+  // Connect.
+  Measurement last_measurement() const;
 
   // The next state newer than the last one read (waits for it; the newest if several are queued).
   Measurement Read() override;
@@ -73,6 +80,8 @@ class UdpRobot final : public RobotInterface {
  private:
   // Reads the pending datagrams until none is left or deadline_ns; true when a new valid state was taken.
   bool Drain(std::int64_t deadline_ns);
+  void RestartCounts();
+  static Measurement ToMeasurement(const link::State& s);
   void Send(std::uint16_t flags, const Eigen::Vector2d& tau);
 
   UdpRobotOptions options_;

@@ -23,7 +23,7 @@ namespace scara {
 
 struct RobotRunOptions {
   double duration = 10;                          // s of robot time from the first state; then the safe stop
-  std::optional<Eigen::Vector2d> setpoint_W;     // m; nullopt: where the pivot is at the first state
+  std::optional<Eigen::Vector2d> setpoint_W;     // m; nullopt: where the pivot is at start-up
   BalanceCriterion criterion;                    // judged on the estimate over the window before the stop
   const std::atomic<bool>* interrupt = nullptr;  // becomes true: stop (SIGINT / SIGTERM)
 };
@@ -90,8 +90,9 @@ struct RobotRunResult {
 };
 
 // Runs `controller` on `robot_link` (already Connect()ed) for options.duration s, then stops through the safe
-// stop. `realtime` is what the caller's SetUpRealTime did (recorded in the summary). Returns normally for
-// every way a run can end (summary.stop_reason); throws only for errors in the arguments.
+// stop. Before the first sample the controller is Reset, then Started from the state that answered start-up
+// (Controller::Start). `realtime` is what the caller's SetUpRealTime did (recorded in the summary). Returns
+// normally for every way a run can end (summary.stop_reason); throws only for errors in the arguments.
 RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controller& controller,
                           const FrictionCompensation& friction_compensation, const RobotRunOptions& options,
                           const RealTimeSetup& realtime);
