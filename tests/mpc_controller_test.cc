@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -161,12 +162,19 @@ TEST(MpcController, StartSolvesForTheStartUpStateSoThatTheFirstSampleIsTheNmpcs)
   NmpcSolver reference(reference_ocp, robot.control.mpc.solver);
   ASSERT_TRUE(Usable(reference.SolveUnhurried(s.initial, setpoint.p_pivot_W).status));
   const Eigen::Vector2d u0 = reference.last().u0();
+  // A controller in `mode`, Reset and Started.
+  auto started = [&](MpcParams::Mode mode) {
+    robot.control.mpc.schedule.mode = mode;
+    auto mpc = std::make_unique<MpcController>(robot);
+    mpc->Reset();
+    mpc->Start(start, setpoint);
+    return mpc;
+  };
   {
     // Synchronous: the first sample's solve is warm, from it, and converged at once; a first solve that
     // fails follows its plan (at the start-up state, its own first torque), not for another set point.
-    MpcController mpc(robot);
-    mpc.Reset();
-    mpc.Start(start, setpoint);
+    const auto owned = started(MpcParams::Mode::kSynchronous);
+    MpcController& mpc = *owned;
     EXPECT_TRUE(mpc.records().empty());  // not a sample's solve
     EXPECT_EQ(mpc.Compute(start, setpoint).law, ControlLaw::kMpc);
     ASSERT_EQ(mpc.records().size(), 1u);
@@ -192,10 +200,8 @@ TEST(MpcController, StartSolvesForTheStartUpStateSoThatTheFirstSampleIsTheNmpcs)
   {
     // Pipelined: the first sample is answered with it (its state is the start-up state: the first torque),
     // and the solve for the second sample goes on from it, one sample later.
-    robot.control.mpc.schedule.mode = MpcParams::Mode::kPipelined;
-    MpcController mpc(robot);
-    mpc.Reset();
-    mpc.Start(start, setpoint);
+    const auto owned = started(MpcParams::Mode::kPipelined);
+    MpcController& mpc = *owned;
     const ControlOutput first = mpc.Compute(start, setpoint);
     EXPECT_EQ(first.law, ControlLaw::kMpc);
     EXPECT_LT((first.tau_rigid_body - u0).norm(), 1e-9);
@@ -208,10 +214,8 @@ TEST(MpcController, StartSolvesForTheStartUpStateSoThatTheFirstSampleIsTheNmpcs)
   }
   {
     // Asynchronous: its plan serves from the first sample until the first solve's plan takes over.
-    robot.control.mpc.schedule.mode = MpcParams::Mode::kAsynchronous;
-    MpcController mpc(robot);
-    mpc.Reset();
-    mpc.Start(start, setpoint);
+    const auto owned = started(MpcParams::Mode::kAsynchronous);
+    MpcController& mpc = *owned;
     const ControlOutput first = mpc.Compute(start, setpoint);
     EXPECT_EQ(first.law, ControlLaw::kPlan);
     EXPECT_LT((first.tau_rigid_body - u0).norm(), 1e-9);
