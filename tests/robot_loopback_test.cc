@@ -156,14 +156,16 @@ class StartRecorder final : public Controller {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) override {
-    if (computes++ == 0) {
+    if (computes == 0) {
       first = estimate;
       first_setpoint = setpoint;
     }
+    if (computes++ == slow_sample) std::this_thread::sleep_for(std::chrono::milliseconds(3));
     return lqr_.Compute(estimate, setpoint);
   }
 
   int resets = 0, starts = 0, computes = 0;
+  int slow_sample = -1;  // the sample whose Compute takes 3 ms, longer than the period (-1: none)
   bool started_after_reset_before_compute = false;
   StateEstimate start, first;
   Setpoint start_setpoint, first_setpoint;
@@ -201,6 +203,29 @@ TEST(RobotLoopback, TheControllerStartsFromTheStartUpStateBeforeTheFirstSample) 
   ASSERT_FALSE(run.log.empty());
   EXPECT_GE(run.log.front().seq, 45u);
   EXPECT_LT(run.summary.cycle.states_missed, 40);
+}
+
+TEST(RobotLoopback, AnswersMoreThanAPeriodAfterTheirStateAreCounted) {
+  const RobotFile robot = Robot();
+  ServerThread server(robot, 2.5);
+  UdpRobot link(LinkTo(server.address(), /*timeout_us=*/100'000));
+  link.Connect();
+  StartRecorder controller(robot);
+  controller.slow_sample = 50;
+  const FrictionCompensation friction(MakeFrictionCompensationModel(robot.control.friction_compensation));
+  RobotRunOptions options;
+  options.duration = 0.3;
+  const RobotRunResult run = RunOnRobot(robot, link, controller, friction, options, RealTimeSetup{});
+  server.Stop();
+  server.Join();
+  ASSERT_GT(run.log.size(), 51u);
+  // The slow sample's answer went out 3 ms after its state; the count is the rows' (a stall of this machine
+  // may add its own).
+  EXPECT_GT(run.log[50].latency, 3e-3);
+  long over = 0;
+  for (const RobotLogRow& row : run.log) over += row.latency > robot.control.sample_period;
+  EXPECT_GE(run.summary.cycle.answered_over_period, 1);
+  EXPECT_EQ(run.summary.cycle.answered_over_period, over);
 }
 
 TEST(RobotLoopback, RobotStopsAfterTwentyMissingCommands) {

@@ -123,6 +123,7 @@ Json ToJson(const RobotRunSummary& s) {
                                          {"p999", c.latency_p999 / s.sample_period},
                                          {"max", c.latency_max / s.sample_period}};
   cycle["answered_late"] = c.answered_late;
+  cycle["answered_over_period"] = c.answered_over_period;
   cycle["states_missed"] = c.states_missed;
   cycle["longest_late_or_missing_run"] = c.longest_late_run;
   cycle["states_lost"] = c.link.states_missed;

@@ -161,6 +161,7 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
       const long late_before = link.answered_late;
       robot_link.Write(tau);
       row.latency = static_cast<double>(MonotonicNs() - received) * 1e-9;
+      s.cycle.answered_over_period += row.latency > T;
       // The preparation phase: what is left of the period until the next state is due, less the margin.
       if (!safe_stop.braking()) controller.Prepare(T - row.latency - c.realtime.mpc_prepare_margin);
       row.late = link.answered_late > late_before;

@@ -58,6 +58,7 @@ struct CycleStatistics {
   double latency_median = 0, latency_p99 = 0, latency_p999 = 0, latency_max = 0;  // s, receive -> send
   long samples = 0;                                                               // states answered
   long answered_late = 0;     // after the next state had arrived
+  long answered_over_period = 0;  // more than one sample period after their own state's arrival: the loop late
   long states_missed = 0;     // states the robot sent that were never read (lost or superseded)
   long longest_late_run = 0;  // consecutive samples late or missing
   LinkStatistics link;        // the controller side's counters
