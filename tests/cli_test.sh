@@ -210,12 +210,17 @@ check "unknown --mpc-mode: non-zero exit" test $? -ne 0
 check "unknown --mpc-mode: named" grep -q -- "--mpc-mode" "$work/stderr"
 
 # Injected solver faults: the NMPC's fallback serves those samples; bad specifications are named.
-"$bin" run --controller mpc --params "$src/config/scara.yaml" --initial alpha=0.02 --duration 0.06 \
-  --solver-fault fail:10 --output-dir "$work/solverfault" > /dev/null 2>&1
+# 40 failed solves from the first on: the start-up solve's plan serves their samples while it is younger than
+# max_plan_age (0.05 s, 25 samples), then the LQR's command, then the NMPC's own solves.
+"$bin" run --controller mpc --params "$src/config/scara.yaml" --initial alpha=0.02 --duration 0.1 \
+  --solver-fault fail:40 --output-dir "$work/solverfault" > /dev/null 2>&1
 check "run --solver-fault exits 0" test $? -eq 0
-check "run --solver-fault: 10 failed solves, their samples served by the LQR" test "$(json \
-  "$work/solverfault/summary.json" 'j["controller_statistics"]["failures"] == 10 and \
-  j["controller_statistics"]["fallback_samples"] >= 10')" = True
+check "run --solver-fault: 40 failed solves, 10 to 15 of their samples served by the LQR" test "$(json \
+  "$work/solverfault/summary.json" 'j["controller_statistics"]["failures"] == 40 and \
+  10 <= j["controller_statistics"]["fallback_samples"] <= 15')" = True
+check "run --solver-fault: the plan first, then the LQR, then the NMPC" test \
+  "$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "law") c = i; next } { print $c }' \
+    "$work/solverfault/log.csv" | uniq | tr '\n' ' ')" = "plan lqr mpc "
 for bad in "lqr stall:5" "mpc wobble:3" "mpc fail:0" "mpc stall:2:-1" "mpc fail"; do
   set -- $bad
   "$bin" run --controller "$1" --solver-fault "$2" --params "$src/config/scara.yaml" --duration 0.01 \

@@ -36,37 +36,6 @@ TEST(MpcController, BalancesTheFullPlantFromATilt) {
   EXPECT_EQ(mpc.records().size(), r.log.size());  // one solve per sample
 }
 
-TEST(MpcController, FallsBackToTheLqrWhenASolveFailsOrIsLateAndTakesOverAgain) {
-  const RobotFile robot = Robot();
-  MpcController mpc(robot);
-  const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
-  // Faults from the first sample on: 3 failed solves, then (injected once those are used) 4 late ones.
-  mpc.solver().InjectFault(InjectedFault::kFail, 3);
-  Scenario s = Tilted(robot, 0.03);  // 15 samples
-  ClosedLoopResult r = RunClosedLoop(robot, robot.plant.Ideal(), s, mpc, fc);
-  ASSERT_EQ(r.log.size(), 16u);  // no sample missed
-  ASSERT_EQ(mpc.records().size(), 16u);
-  for (int k = 0; k < 16; ++k) {
-    EXPECT_EQ(mpc.records()[k].applied, k >= 3) << "sample " << k;
-    EXPECT_EQ(r.log[k].law, k >= 3 ? ControlLaw::kMpc : ControlLaw::kLqr) << "sample " << k;  // logged per sample
-  }
-  EXPECT_EQ(mpc.fallbacks(), 3);
-  // The fallback sample got the LQR's torque: the same as an LQR run would have applied.
-  LqrController lqr(robot.model, robot.control.lqr, robot.control.sample_period);
-  const ClosedLoopResult lqr_run = RunClosedLoop(robot, robot.plant.Ideal(), s, lqr, fc);
-  EXPECT_LT((r.log[0].tau - lqr_run.log[0].tau).norm(), 1e-12);
-  // After the MPC took over its torques differ from the LQR's.
-  EXPECT_GT((r.log[5].tau - lqr_run.log[5].tau).norm(), 1e-6);
-
-  mpc.Reset();
-  mpc.solver().InjectFault(InjectedFault::kLate, 4);
-  r = RunClosedLoop(robot, robot.plant.Ideal(), s, mpc, fc);
-  ASSERT_EQ(r.log.size(), 16u);
-  EXPECT_EQ(mpc.fallbacks(), 4);
-  for (int k = 0; k < 4; ++k) EXPECT_EQ(mpc.records()[k].status, SolveStatus::kDeadline);
-  EXPECT_TRUE(mpc.records()[4].applied);
-}
-
 StateEstimate EstimateOf(const RobotFile& robot, const State<double>& x) {
   StateEstimate e;
   e.q = x.head<2>();
@@ -75,6 +44,64 @@ StateEstimate EstimateOf(const RobotFile& robot, const State<double>& x) {
   e.dtheta_W = x.segment<2>(6);
   e.p_pivot_W = ForwardKinematics<double>(robot.model.arm, Vec2<double>(e.q));
   return e;
+}
+
+TEST(MpcController, FallsBackToThePlanThenTheLqrWhenSolvesFailOrAreLateAndTakesOverAgain) {
+  const RobotFile robot = Robot();
+  MpcController mpc(robot);
+  const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
+  const double T = robot.control.sample_period;
+  // The start-up solve's plan (node 0 at the first sample) covers the samples up to max_plan_age.
+  const int covered = static_cast<int>(std::floor(robot.control.mpc.schedule.max_plan_age / T + 1e-9));
+  // Faults from the first sample on: 3 failed solves; their samples follow the start-up solve's plan, then
+  // the NMPC's own solves serve, with no sample missed.
+  mpc.solver().InjectFault(InjectedFault::kFail, 3);
+  Scenario s = Tilted(robot, 0.03);  // 15 samples
+  ClosedLoopResult r = RunClosedLoop(robot, robot.plant.Ideal(), s, mpc, fc);
+  ASSERT_EQ(r.log.size(), 16u);
+  ASSERT_EQ(mpc.records().size(), 16u);
+  for (int k = 0; k < 16; ++k) {
+    EXPECT_EQ(mpc.records()[k].applied, k >= 3) << "sample " << k;
+    EXPECT_EQ(r.log[k].law, k >= 3 ? ControlLaw::kMpc : ControlLaw::kPlan) << "sample " << k;  // logged per sample
+  }
+  EXPECT_EQ(mpc.fallbacks(), 0);
+  // More failed solves than the plan covers: the plan, then the LQR's command (counted), then the NMPC.
+  mpc.Reset();
+  const int failed = covered + 5;
+  mpc.solver().InjectFault(InjectedFault::kFail, failed);
+  s = Tilted(robot, (failed + 10) * T);
+  r = RunClosedLoop(robot, robot.plant.Ideal(), s, mpc, fc);
+  ASSERT_EQ(r.log.size(), static_cast<std::size_t>(failed + 11));
+  for (int k = 0; k <= failed + 10; ++k) {
+    const ControlLaw expected = k <= covered ? ControlLaw::kPlan : k < failed ? ControlLaw::kLqr : ControlLaw::kMpc;
+    EXPECT_EQ(r.log[k].law, expected) << "sample " << k;
+  }
+  EXPECT_EQ(mpc.fallbacks(), failed - covered - 1);
+  // Late solves likewise.
+  mpc.Reset();
+  mpc.solver().InjectFault(InjectedFault::kLate, 4);
+  s = Tilted(robot, 0.03);
+  r = RunClosedLoop(robot, robot.plant.Ideal(), s, mpc, fc);
+  ASSERT_EQ(r.log.size(), 16u);
+  EXPECT_EQ(mpc.fallbacks(), 0);
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_EQ(mpc.records()[k].status, SolveStatus::kDeadline);
+    EXPECT_EQ(r.log[k].law, ControlLaw::kPlan);
+  }
+  EXPECT_TRUE(mpc.records()[4].applied);
+  // The fallback's command is the LQR controller's on the same estimate (no plan without Start), and after
+  // the NMPC took over its torques differ from the LQR's.
+  LqrController lqr(robot.model, robot.control.lqr, robot.control.sample_period);
+  const Setpoint setpoint{s.setpoint_W};
+  const StateEstimate e = EstimateOf(robot, s.initial);
+  mpc.Reset();
+  mpc.solver().InjectFault(InjectedFault::kFail, 1);
+  const ControlOutput fallback = mpc.Compute(e, setpoint);
+  ASSERT_EQ(fallback.law, ControlLaw::kLqr);
+  EXPECT_LT((fallback.tau_rigid_body - lqr.Compute(e, setpoint).tau_rigid_body).norm(), 1e-12);
+  const ControlOutput own = mpc.Compute(e, setpoint);
+  ASSERT_EQ(own.law, ControlLaw::kMpc);
+  EXPECT_GT((own.tau_rigid_body - lqr.Compute(e, setpoint).tau_rigid_body).norm(), 1e-6);
 }
 
 TEST(MpcController, TheSynchronousSolveKeepsWithinTheComputeBudget) {
@@ -289,10 +316,10 @@ TEST(MpcController, PipelinedModeBringsThePendulumUpOnTheFullPlant) {
   // longer; the synchronous mode's test balances the whole way).
   const ClosedLoopResult r = RunClosedLoop(robot, robot.plant, Tilted(robot, 1.5), mpc, fc);
   EXPECT_FALSE(r.summary.fell);
-  EXPECT_EQ(mpc.fallbacks(), 1);  // the first sample, before anything was prepared
+  EXPECT_EQ(mpc.fallbacks(), 0);  // the first sample is the start-up solve's
   EXPECT_EQ(r.summary.max_workspace_violation, 0.0);
   EXPECT_EQ(mpc.records().size(), r.log.size() - 1);  // one solve after each sample but the last
-  for (std::size_t k = 1; k < r.log.size(); ++k) ASSERT_EQ(r.log[k].law, ControlLaw::kMpc) << "sample " << k;
+  for (std::size_t k = 0; k < r.log.size(); ++k) ASSERT_EQ(r.log[k].law, ControlLaw::kMpc) << "sample " << k;
   double late_tilt = 0;  // rad, the largest tilt over the last 0.5 s
   for (const LogRow& row : r.log) {
     if (row.t >= 1.0) late_tilt = std::max(late_tilt, row.x_true.segment<2>(2).cwiseAbs().maxCoeff());
@@ -308,11 +335,14 @@ TEST(MpcController, AsynchronousModeAppliesTheNewestPlanWithLocalFeedback) {
   const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
   const ClosedLoopResult r = RunClosedLoop(robot, robot.plant, Tilted(robot, 4.0), mpc, fc);
   EXPECT_TRUE(r.summary.balanced) << "final pivot error " << r.summary.final_pivot_error;
-  // One solve per solver period; the control loop still ran every sample; until the first plan arrived
-  // (one solver period) the LQR's command was applied.
+  // One solve per solver period; the control loop still ran every sample, each following a plan: until the
+  // first solve's took over (one solver period) the start-up solve's.
   EXPECT_EQ(mpc.records().size(), (r.log.size() + 4) / 5);
-  EXPECT_EQ(mpc.fallbacks(), 5);
-  for (int k = 0; k < 10; ++k) EXPECT_EQ(r.log[k].law, k < 5 ? ControlLaw::kLqr : ControlLaw::kPlan) << "sample " << k;
+  EXPECT_EQ(mpc.fallbacks(), 0);
+  for (std::size_t k = 0; k < r.log.size(); ++k) ASSERT_EQ(r.log[k].law, ControlLaw::kPlan) << "sample " << k;
+  // The first solve's plan, solved from the state predicted along the start-up plan, takes over at sample 5:
+  // the torque there is not the start-up plan's continued (the plans differ by the solve's new information).
+  EXPECT_GT((r.log[5].tau_rigid_body - r.log[4].tau_rigid_body).norm(), 0.0);
   // Between solves the torque changes every sample (the plan at the current time plus local feedback).
   EXPECT_GT((r.log[101].tau - r.log[102].tau).norm(), 1e-9);
 }

@@ -96,14 +96,15 @@ TEST(MpcController, ThreadedModeKeepsSamplingWhileItsSolverStalls) {
   const double max_age = robot.control.mpc.schedule.max_plan_age;
   const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
   {
-    // The first three solves each take 0.03 s more: the loop does not wait; it serves the LQR's command
-    // until a plan exists, then the newest plan at the current time, 0.03 s old and more.
+    // The first three solves each take 0.03 s more: the loop does not wait; it follows the start-up solve's
+    // plan until the first solve's is there, then the newest plan at the current time, 0.03 s old and
+    // more, and never needs the LQR.
     MpcController mpc(robot);
     mpc.solver().InjectFault(InjectedFault::kStall, 3, 0.03);
     const ClosedLoopResult r = RunClosedLoop(robot, robot.plant, Tilted(robot, 2.0), mpc, fc);
     EXPECT_EQ(r.log.size(), 1001u);
     EXPECT_FALSE(r.summary.fell);
-    EXPECT_GE(mpc.fallbacks(), 14);  // the first solve's 0.03 s at 2 ms: the loop kept sampling
+    EXPECT_EQ(mpc.fallbacks(), 0);
     ASSERT_GE(mpc.records().size(), 4u);
     for (int i = 0; i < 3; ++i) EXPECT_GE(mpc.records()[i].solve_time, 0.03);
     double oldest = 0;
@@ -112,8 +113,9 @@ TEST(MpcController, ThreadedModeKeepsSamplingWhileItsSolverStalls) {
     EXPECT_LE(oldest, max_age + 1e-9);
   }
   {
-    // Stalls past max_plan_age: those solves are late (their plans would be too old), the LQR holds the
-    // pendulum meanwhile, and the MPC takes over after them.
+    // Stalls past max_plan_age: those solves are late (their plans would be too old); the start-up solve's
+    // plan serves until it is max_plan_age old, the LQR holds the pendulum after it, and the MPC takes over
+    // after the stalls.
     MpcController mpc(robot);
     mpc.solver().InjectFault(InjectedFault::kStall, 3, 0.2);  // > max_age
     const ClosedLoopResult r = RunClosedLoop(robot, robot.plant, Tilted(robot, 2.0), mpc, fc);
@@ -123,7 +125,8 @@ TEST(MpcController, ThreadedModeKeepsSamplingWhileItsSolverStalls) {
     for (int i = 0; i < 3; ++i) EXPECT_EQ(mpc.records()[i].status, SolveStatus::kDeadline);
     EXPECT_TRUE(std::any_of(mpc.records().begin() + 3, mpc.records().end(),
                             [](const MpcSolveRecord& rec) { return rec.applied; }));
-    EXPECT_GE(mpc.fallbacks(), 290);  // three stalls of 0.2 s
+    // Three stalls of 0.2 s: no new plan for 0.6 s, of which the start-up plan covers 0.15 s (76 samples).
+    EXPECT_GE(mpc.fallbacks(), 220);
     EXPECT_LT(mpc.fallbacks(), 1001);
     for (double age : mpc.plan_ages()) ASSERT_LE(age, max_age + 1e-9);
   }

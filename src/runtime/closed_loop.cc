@@ -67,7 +67,7 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
   std::vector<double> compute_times;
   compute_times.reserve(n);
   s.real_time = controller.RequiresRealTime();
-  const auto wall_start = std::chrono::steady_clock::now();
+  auto wall_start = std::chrono::steady_clock::now();
   for (long k = 0; k <= n && !plant.halted(); ++k) {
     const double t = plant.time();
     if (s.real_time) {
@@ -86,8 +86,17 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
     plant.SetTipForce(push);
 
     const Measurement m = hw.Read();
-    const auto start = std::chrono::steady_clock::now();
+    auto start = std::chrono::steady_clock::now();
     const StateEstimate estimate = estimator.Update(m, last_pivot_acceleration);
+    if (k == 0) {
+      // As on a robot, the controller is started from the first sample's state before its command
+      // (Controller::Start); simulated time does not run meanwhile, and a paced loop's clock starts after it.
+      const auto before = std::chrono::steady_clock::now();
+      controller.Start(estimate, setpoint);
+      const auto spent = std::chrono::steady_clock::now() - before;
+      start += spent;
+      wall_start += spent;
+    }
     if (safe_stop_armed && !safe_stop.braking()) {
       const StopReason why = safe_stop.Check(m, estimate);
       if (why != StopReason::kNone) {

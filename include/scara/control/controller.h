@@ -41,10 +41,11 @@ class Controller {
   virtual std::string Name() const = 0;
   virtual void Reset() {}
   virtual ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) = 0;
-  // Called by a loop on a robot once, after Reset and before the first sample, with the estimate of the state
-  // the robot reported at start-up (its drives off: nothing moves until the first command enables them) and
-  // the run's set point. No deadline runs here; a controller may compute for the first sample (the NMPC
-  // solves for that state, so that the first sample's solve is a warm one). Simulated runs do not call it.
+  // Called by every loop once, after Reset and before the first sample's Compute, with the estimate of the
+  // first sample's state and the run's set point: on a robot the state that answered start-up (its drives
+  // off: nothing moves until the first command enables them), in simulation the first sample's (simulated
+  // time does not run meanwhile). No deadline runs here; a controller may compute for the first sample (the
+  // NMPC solves for that state, so that the first sample is served from that solve).
   virtual void Start(const StateEstimate& /*estimate*/, const Setpoint& /*setpoint*/) {}
   // Called by a loop on the wall clock before each Compute: the wall-clock time (s, >= 0) left for this
   // sample's answer, the real-time deadline less what has passed since the state arrived. A controller that
