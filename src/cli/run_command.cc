@@ -142,7 +142,8 @@ int RunOnRobotCommand(RobotFile robot, const Scenario& scenario, bool has_scenar
             << (s.balanced ? "balanced" : "not balanced") << " until " << s.stop_time << " s, max tilt "
             << s.max_tilt << " rad (estimate); latency median " << c.latency_median * 1e3 << " ms, p99 "
             << c.latency_p99 * 1e3 << " ms, max " << c.latency_max * 1e3 << " ms; " << c.answered_late
-            << " answered late (" << c.answered_over_period << " over a sample period), " << c.states_missed << " states missed -> " << output_dir << "\n";
+            << " answered late (" << c.answered_over_period << " over a sample period), " << c.states_missed
+            << " states missed -> " << output_dir << "\n";
   if (ExitCode(s.stop_reason) != 0) std::cerr << "run: " << s.message << "\n";
   return ExitCode(s.stop_reason);
 }

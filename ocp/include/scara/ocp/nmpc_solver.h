@@ -103,9 +103,9 @@ class NmpcSolver {
   // whether that solve was usable.
   bool Prime(const State<double>& x0, const Eigen::Vector2d& p0);
   // Solves once, cold, from x0 toward p0 (m), with no injected fault and 1 s instead of the options'
-  // deadline, and keeps the result as any solve's (the next warm start when usable): a run's start on a
-  // robot, from the state the robot reports before its first sample, which that sample's solve continues
-  // from. Returns the solution (last()).
+  // deadline, and keeps the result as any solve's (the next warm start when usable): a run's start
+  // (MpcController::Start), from the first sample's state, which that sample's solve continues from.
+  // Returns the solution (last()).
   const NmpcSolution& SolveUnhurried(const State<double>& x0, const Eigen::Vector2d& p0);
   void InjectFault(InjectedFault fault, int count, double stall_seconds = 0.1);
   // Sets an Ipopt option for every later solve (over the defaults chosen here), for measuring levers;
