@@ -174,18 +174,25 @@ class StartRecorder final : public Controller {
   LqrController lqr_;
 };
 
-TEST(RobotLoopback, TheControllerStartsFromTheStartUpStateBeforeTheFirstSample) {
-  const RobotFile robot = Robot();
-  ServerThread server(robot, 3.0);
+// `controller` on the robot stand-in over loopback for `duration` s (the commands' timeout 100 ms); the
+// stand-in runs 2.5 s longer, for the start-up and the braking.
+RobotRunResult RunOverLoopback(const RobotFile& robot, Controller& controller, double duration) {
+  ServerThread server(robot, duration + 2.5);
   UdpRobot link(LinkTo(server.address(), /*timeout_us=*/100'000));
   link.Connect();
-  StartRecorder controller(robot);
   const FrictionCompensation friction(MakeFrictionCompensationModel(robot.control.friction_compensation));
   RobotRunOptions options;
-  options.duration = 0.5;
-  const RobotRunResult run = RunOnRobot(robot, link, controller, friction, options, RealTimeSetup{});
+  options.duration = duration;
+  RobotRunResult run = RunOnRobot(robot, link, controller, friction, options, RealTimeSetup{});
   server.Stop();
   server.Join();
+  return run;
+}
+
+TEST(RobotLoopback, TheControllerStartsFromTheStartUpStateBeforeTheFirstSample) {
+  const RobotFile robot = Robot();
+  StartRecorder controller(robot);
+  const RobotRunResult run = RunOverLoopback(robot, controller, 0.5);
   EXPECT_EQ(run.summary.stop_reason, StopReason::kDuration) << run.summary.message;
   EXPECT_EQ(controller.starts, 1);
   EXPECT_TRUE(controller.started_after_reset_before_compute);
@@ -207,17 +214,9 @@ TEST(RobotLoopback, TheControllerStartsFromTheStartUpStateBeforeTheFirstSample) 
 
 TEST(RobotLoopback, AnswersMoreThanAPeriodAfterTheirStateAreCounted) {
   const RobotFile robot = Robot();
-  ServerThread server(robot, 2.5);
-  UdpRobot link(LinkTo(server.address(), /*timeout_us=*/100'000));
-  link.Connect();
   StartRecorder controller(robot);
   controller.slow_sample = 50;
-  const FrictionCompensation friction(MakeFrictionCompensationModel(robot.control.friction_compensation));
-  RobotRunOptions options;
-  options.duration = 0.3;
-  const RobotRunResult run = RunOnRobot(robot, link, controller, friction, options, RealTimeSetup{});
-  server.Stop();
-  server.Join();
+  const RobotRunResult run = RunOverLoopback(robot, controller, 0.3);
   ASSERT_GT(run.log.size(), 51u);
   // The slow sample's answer went out 3 ms after its state; the count is the rows' (a stall of this machine
   // may add its own).
