@@ -264,12 +264,6 @@ void MpcController::Reset() {
   prepare_seconds_ = 0;
   plan_seconds_ = 0;
   compute_budget_s_ = std::numeric_limits<double>::infinity();
-  // The threaded mode's solver thread starts here rather than in the first sample: creating a thread (under
-  // mlockall every page of its stack is faulted in) costs about a sample period.
-  if (robot_.control.mpc.schedule.mode == MpcParams::Mode::kThreaded) {
-    thread_ = std::make_unique<SolverThread>(*solver_, robot_.control.mpc, robot_.control.sample_period,
-                                             solver_cpu_, Plan{});
-  }
 }
 
 void MpcController::Start(const StateEstimate& estimate, const Setpoint& setpoint) {
@@ -281,7 +275,7 @@ void MpcController::Start(const StateEstimate& estimate, const Setpoint& setpoin
   const State<double> x = estimate.AsState();
   const Eigen::Vector2d& p0 = setpoint.p_pivot_W;
   const MpcParams::Mode mode = m.schedule.mode;
-  if (mode == MpcParams::Mode::kThreaded) StopThread();  // restarted below, from this solve
+  StopThread();  // after Reset none runs; a second Start's solve must not run beside the first one's thread
   // Nothing moves before the first sample's command: its state is this one, so the solve's node 0 is the
   // first sample (controller time 0). Not a sample's solve: no record.
   const NmpcSolution& s = solver_->SolveUnhurried(x, p0);
@@ -293,9 +287,8 @@ void MpcController::Start(const StateEstimate& estimate, const Setpoint& setpoin
       since_kept_ = 0;
       followed_ = plan;
       followed_p0_ = p0;
-      request_ = PrepareRequest{true, x, s.u0(), p0, NAN};
+      request_ = PrepareRequest{false, x, s.u0(), p0, NAN};
       PrepareNextSolve(std::numeric_limits<double>::infinity(), std::chrono::steady_clock::now());
-      request_.valid = false;
       break;
     case MpcParams::Mode::kPipelined:  // the first sample is answered with it; the next solve shifts by T
       since_kept_ = s.kept ? T : 0.0;
@@ -307,7 +300,10 @@ void MpcController::Start(const StateEstimate& estimate, const Setpoint& setpoin
       active_ = plan;
       if (s.kept) kept_t0_ = time_;
       break;
-    case MpcParams::Mode::kThreaded:  // followed from the first sample; the solver thread goes on from it
+    case MpcParams::Mode::kThreaded:
+      // Followed from the first sample; the solver thread starts here, from it, rather than in the first
+      // sample: creating a thread (under mlockall every page of its stack is faulted in) costs about a sample
+      // period. (Without Start the first sample creates it.)
       active_ = plan;
       thread_ = std::make_unique<SolverThread>(*solver_, m, T, solver_cpu_, plan);
       break;
