@@ -87,7 +87,6 @@ TEST(RobotLoopback, LqrBalancesWhileASecondControllerIsIgnored) {
   const RobotFile robot = Robot();
   ServerThread server(robot, 3.5);
   UdpRobot link(LinkTo(server.address(), /*timeout_us=*/100'000));
-  link.Connect();
   // The intruder: valid enable commands (right CRC, plausible seq and torques) from another socket.
   std::atomic<bool> done{false};
   std::thread intruder([&] {
@@ -142,12 +141,15 @@ std::uint32_t FirstStopSeq(const RobotServerResult& r) {
 }
 
 // The LQR's commands, and a record of what the loop handed Start: a start-up that takes 0.1 s, as an NMPC's
-// unhurried solve may.
+// unhurried solve may, and a Reset that takes reset_time.
 class StartRecorder final : public Controller {
  public:
   explicit StartRecorder(const RobotFile& robot) : lqr_(robot.model, robot.control.lqr, robot.control.sample_period) {}
   std::string Name() const override { return "start_recorder"; }
-  void Reset() override { ++resets; }
+  void Reset() override {
+    ++resets;
+    std::this_thread::sleep_for(reset_time);
+  }
   void Start(const StateEstimate& estimate, const Setpoint& setpoint) override {
     ++starts;
     started_after_reset_before_compute = resets == 1 && computes == 0;
@@ -166,6 +168,7 @@ class StartRecorder final : public Controller {
 
   int resets = 0, starts = 0, computes = 0;
   int slow_sample = -1;  // the sample whose Compute takes 3 ms, longer than the period (-1: none)
+  std::chrono::milliseconds reset_time{0};
   bool started_after_reset_before_compute = false;
   StateEstimate start, first;
   Setpoint start_setpoint, first_setpoint;
@@ -179,7 +182,6 @@ class StartRecorder final : public Controller {
 RobotRunResult RunOverLoopback(const RobotFile& robot, Controller& controller, double duration) {
   ServerThread server(robot, duration + 2.5);
   UdpRobot link(LinkTo(server.address(), /*timeout_us=*/100'000));
-  link.Connect();
   const FrictionCompensation friction(MakeFrictionCompensationModel(robot.control.friction_compensation));
   RobotRunOptions options;
   options.duration = duration;
@@ -189,11 +191,13 @@ RobotRunResult RunOverLoopback(const RobotFile& robot, Controller& controller, d
   return run;
 }
 
-TEST(RobotLoopback, TheControllerStartsFromTheStartUpStateBeforeTheFirstSample) {
+TEST(RobotLoopback, TheControllerIsResetBeforeStartUpThenStartedFromTheStartUpState) {
   const RobotFile robot = Robot();
   StartRecorder controller(robot);
+  controller.reset_time = std::chrono::milliseconds(100);
   const RobotRunResult run = RunOverLoopback(robot, controller, 0.5);
   EXPECT_EQ(run.summary.stop_reason, StopReason::kDuration) << run.summary.message;
+  EXPECT_EQ(controller.resets, 1);
   EXPECT_EQ(controller.starts, 1);
   EXPECT_TRUE(controller.started_after_reset_before_compute);
   // The drives were off and the pendulum held: the start-up state is the first sample's (the same encoder
@@ -206,9 +210,11 @@ TEST(RobotLoopback, TheControllerStartsFromTheStartUpStateBeforeTheFirstSample) 
   EXPECT_EQ(controller.start.dq, Eigen::Vector2d::Zero());
   EXPECT_EQ(controller.start_setpoint.p_pivot_W, controller.first_setpoint.p_pivot_W);
   EXPECT_LT((controller.start_setpoint.p_pivot_W - scenario.setpoint_W).norm(), 1e-3);
-  // The 50 states that came during the 0.1 s start-up were dropped, not counted as missed or superseded.
+  // The 50 states that came during the 0.1 s start-up were dropped, not counted as missed or superseded. The
+  // 0.1 s Reset ran before start-up, while the robot sent nothing: after it, 50 more would have come.
   ASSERT_FALSE(run.log.empty());
   EXPECT_GE(run.log.front().seq, 45u);
+  EXPECT_LT(run.log.front().seq, 85u);
   EXPECT_LT(run.summary.cycle.states_missed, 40);
 }
 

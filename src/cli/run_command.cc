@@ -121,17 +121,18 @@ int RunOnRobotCommand(RobotFile robot, const Scenario& scenario, bool has_scenar
   const RealTimeSetup setup = SetUpRealTime(rt.priority, rt.loop_cpu);
   for (const std::string& w : setup.warnings) std::cerr << "run: warning: " << w << "\n";
   const std::atomic<bool>& interrupt = InstallStopSignals();
-  try {
-    robot_link.Connect(rearm);
-  } catch (const RobotLinkLost& e) {
-    std::cerr << "scara-balance: error: " << e.what() << "\n";
-    return ExitCode(StopReason::kLinkLost);
-  }
   RobotRunOptions options;
   options.duration = scenario.duration;
   if (has_scenario) options.setpoint_W = scenario.setpoint_W;
   options.interrupt = &interrupt;
-  const RobotRunResult result = RunOnRobot(robot, robot_link, *controller, friction, options, setup);
+  options.rearm = rearm;
+  RobotRunResult result;
+  try {
+    result = RunOnRobot(robot, robot_link, *controller, friction, options, setup);
+  } catch (const RobotLinkLost& e) {  // no answer to start-up: nothing ran, nothing is written
+    std::cerr << "scara-balance: error: " << e.what() << "\n";
+    return ExitCode(StopReason::kLinkLost);
+  }
   OutputFiles out;
   WriteRobotLogCsv(result.log, out.Add(output_dir + "/log.csv"));
   WriteJson(out.Add(output_dir + "/summary.json"), ToJson(result.summary));

@@ -39,11 +39,14 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
   Estimator estimator(c.estimation, robot.model, T);
   Supervisor supervisor(robot.model.arm);
   SafeStop safe_stop(c.safe_stop, robot.model.arm, robot.workspace, c.sample_period);
+  // The controller's set-up (an NMPC's priming solve) before start-up: from start-up on the robot streams
+  // states, and a pendulum standing on it falls while the controller is not yet answering.
   controller.Reset();
-  // The state that answered start-up (UdpRobot::Connect): the drives are off, and nothing moves until the
-  // first command enables them, so the first sample's state is this one. The set point comes from it (or the
-  // options), and the controller may compute for it without a deadline; the states that arrived meanwhile
-  // are dropped, not counted.
+  robot_link.Connect(options.rearm);
+  // The state that answered start-up: the drives are off, and the arm does not move until the first command
+  // enables them, so the first sample's state is this one. The set point comes from it (or the options), and
+  // the controller may compute for it without a deadline; the states that arrived meanwhile are dropped, not
+  // counted.
   Setpoint setpoint;
   {
     Estimator at_start(c.estimation, robot.model, T);

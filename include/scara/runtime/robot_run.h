@@ -26,6 +26,7 @@ struct RobotRunOptions {
   std::optional<Eigen::Vector2d> setpoint_W;     // m; nullopt: where the pivot is at start-up
   BalanceCriterion criterion;                    // judged on the estimate over the window before the stop
   const std::atomic<bool>* interrupt = nullptr;  // becomes true: stop (SIGINT / SIGTERM)
+  bool rearm = false;                            // start-up asks the robot to clear a latched safe torque off
 };
 
 // What the loop does in a sample.
@@ -90,10 +91,13 @@ struct RobotRunResult {
   RobotRunSummary summary;
 };
 
-// Runs `controller` on `robot_link` (already Connect()ed) for options.duration s, then stops through the safe
-// stop. Before the first sample the controller is Reset, then Started from the state that answered start-up
-// (Controller::Start). `realtime` is what the caller's SetUpRealTime did (recorded in the summary). Returns
-// normally for every way a run can end (summary.stop_reason); throws only for errors in the arguments.
+// Runs `controller` on `robot_link` (not yet connected) for options.duration s, then stops through the safe
+// stop. The controller is Reset first, before the link connects: the robot streams states from start-up on,
+// and the pendulum on it does not wait. Then the link connects (UdpRobot::Connect with options.rearm), and
+// the controller is Started from the state that answered start-up (Controller::Start). `realtime` is what
+// the caller's SetUpRealTime did (recorded in the summary). Returns normally for every way a run can end once
+// connected (summary.stop_reason); throws RobotLinkLost when the robot does not answer start-up, and
+// otherwise only for errors in the arguments.
 RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controller& controller,
                           const FrictionCompensation& friction_compensation, const RobotRunOptions& options,
                           const RealTimeSetup& realtime);
