@@ -15,6 +15,7 @@ endif()
 option(SCARA_BUILD_TESTS "Build the unit and integration tests" ON)
 option(SCARA_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
 option(SCARA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SCARA_TCMALLOC "Link the executables with gperftools' tcmalloc (not under the sanitizers)" ON)
 option(SCARA_WERROR "Treat warnings as errors" OFF)
 option(SCARA_CCACHE "Compile through ccache when it is installed (scripts/build shares its cache across clones)" ON)
 if(SCARA_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
@@ -65,6 +66,17 @@ find_library(IPOPT_LIBRARY ipopt REQUIRED)
 find_path(SUITESPARSE_INCLUDE_DIR suitesparse/ldl.h REQUIRED)
 find_library(LDL_LIBRARY ldl REQUIRED)
 find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
+# The executables' allocator (the command line, the tests, the benchmarks; not the installed libraries, where
+# it would change a user's program): gperftools' tcmalloc (libgoogle-perftools-dev) in place of glibc's
+# malloc. Ipopt allocates and frees its vectors in every iteration, and with tcmalloc's thread caches a warm
+# solve is about 1.1x faster (docs/performance.md "The real-time levers"; allocator_test checks that it is
+# the one in use). The sanitizers bring their own allocator. The executables name none of its symbols, so
+# the link keeps it explicitly (--no-as-needed). -DSCARA_TCMALLOC=OFF: glibc's malloc.
+set(SCARA_ALLOCATOR_LIBRARIES "")
+if(SCARA_TCMALLOC AND NOT SCARA_SANITIZE)
+  find_library(TCMALLOC_MINIMAL_LIBRARY tcmalloc_minimal REQUIRED)
+  set(SCARA_ALLOCATOR_LIBRARIES "-Wl,--push-state,--no-as-needed" ${TCMALLOC_MINIMAL_LIBRARY} "-Wl,--pop-state")
+endif()
 
 include(GNUInstallDirs)
 
@@ -159,7 +171,7 @@ target_link_libraries(scara PUBLIC scara::ocp scara::base nlohmann_json::nlohman
 add_executable(scara-balance src/cli/main.cc src/cli/simulate_command.cc src/cli/run_command.cc
   src/cli/experiment_command.cc src/cli/campaign_command.cc
   src/cli/identify_command.cc src/cli/options.cc src/cli/plots.cc src/cli/robot_command.cc)
-target_link_libraries(scara-balance PRIVATE scara scara_ipopt_timers CLI11::CLI11)
+target_link_libraries(scara-balance PRIVATE scara scara_ipopt_timers CLI11::CLI11 ${SCARA_ALLOCATOR_LIBRARIES})
 # The command line parses options and calls the library; CLI11 2.1 is header-only and compiles to about 5 s
 # of code per translation unit at -O3 and 15 s under the sanitizers at -O2, 3.7 and 5 s at -O1 and -O0.
 target_compile_options(scara-balance PRIVATE $<IF:$<BOOL:${SCARA_SANITIZE}>,-O0,-O1>)
