@@ -40,7 +40,7 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
   Supervisor supervisor(robot.model.arm);
   SafeStop safe_stop(c.safe_stop, robot.model.arm, robot.workspace, c.sample_period);
   // The controller's set-up (an NMPC's priming solve) before start-up: from start-up on the robot streams
-  // states, and a pendulum standing on it falls while the controller is not yet answering.
+  // states, and every one that comes before the controller's first answer goes unanswered.
   controller.Reset();
   robot_link.Connect(options.rearm);
   // The state that answered start-up: the drives are off, and the arm does not move until the first command

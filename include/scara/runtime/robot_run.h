@@ -92,12 +92,12 @@ struct RobotRunResult {
 };
 
 // Runs `controller` on `robot_link` (not yet connected) for options.duration s, then stops through the safe
-// stop. The controller is Reset first, before the link connects: the robot streams states from start-up on,
-// and the pendulum on it does not wait. Then the link connects (UdpRobot::Connect with options.rearm), and
-// the controller is Started from the state that answered start-up (Controller::Start). `realtime` is what
-// the caller's SetUpRealTime did (recorded in the summary). Returns normally for every way a run can end once
-// connected (summary.stop_reason); throws RobotLinkLost when the robot does not answer start-up, and
-// otherwise only for errors in the arguments.
+// stop. The controller is Reset first, before the link connects, so that its set-up (an NMPC's priming solve)
+// does not delay the first answer while the robot streams states. Then the link connects (UdpRobot::Connect
+// with options.rearm), and the controller is Started from the state that answered start-up
+// (Controller::Start). `realtime` is what the caller's SetUpRealTime did (recorded in the summary). Returns
+// normally for every way a run can end once connected (summary.stop_reason); throws RobotLinkLost when the
+// robot does not answer start-up, and otherwise only for errors in the arguments.
 RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controller& controller,
                           const FrictionCompensation& friction_compensation, const RobotRunOptions& options,
                           const RealTimeSetup& realtime);
