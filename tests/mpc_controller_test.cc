@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "scara/control/controller.h"
 #include "scara/control/mpc_controller.h"
 #include "scara/model/arm_kinematics.h"
 #include "scara/params/scenario.h"
@@ -175,6 +176,81 @@ TEST(MpcController, TheSynchronousModeFollowsTheLastAppliedPlanWhileItsSolvesAre
   mpc.solver().InjectFault(InjectedFault::kFail, 1);
   const Setpoint moved{setpoint.p_pivot_W + Eigen::Vector2d(0.01, 0.0)};
   EXPECT_EQ(mpc.Compute(EstimateOf(robot, x0), moved).law, ControlLaw::kLqr);
+}
+
+TEST(MpcController, TheSynchronousModeSolvesFromTheStatePredictedForWhenItsCommandTakesEffect) {
+  // With a command delay d the sample's command acts from d after its state, the previous command until
+  // then: from the second sample on, the solve's node 0 is the state predicted for then.
+  const RobotFile robot = Robot();
+  const Scenario s = Tilted(robot, 1.0);
+  const Setpoint setpoint{s.setpoint_W};
+  const StateEstimate first = EstimateOf(robot, s.initial);
+  State<double> x1 = s.initial;
+  x1[6] += 0.05;  // rad/s, the second sample's tilt rate
+  const StateEstimate second = EstimateOf(robot, x1);
+  const double d = 0.0013;  // s
+  MpcController mpc(robot);
+  mpc.Reset();
+  mpc.SetCommandDelay(d);
+  mpc.Start(first, setpoint);
+  const OptimalControlProblem& ocp = mpc.solver().ocp();
+  auto node0 = [&] { return State<double>(mpc.solver().last().z.segment<kStateSize>(ocp.state_index(0))); };
+  // The first sample: nothing acted before its command, so its solve starts from its own state.
+  const ControlOutput out0 = mpc.Compute(first, setpoint);
+  ASSERT_EQ(out0.law, ControlLaw::kMpc);
+  EXPECT_EQ(node0(), s.initial);
+  mpc.Prepare(std::numeric_limits<double>::infinity());
+  const ControlOutput out1 = mpc.Compute(second, setpoint);
+  ASSERT_EQ(out1.law, ControlLaw::kMpc);
+  const State<double> predicted = ocp.Integrate(x1, out0.tau_rigid_body, d);
+  EXPECT_LT((node0() - predicted).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_GT((predicted - x1).cwiseAbs().maxCoeff(), 1e-5);  // the prediction moved the state
+  // The command is the solve's first torque, and with the delay at 0 the solve starts from the state itself.
+  EXPECT_EQ(out1.tau_rigid_body, mpc.solver().last().u0());
+  mpc.SetCommandDelay(0.0);
+  mpc.Prepare(std::numeric_limits<double>::infinity());
+  mpc.Compute(second, setpoint);
+  EXPECT_EQ(node0(), x1);
+  // A delay is a time in [0, T].
+  EXPECT_THROW(mpc.SetCommandDelay(-1e-4), Error);
+  EXPECT_THROW(mpc.SetCommandDelay(std::nan("")), Error);
+  EXPECT_THROW(mpc.SetCommandDelay(robot.control.sample_period * 1.01), Error);
+  EXPECT_NO_THROW(mpc.SetCommandDelay(robot.control.sample_period));
+}
+
+// The controller as it is, except that it is never told the command delay (it solves from the state itself).
+class DelayUnaware final : public Controller {
+ public:
+  explicit DelayUnaware(Controller& inner) : inner_(inner) {}
+  std::string Name() const override { return inner_.Name(); }
+  void Reset() override { inner_.Reset(); }
+  void Start(const StateEstimate& e, const Setpoint& s) override { inner_.Start(e, s); }
+  ControlOutput Compute(const StateEstimate& e, const Setpoint& s) override { return inner_.Compute(e, s); }
+  void Prepare(double available_s) override { inner_.Prepare(available_s); }
+
+ private:
+  Controller& inner_;
+};
+
+TEST(MpcController, WithAOneSampleCommandDelayTheSynchronousModeKeepsTheEdgeOnlyByPredicting) {
+  // The edge's catch (the pivot's peak 0.2-0.25 s in) with each command applied a sample after its state
+  // (control.computation_delay 1): the loop tells the controller, which solves from the predicted state and
+  // keeps the pivot inside; solving from the state itself, the pivot overshoots the edge by millimetres.
+  RobotFile robot = Robot();
+  robot.control.computation_delay = 1;
+  Scenario s = LoadScenario(SCARA_SOURCE_DIR "/experiments/scenarios/edge_setpoint.yaml", robot);
+  s.duration = 0.4;
+  const FrictionCompensation fc(MakeFrictionCompensationModel(robot.control.friction_compensation));
+  MpcController predicting(robot);
+  const ClosedLoopResult with = RunClosedLoop(robot, ScenarioPlant(s, robot.plant), s, predicting, fc);
+  MpcController inner(robot);
+  DelayUnaware unaware(inner);
+  const ClosedLoopResult without = RunClosedLoop(robot, ScenarioPlant(s, robot.plant), s, unaware, fc);
+  EXPECT_FALSE(with.summary.fell);
+  EXPECT_FALSE(without.summary.fell);
+  EXPECT_EQ(predicting.fallbacks(), 0);
+  EXPECT_EQ(with.summary.max_workspace_violation, 0.0);
+  EXPECT_GT(without.summary.max_workspace_violation, 5e-4) << "m";
 }
 
 TEST(MpcController, StartSolvesForTheStartUpStateSoThatTheFirstSampleIsTheNmpcs) {

@@ -239,6 +239,18 @@ void MpcController::SetComputeBudget(double seconds) {
   compute_budget_s_ = seconds;
 }
 
+void MpcController::SetCommandDelay(double seconds) {
+  SCARA_THROW_UNLESS(std::isfinite(seconds) && seconds >= 0 && seconds <= robot_.control.sample_period,
+                     "MpcController::SetCommandDelay: expected a delay in [0, "
+                         << robot_.control.sample_period << "] s (at most the sample period), got " << seconds);
+  command_delay_s_ = seconds;
+}
+
+double MpcController::NextSynchronousShift() const {
+  // The next sample predicts unless it is the first, so its node 0 is command_delay_s_ after it.
+  return since_kept_ + (records_.empty() ? 0.0 : command_delay_s_) - kept_delay_s_;
+}
+
 void MpcController::Reset() {
   StopThread();
   // Ipopt's set-up of the problem, the KKT analysis and first-touch memory are paid once, here, rather than
@@ -264,6 +276,8 @@ void MpcController::Reset() {
   prepare_seconds_ = 0;
   plan_seconds_ = 0;
   compute_budget_s_ = std::numeric_limits<double>::infinity();
+  kept_delay_s_ = 0;
+  last_tau_.setZero();
 }
 
 void MpcController::Start(const StateEstimate& estimate, const Setpoint& setpoint) {
@@ -285,6 +299,7 @@ void MpcController::Start(const StateEstimate& estimate, const Setpoint& setpoin
   switch (mode) {
     case MpcParams::Mode::kSynchronous:  // the first sample's solve continues from it, else follows its plan
       since_kept_ = 0;
+      kept_delay_s_ = 0;
       followed_ = plan;
       followed_p0_ = p0;
       request_ = PrepareRequest{false, x, s.u0(), p0, NAN};
@@ -343,21 +358,34 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
   if (robot_.control.mpc.schedule.mode == MpcParams::Mode::kThreaded) return ComputeThreaded(estimate, setpoint);
   const State<double> x = estimate.AsState();
   const double now = time_;
-  time_ += robot_.control.sample_period;
-  const NmpcSolution& s =
-      solver_->Solve(x, setpoint.p_pivot_W, since_kept_, robot_.control.mpc.solver.warm_start, compute_budget_s_);
+  const double T = robot_.control.sample_period;
+  time_ += T;
+  // The command takes effect command_delay_s_ after the state, the previous one acting until then: the solve
+  // starts from the state predicted for then (the first sample's command has none before it: nothing moves
+  // until it, and its solve continues the start-up solve from this state).
+  const double delay = records_.empty() ? 0.0 : command_delay_s_;
+  const State<double> x0 = delay > 0 ? ocp_->Integrate(x, last_tau_, delay) : x;
+  const NmpcSolution& s = solver_->Solve(x0, setpoint.p_pivot_W, since_kept_ + delay - kept_delay_s_,
+                                         robot_.control.mpc.solver.warm_start, compute_budget_s_);
   records_.push_back(MpcSolveRecord::Of(s));
   const bool applied = Usable(s.status);
-  since_kept_ = s.kept ? robot_.control.sample_period : since_kept_ + robot_.control.sample_period;
-  // For Prepare: the next solve's set point, and the plan of this solve when it is applied.
-  request_ = PrepareRequest{true, x, s.u0(), setpoint.p_pivot_W, applied ? now : NAN};
-  if (applied) return FromTorque(x, s.u0(), ControlLaw::kMpc);
+  since_kept_ = s.kept ? T : since_kept_ + T;
+  if (s.kept) kept_delay_s_ = delay;
+  // For Prepare: the next solve's set point, and the plan of this solve (node 0 at now + delay) when it is
+  // applied.
+  request_ = PrepareRequest{true, x0, s.u0(), setpoint.p_pivot_W, applied ? now + delay : NAN};
+  ControlOutput out;
   Eigen::Vector2d tau;
-  if (followed_.valid && followed_p0_ == setpoint.p_pivot_W && follower_.Torque(followed_, now, x, &tau)) {
-    return FromTorque(x, tau, ControlLaw::kPlan);
+  if (applied) {
+    out = FromTorque(x, s.u0(), ControlLaw::kMpc);
+  } else if (followed_.valid && followed_p0_ == setpoint.p_pivot_W && follower_.Torque(followed_, now, x, &tau)) {
+    out = FromTorque(x, tau, ControlLaw::kPlan);
+  } else {
+    ++fallbacks_;
+    out = fallback_.Compute(estimate, setpoint);
   }
-  ++fallbacks_;
-  return fallback_.Compute(estimate, setpoint);
+  last_tau_ = out.tau_rigid_body;
+  return out;
 }
 
 ControlOutput MpcController::ComputePipelined(const StateEstimate& estimate, const Setpoint& setpoint) {
@@ -432,7 +460,8 @@ void MpcController::PrepareNextSolve(double available_s, std::chrono::steady_clo
   const auto now = std::chrono::steady_clock::now();
   const double left = available_s - std::chrono::duration<double>(now - start).count();
   if (left <= 1.5 * prepare_seconds_) return;
-  solver_->PrepareNext(request_.p0, since_kept_);
+  const bool synchronous = robot_.control.mpc.schedule.mode == MpcParams::Mode::kSynchronous;
+  solver_->PrepareNext(request_.p0, synchronous ? NextSynchronousShift() : since_kept_);
   prepare_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - now).count();
 }
 

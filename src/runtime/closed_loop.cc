@@ -92,6 +92,7 @@ ClosedLoopResult RunClosedLoop(const RobotFile& robot, const PlantParams& plant_
       // As on a robot, the controller is started from the first sample's state before its command
       // (Controller::Start); simulated time does not run meanwhile, and a paced loop's clock starts after it.
       const auto before = std::chrono::steady_clock::now();
+      controller.SetCommandDelay(c.computation_delay * c.sample_period);
       controller.Start(estimate, setpoint);
       const auto spent = std::chrono::steady_clock::now() - before;
       start += spent;

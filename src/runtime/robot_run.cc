@@ -1,6 +1,7 @@
 #include "scara/runtime/robot_run.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <iomanip>
 #include <ostream>
@@ -25,6 +26,38 @@ int ExitCode(StopReason reason) {
       return 4;
   }
 }
+
+namespace {
+
+// The time from a state to its command taking effect at the robot, which applies a command when it arrives:
+// the mean latency of the last kWindow answers, each at most a sample period (a stall does not move it far),
+// in steps of kStep so that it changes rarely (a change costs the synchronous NMPC its prepared start once).
+// Fixed storage: nothing is allocated in the loop.
+class CommandDelayEstimate {
+ public:
+  explicit CommandDelayEstimate(double sample_period) : T_(sample_period) {}
+  void Add(double latency_s) {
+    const double v = std::clamp(latency_s, 0.0, T_);
+    sum_ += v - window_[next_];
+    window_[next_] = v;
+    next_ = (next_ + 1) % kWindow;
+    count_ = std::min(count_ + 1, kWindow);
+  }
+  double Delay() const {
+    if (count_ == 0) return 0.0;
+    return std::min(T_, std::round(std::max(0.0, sum_) / count_ / kStep) * kStep);
+  }
+
+ private:
+  static constexpr int kWindow = 256;
+  static constexpr double kStep = 1e-4;  // s
+  double T_;
+  std::array<double, kWindow> window_{};
+  int next_ = 0, count_ = 0;
+  double sum_ = 0;
+};
+
+}  // namespace
 
 RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controller& controller,
                           const FrictionCompensation& friction_compensation, const RobotRunOptions& options,
@@ -70,6 +103,9 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
   latencies.reserve(capacity);
 
   Eigen::Vector2d last_pivot_acceleration = Eigen::Vector2d::Zero();
+  CommandDelayEstimate command_delay(T);
+  controller.SetCommandDelay(0.0);
+  double last_delay = 0.0;
   double t_first = 0;
   bool first = true;
   std::uint32_t last_seq = 0;
@@ -142,6 +178,9 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
         // controller's solve that much less.
         const double waited_s = static_cast<double>(MonotonicNs() - received) * 1e-9;
         controller.SetComputeBudget(std::max(0.0, c.realtime.mpc_max_solve_time - waited_s));
+        const double delay = command_delay.Delay();
+        if (delay != last_delay) controller.SetCommandDelay(delay);
+        last_delay = delay;
         const ControlStep step = ComputeControlStep(controller, estimate, setpoint, friction_compensation,
                                                     supervisor, c.friction_lookahead);
         const ControlOutput& out = step.out;
@@ -164,6 +203,7 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
       const long late_before = link.answered_late;
       robot_link.Write(tau);
       row.latency = static_cast<double>(MonotonicNs() - received) * 1e-9;
+      if (row.phase == RunPhase::kControl) command_delay.Add(row.latency);
       s.cycle.answered_over_period += row.latency > T;
       // The preparation phase: what is left of the period until the next state is due, less the margin.
       if (!safe_stop.braking()) controller.Prepare(T - row.latency - c.realtime.mpc_prepare_margin);

@@ -74,6 +74,10 @@ class MpcController final : public Controller {
   void Prepare(double available_s) override;
   // Synchronous and asynchronous: the solves inside Compute stop within `seconds` (and max_solve_time).
   void SetComputeBudget(double seconds) override;
+  // Synchronous: from the second sample on, the solve starts from the state predicted `seconds` ahead (the
+  // nominal model under the previous sample's rigid-body torque), its node 0 at that time, and its first
+  // torque is the command. The other modes predict on their own schedule and ignore it.
+  void SetCommandDelay(double seconds) override;
   void Finish() override;
   bool RequiresRealTime() const override { return robot_.control.mpc.schedule.mode == MpcParams::Mode::kThreaded; }
   std::optional<MpcRunStatistics> SolverStatistics() const override;
@@ -162,6 +166,11 @@ class MpcController final : public Controller {
   double prepare_seconds_ = 0;  // s, wall clock of the last NmpcSolver::PrepareNext
   double plan_seconds_ = 0;     // s, synchronous: wall clock of the last plan made in Prepare
   double compute_budget_s_ = std::numeric_limits<double>::infinity();  // SetComputeBudget's, for Compute
+  double command_delay_s_ = 0;           // SetCommandDelay's
+  double kept_delay_s_ = 0;              // synchronous: the kept solve's node 0, s after its sample
+  Eigen::Vector2d last_tau_ = Eigen::Vector2d::Zero();  // N m, the last sample's rigid-body torque
+  // Synchronous: the shift from the kept solve's node 0 to the next sample's (NmpcSolver::Solve's shift).
+  double NextSynchronousShift() const;
   EquilibriumGain equilibrium_gain_;
   long fallbacks_ = 0;
   std::vector<MpcSolveRecord> records_;
