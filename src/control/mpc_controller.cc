@@ -378,7 +378,8 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
   Eigen::Vector2d tau;
   if (applied) {
     out = FromTorque(x, s.u0(), ControlLaw::kMpc);
-  } else if (followed_.valid && followed_p0_ == setpoint.p_pivot_W && follower_.Torque(followed_, now, x, &tau)) {
+  } else if (followed_.valid && followed_p0_ == setpoint.p_pivot_W &&
+             follower_.Torque(followed_, now + delay, x0, &tau)) {  // the plan where the command acts
     out = FromTorque(x, tau, ControlLaw::kPlan);
   } else {
     ++fallbacks_;
