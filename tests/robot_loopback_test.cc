@@ -8,6 +8,7 @@
 #include <limits>
 #include <random>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -157,7 +158,9 @@ class StartRecorder final : public Controller {
     start_setpoint = setpoint;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
+  void SetCommandDelay(double seconds) override { delay = seconds; }
   ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) override {
+    delays.push_back(delay);
     if (computes == 0) {
       first = estimate;
       first_setpoint = setpoint;
@@ -169,6 +172,8 @@ class StartRecorder final : public Controller {
   int resets = 0, starts = 0, computes = 0;
   int slow_sample = -1;  // the sample whose Compute takes 3 ms, longer than the period (-1: none)
   std::chrono::milliseconds reset_time{0};
+  double delay = -1;           // the last SetCommandDelay (s; -1: never called)
+  std::vector<double> delays;  // the command delay in force at each Compute
   bool started_after_reset_before_compute = false;
   StateEstimate start, first;
   Setpoint start_setpoint, first_setpoint;
@@ -216,6 +221,29 @@ TEST(RobotLoopback, TheControllerIsResetBeforeStartUpThenStartedFromTheStartUpSt
   EXPECT_GE(run.log.front().seq, 45u);
   EXPECT_LT(run.log.front().seq, 85u);
   EXPECT_LT(run.summary.cycle.states_missed, 40);
+}
+
+TEST(RobotLoopback, TheControllerIsToldTheAnswersMeanLatencyAsTheCommandDelay) {
+  // Before each sample's Compute the command delay in force is the mean latency of the (up to 256) answers
+  // before it, each counted at most a period, in steps of 0.1 ms; 0 before the first answer.
+  const RobotFile robot = Robot();
+  const double T = robot.control.sample_period;
+  StartRecorder controller(robot);
+  controller.slow_sample = 100;  // one answer 3 ms late: counted as a period
+  const RobotRunResult run = RunOverLoopback(robot, controller, 0.8);
+  ASSERT_EQ(run.summary.stop_reason, StopReason::kDuration) << run.summary.message;
+  ASSERT_EQ(controller.delays.size(), static_cast<std::size_t>(controller.computes));
+  ASSERT_GT(controller.computes, 260);
+  EXPECT_EQ(controller.delays[0], 0.0);
+  for (int k : {1, 50, 101, 257, controller.computes - 1}) {
+    double sum = 0;
+    const int first = std::max(0, k - 256);
+    for (int i = first; i < k; ++i) sum += std::min(run.log[i].latency, T);
+    const double expected = std::round(sum / (k - first) / 1e-4) * 1e-4;
+    EXPECT_NEAR(controller.delays[k], expected, 1e-12) << "sample " << k;
+  }
+  // The late answer raised the mean by about a period / 256 while it was in the window.
+  EXPECT_GT(run.log[100].latency, T);
 }
 
 TEST(RobotLoopback, AnswersMoreThanAPeriodAfterTheirStateAreCounted) {
