@@ -277,7 +277,6 @@ void MpcController::Reset() {
   plan_seconds_ = 0;
   compute_budget_s_ = std::numeric_limits<double>::infinity();
   kept_delay_s_ = 0;
-  last_tau_.setZero();
 }
 
 void MpcController::Start(const StateEstimate& estimate, const Setpoint& setpoint) {
@@ -364,16 +363,13 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
   // starts from the state predicted for then (the first sample's command has none before it: nothing moves
   // until it, and its solve continues the start-up solve from this state).
   const double delay = records_.empty() ? 0.0 : command_delay_s_;
-  const State<double> x0 = delay > 0 ? ocp_->Integrate(x, last_tau_, delay) : x;
+  const State<double> x0 = delay > 0 ? ocp_->Integrate(x, request_.tau, delay) : x;
   const NmpcSolution& s = solver_->Solve(x0, setpoint.p_pivot_W, since_kept_ + delay - kept_delay_s_,
                                          robot_.control.mpc.solver.warm_start, compute_budget_s_);
   records_.push_back(MpcSolveRecord::Of(s));
   const bool applied = Usable(s.status);
   since_kept_ = s.kept ? T : since_kept_ + T;
   if (s.kept) kept_delay_s_ = delay;
-  // For Prepare: the next solve's set point, and the plan of this solve (node 0 at now + delay) when it is
-  // applied.
-  request_ = PrepareRequest{true, x0, s.u0(), setpoint.p_pivot_W, applied ? now + delay : NAN};
   ControlOutput out;
   Eigen::Vector2d tau;
   if (applied) {
@@ -385,7 +381,9 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
     ++fallbacks_;
     out = fallback_.Compute(estimate, setpoint);
   }
-  last_tau_ = out.tau_rigid_body;
+  // For Prepare: the next solve's set point, and the plan of this solve (node 0 at now + delay) when it is
+  // applied; for the next sample's prediction, the torque that acts until its command does.
+  request_ = PrepareRequest{true, x0, out.tau_rigid_body, setpoint.p_pivot_W, applied ? now + delay : NAN};
   return out;
 }
 

@@ -148,7 +148,8 @@ class MpcController final : public Controller {
   double next_solve_ = 0;    // s, asynchronous: when the next solve starts
   Plan active_, pending_;    // pending_: the next plan, followed from its activation (below)
   // Synchronous and pipelined: what the last sample left for Prepare (its estimate, command and set point;
-  // synchronous: node 0's time of the solve it applied, NaN when none).
+  // synchronous: the state its solve started from, node 0's time of the solve it applied, NaN when none)
+  // and, synchronous, for the next sample's prediction (its command acts until the next one does).
   struct PrepareRequest {
     bool valid = false;
     State<double> x = State<double>::Zero();
@@ -168,7 +169,6 @@ class MpcController final : public Controller {
   double compute_budget_s_ = std::numeric_limits<double>::infinity();  // SetComputeBudget's, for Compute
   double command_delay_s_ = 0;           // SetCommandDelay's
   double kept_delay_s_ = 0;              // synchronous: the kept solve's node 0, s after its sample
-  Eigen::Vector2d last_tau_ = Eigen::Vector2d::Zero();  // N m, the last sample's rigid-body torque
   // Synchronous: the shift from the kept solve's node 0 to the next sample's (NmpcSolver::Solve's shift).
   double NextSynchronousShift() const;
   EquilibriumGain equilibrium_gain_;
