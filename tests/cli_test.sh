@@ -221,6 +221,15 @@ check "run --solver-fault: 40 failed solves, 10 to 15 of their samples served by
 check "run --solver-fault: the plan first, then the LQR, then the NMPC" test \
   "$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "law") c = i; next } { print $c }' \
     "$work/solverfault/log.csv" | uniq | tr '\n' ' ')" = "plan lqr mpc "
+check "run --controller mpc: solves.csv has one row per sample, in order" test "$(awk -F, \
+  'NR == 1 { ok = $0 == "sample,status,iterations,solve_time,deadline,callback_time,warm_started,prepared,applied,workspace_slack,max_violation"; next }
+   $1 != NR - 2 { ok = 0 } END { print ok, NR - 1 }' "$work/solverfault/solves.csv")" \
+  = "1 $(($(wc -l < "$work/solverfault/log.csv") - 1))"
+check "solves.csv: the 40 injected failures, unusable, then usable solves within their deadline" test "$(awk -F, \
+  'NR == 1 { next } { u = $2 == "success" || $2 == "acceptable"; ok = ok && u == (NR > 41) && $9 == u && $5 > 0 \
+   && (!u || $4 <= $5 && $3 >= 1) } BEGIN { ok = 1 } END { print ok }' \
+  "$work/solverfault/solves.csv")" -eq 1
+check "run --controller lqr: no solves.csv" test ! -e "$work/run/solves.csv"
 for bad in "lqr stall:5" "mpc wobble:3" "mpc fail:0" "mpc stall:2:-1" "mpc fail"; do
   set -- $bad
   "$bin" run --controller "$1" --solver-fault "$2" --params "$src/config/scara.yaml" --duration 0.01 \

@@ -118,8 +118,14 @@ TEST(MpcController, TheSynchronousSolveKeepsWithinTheComputeBudget) {
   ASSERT_EQ(mpc.records().size(), 1u);
   EXPECT_FALSE(mpc.records()[0].applied);
   EXPECT_EQ(mpc.records()[0].status, SolveStatus::kDeadline);
+  EXPECT_EQ(mpc.records()[0].deadline, 0.0);
+  EXPECT_EQ(mpc.records()[0].sample, 0);
   mpc.SetComputeBudget(std::numeric_limits<double>::infinity());
   EXPECT_EQ(mpc.Compute(EstimateOf(robot, s.initial), setpoint).law, ControlLaw::kMpc);
+  // The record carries the sample and the limit the solve had: max_solve_time when the budget is larger.
+  EXPECT_EQ(mpc.records()[1].sample, 1);
+  EXPECT_EQ(mpc.records()[1].deadline, robot.control.mpc.solver.max_solve_time);
+  EXPECT_LE(mpc.records()[1].solve_time, mpc.records()[1].deadline);
   EXPECT_THROW(mpc.SetComputeBudget(-1e-3), Error);
 }
 
@@ -395,6 +401,8 @@ TEST(MpcController, PipelinedModeBringsThePendulumUpOnTheFullPlant) {
   EXPECT_EQ(mpc.fallbacks(), 0);  // the first sample is the start-up solve's
   EXPECT_EQ(r.summary.max_workspace_violation, 0.0);
   EXPECT_EQ(mpc.records().size(), r.log.size() - 1);  // one solve after each sample but the last
+  // Each solve is recorded against the sample whose estimate it carried ahead: the one before it served.
+  for (std::size_t k = 0; k < mpc.records().size(); ++k) ASSERT_EQ(mpc.records()[k].sample, static_cast<long>(k));
   for (std::size_t k = 0; k < r.log.size(); ++k) ASSERT_EQ(r.log[k].law, ControlLaw::kMpc) << "sample " << k;
   double late_tilt = 0;  // rad, the largest tilt over the last 0.5 s
   for (const LogRow& row : r.log) {
@@ -414,6 +422,9 @@ TEST(MpcController, AsynchronousModeAppliesTheNewestPlanWithLocalFeedback) {
   // One solve per solver period; the control loop still ran every sample, each following a plan: until the
   // first solve's took over (one solver period) the start-up solve's.
   EXPECT_EQ(mpc.records().size(), (r.log.size() + 4) / 5);
+  for (std::size_t k = 0; k < mpc.records().size(); ++k) {  // started by every fifth sample
+    ASSERT_EQ(mpc.records()[k].sample, static_cast<long>(5 * k));
+  }
   EXPECT_EQ(mpc.fallbacks(), 0);
   for (std::size_t k = 0; k < r.log.size(); ++k) ASSERT_EQ(r.log[k].law, ControlLaw::kPlan) << "sample " << k;
   // The first solve's plan, solved from the state predicted along the start-up plan, takes over at sample 5:

@@ -397,6 +397,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   NmpcSolution& s = m.solution;
   s.ipopt_status = IpoptStatusName(status);
   s.warm_started = warm;
+  s.deadline = deadline;
   s.kept = false;
   s.prepared = m.nlp->used_prepared();
   s.iterations = m.nlp->iterations();
@@ -429,6 +430,8 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   // The callback sees the clock only between iterations: a solve that ended past the deadline is late too.
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (Usable(s.status) && elapsed > deadline) s.status = SolveStatus::kDeadline;
+  // A point stopped at the deadline is measured as well: how far its dynamics are from holding.
+  if (s.status == SolveStatus::kDeadline && have_point && s.z.allFinite()) s.max_violation = m.Violation(s.z, x0);
   if (Usable(s.status)) {
     if (!s.z.allFinite()) {
       s.status = SolveStatus::kNonFinite;

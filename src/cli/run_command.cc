@@ -135,6 +135,8 @@ int RunOnRobotCommand(RobotFile robot, const Scenario& scenario, bool has_scenar
   }
   OutputFiles out;
   WriteRobotLogCsv(result.log, out.Add(output_dir + "/log.csv"));
+  if (const auto* mpc = dynamic_cast<const MpcController*>(controller.get()))
+    WriteSolvesCsv(mpc->records(), out.Add(output_dir + "/solves.csv"));
   WriteJson(out.Add(output_dir + "/summary.json"), ToJson(result.summary));
   out.Commit();
   const RobotRunSummary& s = result.summary;
@@ -187,7 +189,8 @@ std::function<int()> AddRunCommand(CLI::App& app) {
       "Override entries of the scenario's initial state: q1=..,q2=..,dq1=..,dq2=..,alpha=..,beta=..,"
       "dalpha=..,dbeta=.. (rad, rad/s)");
   cmd->add_option("--duration", o->duration, "Override the scenario's duration, s");
-  cmd->add_option("--output-dir", o->output_dir, "Folder for log.csv and summary.json (created if missing)")
+  cmd->add_option("--output-dir", o->output_dir, "Folder for log.csv, summary.json and, with --controller mpc, solves.csv (one row per "
+                  "solve: its sample, status, iterations, wall-clock time and deadline; created if missing)")
       ->required();
   cmd->add_flag("--ideal", o->ideal, "Run on the ideal plant (no friction, elasticity or sensor effects)");
   cmd->add_option("--friction", o->friction,
@@ -205,7 +208,8 @@ std::function<int()> AddRunCommand(CLI::App& app) {
                   "With --controller mpc: inject solver faults from the first solve on, KIND:COUNT[:STALL_S] "
                   "(KIND fail, late or stall; e.g. stall:20:0.05, 20 solves held up 50 ms each)");
   cmd->add_option("--log-every", o->log_every,
-                  "Simulated runs: keep every N-th sample in log.csv (0: no log.csv, the summary only)")
+                  "Simulated runs: keep every N-th sample in log.csv (0: no log.csv and no solves.csv, the summary "
+                  "only)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000000));
   cmd->add_flag("--rearm", o->rearm,
@@ -236,7 +240,11 @@ std::function<int()> AddRunCommand(CLI::App& app) {
                                                   scenario, *controller, friction, {}, o->safe_stop);
     std::filesystem::create_directories(o->output_dir);
     OutputFiles out;
-    if (o->log_every > 0) WriteLogCsv(result.log, out.Add(o->output_dir + "/log.csv"), o->log_every);
+    if (o->log_every > 0) {
+      WriteLogCsv(result.log, out.Add(o->output_dir + "/log.csv"), o->log_every);
+      if (const auto* mpc = dynamic_cast<const MpcController*>(controller.get()))
+        WriteSolvesCsv(mpc->records(), out.Add(o->output_dir + "/solves.csv"));
+    }
     WriteJson(out.Add(o->output_dir + "/summary.json"), ToJson(result.summary));
     out.Commit();
     const RunSummary& s = result.summary;

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <condition_variable>
 #include <exception>
+#include <iomanip>
+#include <ostream>
 #include <limits>
 #include <mutex>
 #include <thread>
@@ -293,7 +295,7 @@ void MpcController::Start(const StateEstimate& estimate, const Setpoint& setpoin
   // first sample (controller time 0). Not a sample's solve: no record.
   const NmpcSolution& s = solver_->SolveUnhurried(x, p0);
   Plan plan;
-  MpcSolveRecord unused = MpcSolveRecord::Of(s);
+  MpcSolveRecord unused = MpcSolveRecord::Of(s, -1);
   if (Usable(s.status)) MakePlan(*solver_, s, time_, time_, p0, m, T, &equilibrium_gain_, &plan, &unused);
   switch (mode) {
     case MpcParams::Mode::kSynchronous:  // the first sample's solve continues from it, else follows its plan
@@ -326,15 +328,19 @@ void MpcController::Start(const StateEstimate& estimate, const Setpoint& setpoin
 
 void MpcController::Finish() { StopThread(); }
 
-MpcSolveRecord MpcSolveRecord::Of(const NmpcSolution& s) {
+MpcSolveRecord MpcSolveRecord::Of(const NmpcSolution& s, long sample) {
   MpcSolveRecord rec;
+  rec.sample = sample;
   rec.status = s.status;
   rec.iterations = s.iterations;
   rec.solve_time = s.solve_time;
+  rec.deadline = s.deadline;
   rec.callback_time = s.callback_time;
   rec.warm_started = s.warm_started;
+  rec.prepared = s.prepared;
   rec.applied = Usable(s.status);
   rec.workspace_slack = s.workspace_slack;
+  rec.max_violation = s.max_violation;
   return rec;
 }
 
@@ -366,7 +372,7 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
   const State<double> x0 = delay > 0 ? ocp_->Integrate(x, request_.tau, delay) : x;
   const NmpcSolution& s = solver_->Solve(x0, setpoint.p_pivot_W, since_kept_ + delay - kept_delay_s_,
                                          robot_.control.mpc.solver.warm_start, compute_budget_s_);
-  records_.push_back(MpcSolveRecord::Of(s));
+  records_.push_back(MpcSolveRecord::Of(s, std::lround(now / T)));
   const bool applied = Usable(s.status);
   since_kept_ = s.kept ? T : since_kept_ + T;
   if (s.kept) kept_delay_s_ = delay;
@@ -513,7 +519,7 @@ MpcSolveRecord MpcController::SolveForPlan(NmpcSolver& solver, const State<doubl
                                            double shift, double max_seconds, double t0, double t_state,
                                            const MpcParams& params, double T, EquilibriumGain* cache, Plan* plan) {
   const NmpcSolution& s = solver.Solve(x0, p0, shift, params.solver.warm_start, max_seconds);
-  MpcSolveRecord record = MpcSolveRecord::Of(s);
+  MpcSolveRecord record = MpcSolveRecord::Of(s, std::lround(t_state / T));
   if (!Usable(s.status) || !MakePlan(solver, s, t0, t_state, p0, params, T, cache, plan, &record)) *plan = Plan{};
   return record;
 }
@@ -609,6 +615,18 @@ MpcStatistics Summarize(const std::vector<MpcSolveRecord>& records) {
   s.iterations_max = Quantile(iterations, 1.0);
   s.callback_share_median = Quantile(share, 0.5);
   return s;
+}
+
+void WriteSolvesCsv(const std::vector<MpcSolveRecord>& records, std::ostream& out) {
+  out << "sample,status,iterations,solve_time,deadline,callback_time,warm_started,prepared,applied,"
+         "workspace_slack,max_violation\n";
+  out << std::setprecision(10);
+  for (const MpcSolveRecord& r : records) {
+    out << r.sample << "," << ToString(r.status) << "," << r.iterations << "," << r.solve_time << ","
+        << r.deadline << "," << r.callback_time << "," << (r.warm_started ? 1 : 0) << ","
+        << (r.prepared ? 1 : 0) << "," << (r.applied ? 1 : 0) << "," << r.workspace_slack << ","
+        << r.max_violation << "\n";
+  }
 }
 
 std::optional<MpcRunStatistics> MpcController::SolverStatistics() const {

@@ -29,6 +29,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <iosfwd>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -43,17 +44,30 @@
 
 namespace scara {
 
+// One solve of a run, as the run's solves.csv lists it (WriteSolvesCsv).
 struct MpcSolveRecord {
-  static MpcSolveRecord Of(const NmpcSolution& s);
+  // A record of `s` for the sample `sample` (below).
+  static MpcSolveRecord Of(const NmpcSolution& s, long sample);
 
+  // The sample (the controller's Compute calls counted from 0, one per row of log.csv's control phase) whose
+  // estimate the solve started from: synchronous the sample it served; pipelined the sample before the one
+  // it served (the solve starts from that estimate carried one sample ahead); asynchronous and threaded the
+  // sample that started it.
+  long sample = 0;
   SolveStatus status = SolveStatus::kFailed;
   int iterations = 0;
   double solve_time = 0;     // s, wall clock
+  double deadline = 0;       // s, the wall-clock limit it had (NmpcSolution::deadline)
   double callback_time = 0;  // s
   bool warm_started = false;
-  bool applied = false;      // the MPC's torque was used (not the LQR fallback)
+  bool prepared = false;     // its warm start and first derivatives came from PrepareNext
+  bool applied = false;      // usable: its plan or torque could serve (not the LQR fallback)
   double workspace_slack = 0;  // m, the solution's largest soft-workspace slack (NmpcSolution::workspace_slack)
+  double max_violation = 0;    // its point's largest constraint violation (NmpcSolution::max_violation)
 };
+
+// solves.csv: one row per record, in the order given (the columns are MpcSolveRecord's fields).
+void WriteSolvesCsv(const std::vector<MpcSolveRecord>& records, std::ostream& out);
 
 // The distribution of a run's solves (benchmarks/ and the run summary).
 MpcStatistics Summarize(const std::vector<MpcSolveRecord>& records);

@@ -40,9 +40,12 @@ struct NmpcSolution {
   Eigen::VectorXd z_lower, z_upper, lambda;
   int iterations = 0;
   double solve_time = 0;       // s, wall clock of the whole solve
+  double deadline = 0;         // s, the wall-clock limit it had: max_solve_time or the caller's, the smaller
   double callback_time = 0;    // s, of it inside our callbacks (model, derivatives, Hessian)
   double objective = 0;
-  double max_violation = 0;    // largest constraint or bound violation of z (state units, m, N m)
+  // The largest constraint or bound violation of z (state units, m, N m): of a usable solve, or of the point a
+  // solve stopped at its deadline returned; 0 otherwise.
+  double max_violation = 0;
   // m, how far the plan leaves the workspace: the largest slack (slacks), the largest excess of a node
   // (smooth), 0 (hard).
   double workspace_slack = 0;
