@@ -78,18 +78,26 @@ TEST(MpcController, FallsBackToThePlanThenTheLqrWhenSolvesFailOrAreLateAndTakesO
     EXPECT_EQ(r.log[k].law, expected) << "sample " << k;
   }
   EXPECT_EQ(mpc.fallbacks(), failed - covered - 1);
-  // Late solves likewise.
-  mpc.Reset();
-  mpc.solver().InjectFault(InjectedFault::kLate, 4);
-  s = Tilted(robot, 0.03);
-  r = RunClosedLoop(robot, robot.plant.Ideal(), s, mpc, fc);
-  ASSERT_EQ(r.log.size(), 16u);
-  EXPECT_EQ(mpc.fallbacks(), 0);
-  for (int k = 0; k < 4; ++k) {
-    EXPECT_EQ(mpc.records()[k].status, SolveStatus::kDeadline);
-    EXPECT_EQ(r.log[k].law, ControlLaw::kPlan);
+  // Late solves likewise. A solve stopped at its first iterate has no point of its own and follows the plan;
+  // the next one takes an iteration regardless (NmpcSolver) and answers with the point it stopped at
+  // (stopped_solve iterate); with stopped_solve plan every late solve follows the plan.
+  for (const MpcParams::StoppedSolve stopped : {MpcParams::StoppedSolve::kIterate, MpcParams::StoppedSolve::kPlan}) {
+    RobotFile variant = robot;
+    variant.control.mpc.schedule.stopped_solve = stopped;
+    MpcController late(variant);
+    late.solver().InjectFault(InjectedFault::kLate, 4);
+    s = Tilted(robot, 0.03);
+    r = RunClosedLoop(variant, robot.plant.Ideal(), s, late, fc);
+    ASSERT_EQ(r.log.size(), 16u);
+    EXPECT_EQ(late.fallbacks(), 0);
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_EQ(late.records()[k].status, SolveStatus::kDeadline);
+      EXPECT_EQ(late.records()[k].iterations, k % 2) << "sample " << k;
+      const bool iterate = stopped == MpcParams::StoppedSolve::kIterate && k % 2 == 1;
+      EXPECT_EQ(r.log[k].law, iterate ? ControlLaw::kIterate : ControlLaw::kPlan) << "sample " << k;
+    }
+    EXPECT_TRUE(late.records()[4].applied);
   }
-  EXPECT_TRUE(mpc.records()[4].applied);
   // The fallback's command is the LQR controller's on the same estimate (no plan without Start), and after
   // the NMPC took over its torques differ from the LQR's.
   LqrController lqr(robot.model, robot.control.lqr, robot.control.sample_period);
@@ -127,6 +135,31 @@ TEST(MpcController, TheSynchronousSolveKeepsWithinTheComputeBudget) {
   EXPECT_EQ(mpc.records()[1].deadline, robot.control.mpc.solver.max_solve_time);
   EXPECT_LE(mpc.records()[1].solve_time, mpc.records()[1].deadline);
   EXPECT_THROW(mpc.SetComputeBudget(-1e-3), Error);
+}
+
+TEST(MpcController, ASynchronousSolveStoppedAfterAnIterationAnswersWithTheFirstTorqueOfItsPoint) {
+  // The deadline stops the first solve at its first iterate (no point: the LQR answers, there is no plan
+  // without Start) and the second after the iteration it takes regardless: that point's first torque is the
+  // command, unchanged by the friction-free FromTorque, and is not made the plan followed.
+  const RobotFile robot = Robot();
+  MpcController mpc(robot);
+  mpc.Reset();
+  const Scenario s = Tilted(robot, 1.0);
+  const Setpoint setpoint{s.setpoint_W};
+  mpc.SetComputeBudget(0.0);
+  EXPECT_EQ(mpc.Compute(EstimateOf(robot, s.initial), setpoint).law, ControlLaw::kLqr);
+  const ControlOutput stopped = mpc.Compute(EstimateOf(robot, s.initial), setpoint);
+  const NmpcSolution& last = mpc.solver().last();
+  ASSERT_EQ(last.status, SolveStatus::kDeadline);
+  ASSERT_EQ(last.iterations, 1);
+  ASSERT_TRUE(last.kept);
+  EXPECT_EQ(stopped.law, ControlLaw::kIterate);
+  EXPECT_EQ(stopped.tau_rigid_body, last.u0());
+  EXPECT_FALSE(mpc.records()[1].applied);
+  EXPECT_GT(mpc.records()[1].max_violation, 1e-8);  // the stopped point is measured: its dynamics do not hold yet
+  mpc.Prepare(std::numeric_limits<double>::infinity());
+  // The third sample stops at its first iterate again: nothing was made a plan, so the LQR answers.
+  EXPECT_EQ(mpc.Compute(EstimateOf(robot, s.initial), setpoint).law, ControlLaw::kLqr);
 }
 
 TEST(MpcController, TheSynchronousModeFollowsTheLastAppliedPlanWhileItsSolvesAreNotUsable) {

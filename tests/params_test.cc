@@ -298,6 +298,13 @@ TEST(Params, TheMpcBlockIsCheckedLikeTheRest) {
       {"control\\.mpc\\.local_feedback", "expected 'plan', 'plan_constrained', 'equilibrium' or 'none'"});
   ExpectRejected(Edit("    local_feedback: plan", ""), {"missing key 'control\\.mpc\\.local_feedback'"});
   ExpectRejected(Edit("    prepare_next_solve: true", ""), {"missing key 'control\\.mpc\\.prepare_next_solve'"});
+  EXPECT_EQ(f.control.mpc.schedule.stopped_solve, MpcParams::StoppedSolve::kIterate);
+  EXPECT_EQ(ParseRobotFile(Edit("stopped_solve: iterate", "stopped_solve: plan"), "scara.yaml")
+                .control.mpc.schedule.stopped_solve,
+            MpcParams::StoppedSolve::kPlan);
+  ExpectRejected(Edit("stopped_solve: iterate", "stopped_solve: lqr"),
+                 {"control\\.mpc\\.stopped_solve", "expected 'iterate' or 'plan'"});
+  ExpectRejected(Edit("    stopped_solve: iterate", ""), {"missing key 'control\\.mpc\\.stopped_solve'"});
   ExpectRejected(Edit("prepare_next_solve: true", "prepare_next_solve: 2"), {"control\\.mpc\\.prepare_next_solve"});
   EXPECT_TRUE(f.control.mpc.schedule.delay_compensation);
   ExpectRejected(Edit("delay_compensation: true", "delay_compensation: 1"),

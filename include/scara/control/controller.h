@@ -20,11 +20,16 @@ struct Setpoint {
 
 // Which law made a command: the LQR (the LQR controller, and the NMPC's fallback), the NMPC's solve of this
 // sample, or a plan followed with its local feedback (the NMPC's asynchronous and threaded modes).
-enum class ControlLaw { kUnset, kLqr, kMpc, kPlan };
+// kMpc: this sample's finished solve; kIterate: the point this sample's solve stopped at, at its deadline;
+// kPlan: a plan solved before, followed with its local feedback.
+enum class ControlLaw { kUnset, kLqr, kMpc, kPlan, kIterate };
 template <>
 struct EnumNames<ControlLaw> {
-  static constexpr std::array<std::pair<ControlLaw, const char*>, 4> kNames{
-      {{ControlLaw::kUnset, "unset"}, {ControlLaw::kLqr, "lqr"}, {ControlLaw::kMpc, "mpc"}, {ControlLaw::kPlan, "plan"}}};
+  static constexpr std::array<std::pair<ControlLaw, const char*>, 5> kNames{{{ControlLaw::kUnset, "unset"},
+                                                                            {ControlLaw::kLqr, "lqr"},
+                                                                            {ControlLaw::kMpc, "mpc"},
+                                                                            {ControlLaw::kPlan, "plan"},
+                                                                            {ControlLaw::kIterate, "iterate"}}};
 };
 
 struct ControlOutput {

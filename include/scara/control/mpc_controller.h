@@ -2,7 +2,9 @@
 //  - synchronous: every sample it solves the OptimalControlProblem on the full coupled model from the current
 //    estimate, warm-started from its previous solution, and applies the first planned torque; in Prepare
 //    (after the command has gone out) that solution becomes the plan a later sample follows, with its local
-//    feedback, when its own solve is not usable in time;
+//    feedback, when its own solve is not usable in time. A solve stopped at its deadline after an iteration
+//    or more answers with the first torque of the point it stopped at instead (control.mpc.stopped_solve
+//    iterate, law kIterate);
 //  - pipelined: every sample is answered at once with the plan solved during the previous period for the
 //    state predicted for this sample (the previous estimate carried one sample ahead under the previous
 //    command, on the nominal model), with the plan's local feedback on the prediction's error; then, in
@@ -21,7 +23,8 @@
 // predicted for when its plan will be followed (asynchronous: a solver_period ahead; threaded: the median of
 // the recent solve times), on the nominal model with the active plan followed. Its torques go through the
 // same friction compensation and supervisor as the LQR's (RunClosedLoop adds them). A solve that is late,
-// fails, is non-finite or violates a constraint is never applied: the last plan (synchronous and pipelined:
+// fails, is non-finite or violates a constraint is never applied (but for the synchronous mode's stopped
+// iterate above): the last plan (synchronous and pipelined:
 // the last that served; law kPlan) is followed while it is younger than max_plan_age and covers the present,
 // then the LQR's command is applied and counted; the next solve tries again, warm-started from the last good
 // solution. In the threaded mode max_plan_age is also the solve deadline (if shorter).

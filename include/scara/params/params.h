@@ -205,6 +205,11 @@ struct MpcSchedule {
   // same with every active constraint's curvature (the solution's sensitivity), the equilibrium LQR of the
   // set point at the sample period, or none (the plan's torque alone).
   enum class LocalFeedback { kPlan, kPlanConstrained, kEquilibrium, kNone };
+  // The synchronous mode's answer to a sample whose solve stopped at its deadline after at least one
+  // iteration from a warm start (NmpcSolution::kept): the first torque of the point it stopped at (law
+  // kIterate: a warm-started interior-point iterate is close to the solution, and is for this sample's
+  // state), or the last applied solve's plan, as for any other unusable solve.
+  enum class StoppedSolve { kIterate, kPlan };
   Mode mode = Mode::kSynchronous;
   double solver_period = 0.01;   // s, asynchronous mode: a solve starts this often and its plan is used from
                                  // one solver period later (the time the solver thread is given); threaded
@@ -216,6 +221,7 @@ struct MpcSchedule {
   // prepare the next solve (NmpcSolver::PrepareNext: its shifted start and every interval Jacobian but the
   // first), so that the solve itself evaluates only stage 0 at its first point.
   bool prepare_next_solve = true;
+  StoppedSolve stopped_solve = StoppedSolve::kIterate;
   double max_plan_age = 0.05;    // s, a plan older than this is not followed (the LQR's command is); threaded:
                                  // also the solve deadline when shorter than max_solve_time
 };
@@ -226,6 +232,7 @@ struct MpcParams {
   using LinearSolver = NmpcSolverOptions::LinearSolver;
   using Mode = MpcSchedule::Mode;
   using LocalFeedback = MpcSchedule::LocalFeedback;
+  using StoppedSolve = MpcSchedule::StoppedSolve;
   OcpParams problem;
   NmpcSolverOptions solver;
   MpcSchedule schedule;
@@ -246,6 +253,11 @@ struct EnumNames<MpcParams::Mode> {
        {MpcParams::Mode::kPipelined, "pipelined"},
        {MpcParams::Mode::kAsynchronous, "asynchronous"},
        {MpcParams::Mode::kThreaded, "threaded"}}};
+};
+template <>
+struct EnumNames<MpcParams::StoppedSolve> {
+  static constexpr std::array<std::pair<MpcParams::StoppedSolve, const char*>, 2> kNames{
+      {{MpcParams::StoppedSolve::kIterate, "iterate"}, {MpcParams::StoppedSolve::kPlan, "plan"}}};
 };
 template <>
 struct EnumNames<MpcParams::LinearSolver> {

@@ -78,7 +78,8 @@ struct RobotRunSummary {
   double max_tilt = 0;                // rad, estimate, while controlling
   double final_pivot_error = 0;       // m, estimate, when the stop began
   double max_torque = 0;              // N m, max |tau| sent
-  std::array<long, 4> law_samples{};  // samples served by each ControlLaw (unset, lqr, mpc, plan)
+  // Samples served by each ControlLaw, indexed by its value.
+  std::array<long, EnumNames<ControlLaw>::kNames.size()> law_samples{};
   long braking_samples = 0;
   bool drives_off_confirmed = false;  // a state after the stop reported the drives off
   CycleStatistics cycle;
