@@ -60,7 +60,7 @@ if [[ $tier == realtime ]]; then
   check "run --robot: the LQR balanced over the link" \
     test "$(json "$work/robot_lqr/summary.json" 'j["balanced"] and j["stop_reason"] == "duration"')" = True
   check "run --robot: log.csv has the link's columns" \
-    grep -q "^t,seq,flags,q1_sensor,.*,latency,late,law,phase$" "$work/robot_lqr/log.csv"
+    grep -q "^t,seq,flags,q1_sensor,.*,tau_applied2,lateness,latency,late,law,phase$" "$work/robot_lqr/log.csv"
   check "robot-server: no safe torque off while the controller ran" \
     test "$(json "$work/server_lqr.json" 'j["first_stop_cause"] == ""')" = True
 

@@ -3,11 +3,15 @@
 // What is asserted are outcomes a slow machine cannot change: the LQR balances, a second controller is
 // ignored, the robot's and the controller's watchdogs stop within their bounds (counted in samples), and
 // fuzzed datagrams to either side are rejected and counted without moving the robot. Label realtime.
+#include <algorithm>
 #include <atomic>
 #include <bit>
+#include <chrono>
+#include <cmath>
 #include <limits>
 #include <random>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -244,6 +248,78 @@ TEST(RobotLoopback, TheControllerIsToldTheAnswersMeanLatencyAsTheCommandDelay) {
   }
   // The late answer raised the mean by about a period / 256 while it was in the window.
   EXPECT_GT(run.log[100].latency, T);
+}
+
+// The LQR's commands, and the compute budget the loop gave each sample, by the state's seq.
+class BudgetRecorder final : public Controller {
+ public:
+  explicit BudgetRecorder(const RobotFile& robot)
+      : lqr_(robot.model, robot.control.lqr, robot.control.sample_period), T_(robot.control.sample_period) {}
+  std::string Name() const override { return "budget_recorder"; }
+  void SetComputeBudget(double seconds) override { budget_ = seconds; }
+  ControlOutput Compute(const StateEstimate& estimate, const Setpoint& setpoint) override {
+    budgets.emplace_back(static_cast<std::uint32_t>(std::lround(estimate.t / T_)), budget_);
+    return lqr_.Compute(estimate, setpoint);
+  }
+  std::vector<std::pair<std::uint32_t, double>> budgets;  // (seq, s)
+
+ private:
+  LqrController lqr_;
+  double T_;
+  double budget_ = -1;
+};
+
+TEST(RobotLoopback, AStateThatArrivesLateLeavesTheSolveThatMuchLessOfItsPeriod) {
+  // A hand-driven robot sends a still arm every 2 ms on its own schedule (robot time seq x 2 ms), the state of
+  // seq 100 1 ms late. The loop measures each state's lateness against that schedule and hands the controller
+  // the real-time deadline less it (and less the time the state waited for the loop): the late state's answer
+  // still goes out before the next state is due.
+  const RobotFile robot = Robot();
+  const double deadline = robot.control.realtime.mpc_max_solve_time;
+  const Scenario scenario = DefaultScenario(robot);
+  FakeRobot fake;
+  auto still = [&](std::uint32_t seq) {
+    link::State s = StateNumber(seq);
+    s.q = {scenario.initial[0], scenario.initial[1]};
+    s.tilt_E = {0.0, 0.0};
+    return s;
+  };
+  constexpr std::uint32_t kLate = 100, kLast = 200;
+  std::thread sender([&] {
+    EXPECT_EQ(fake.Receive().flags, 0);  // start-up
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::uint32_t seq = 1; seq <= kLast; ++seq) {
+      auto due = t0 + std::chrono::microseconds(2000 * (seq - 1));
+      if (seq == kLate) due += std::chrono::microseconds(1000);
+      std::this_thread::sleep_until(due);
+      fake.Send(still(seq));
+    }
+  });
+  UdpRobot link(LinkTo(fake.socket.LocalAddress()));
+  BudgetRecorder controller(robot);
+  const FrictionCompensation friction(MakeFrictionCompensationModel(robot.control.friction_compensation));
+  RobotRunOptions options;
+  options.duration = 0.3;  // 150 samples, then the stop (the fake's states end at seq 200)
+  const RobotRunResult run = RunOnRobot(robot, link, controller, friction, options, RealTimeSetup{});
+  sender.join();
+  ASSERT_EQ(run.summary.stop_reason, StopReason::kDuration) << run.summary.message;
+  std::vector<double> on_time;
+  double late_budget = -1, late_lateness = -1;
+  for (const auto& [seq, budget] : controller.budgets) {
+    if (seq == kLate) late_budget = budget;
+    else on_time.push_back(budget);
+  }
+  for (const RobotLogRow& row : run.log) {
+    if (row.seq == kLate) late_lateness = row.lateness;
+  }
+  ASSERT_GE(late_budget, 0.0) << "seq " << kLate << " was not computed";
+  EXPECT_GE(late_lateness, 0.9e-3);
+  EXPECT_LT(late_budget, deadline - 0.9e-3);
+  // The states on schedule keep nearly all of the deadline (a stall of this machine may cut a few).
+  ASSERT_GT(on_time.size(), 100u);
+  std::nth_element(on_time.begin(), on_time.begin() + on_time.size() / 2, on_time.end());
+  EXPECT_GT(on_time[on_time.size() / 2], deadline - 0.3e-3);
+  EXPECT_LE(*std::max_element(on_time.begin(), on_time.end()), deadline);
 }
 
 TEST(RobotLoopback, AnswersMoreThanAPeriodAfterTheirStateAreCounted) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <iomanip>
 #include <ostream>
 
@@ -57,6 +58,29 @@ class CommandDelayEstimate {
   double sum_ = 0;
 };
 
+// How late a state arrived against the robot's sample schedule: its arrival (the kernel's stamp, on the
+// controller's clock) less its robot time, against the smallest such difference of the last kWindow states,
+// which is the transport of a state sent on time (a window, so that a drift between the two clocks is
+// followed). A state the robot sent late, or the network held up, has that much less of its period left
+// before the next state is due. Fixed storage: nothing is allocated in the loop.
+class StateLateness {
+ public:
+  double Add(std::int64_t arrival_ns, double t_robot_s) {
+    const std::int64_t d = arrival_ns - std::llround(t_robot_s * 1e9);
+    window_[next_] = d;
+    next_ = (next_ + 1) % kWindow;
+    count_ = std::min(count_ + 1, kWindow);
+    std::int64_t least = d;
+    for (int i = 0; i < count_; ++i) least = std::min(least, window_[i]);
+    return static_cast<double>(d - least) * 1e-9;
+  }
+
+ private:
+  static constexpr int kWindow = 256;
+  std::array<std::int64_t, kWindow> window_{};
+  int next_ = 0, count_ = 0;
+};
+
 }  // namespace
 
 RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controller& controller,
@@ -104,6 +128,7 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
 
   Eigen::Vector2d last_pivot_acceleration = Eigen::Vector2d::Zero();
   CommandDelayEstimate command_delay(T);
+  StateLateness lateness;
   controller.SetCommandDelay(0.0);
   double last_delay = 0.0;
   double t_first = 0;
@@ -128,6 +153,7 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
 
       RobotLogRow row;
       row.t = m.t;
+      row.lateness = lateness.Add(received, m.t);
       row.seq = link.last_seq;
       row.flags = link.last_flags;
       row.measurement = m;
@@ -174,10 +200,11 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
         tau = supervisor.Limit(safe_stop.BrakingTorque(estimate));
         ++s.braking_samples;
       } else {
-        // The answer's deadline runs from the state's arrival: a state that waited for the loop leaves the
-        // controller's solve that much less.
+        // The answer's deadline runs from when the state was due: a state that arrived late, or waited for the
+        // loop, leaves the controller's solve that much less, so that the answer still goes out before the
+        // next state is due.
         const double waited_s = static_cast<double>(MonotonicNs() - received) * 1e-9;
-        controller.SetComputeBudget(std::max(0.0, c.realtime.mpc_max_solve_time - waited_s));
+        controller.SetComputeBudget(std::max(0.0, c.realtime.mpc_max_solve_time - waited_s - row.lateness));
         const double delay = command_delay.Delay();
         if (delay != last_delay) controller.SetCommandDelay(delay);
         last_delay = delay;
@@ -206,7 +233,7 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
       if (row.phase == RunPhase::kControl) command_delay.Add(row.latency);
       s.cycle.answered_over_period += row.latency > T;
       // The preparation phase: what is left of the period until the next state is due, less the margin.
-      if (!safe_stop.braking()) controller.Prepare(T - row.latency - c.realtime.mpc_prepare_margin);
+      if (!safe_stop.braking()) controller.Prepare(T - row.lateness - row.latency - c.realtime.mpc_prepare_margin);
       row.late = link.answered_late > late_before;
       row.tau = tau;
       if (row.late) {
@@ -283,7 +310,7 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
 void WriteRobotLogCsv(const std::vector<RobotLogRow>& log, std::ostream& out) {
   out << "t,seq,flags,q1_sensor,q2_sensor,alpha_E_sensor,beta_E_sensor,"
          "est_q1,est_q2,est_dq1,est_dq2,est_alpha,est_beta,est_dalpha,est_dbeta,pivot_x,pivot_y,pivot_error,"
-         "ddx_s,ddy_s,tau_rb1,tau_rb2,tau1,tau2,tau_applied1,tau_applied2,latency,late,law,phase\n";
+         "ddx_s,ddy_s,tau_rb1,tau_rb2,tau1,tau2,tau_applied1,tau_applied2,lateness,latency,late,law,phase\n";
   out << std::setprecision(10);
   const int order[8] = {0, 1, 4, 5, 2, 3, 6, 7};
   for (const RobotLogRow& r : log) {
@@ -293,7 +320,7 @@ void WriteRobotLogCsv(const std::vector<RobotLogRow>& log, std::ostream& out) {
     out << "," << r.p_pivot_W.x() << "," << r.p_pivot_W.y() << "," << r.pivot_error << ","
         << r.pivot_acceleration_W.x() << "," << r.pivot_acceleration_W.y() << "," << r.tau_rigid_body[0]
         << "," << r.tau_rigid_body[1] << "," << r.tau[0] << "," << r.tau[1] << "," << r.tau_applied[0] << ","
-        << r.tau_applied[1] << "," << r.latency << "," << (r.late ? 1 : 0) << "," << ToString(r.law) << ","
+        << r.tau_applied[1] << "," << r.lateness << "," << r.latency << "," << (r.late ? 1 : 0) << "," << ToString(r.law) << ","
         << ToString(r.phase) << "\n";
   }
 }

@@ -49,6 +49,9 @@ struct RobotLogRow {
   Eigen::Vector2d tau_rigid_body = Eigen::Vector2d::Zero();        // N m
   Eigen::Vector2d tau = Eigen::Vector2d::Zero();                   // N m sent (after compensation and limits)
   Eigen::Vector2d tau_applied = Eigen::Vector2d::Zero();           // N m, what the robot reported it applied
+  // s, how late the state arrived against the robot's sample schedule (its arrival less its robot time,
+  // against the least of the last 256 states'); the solve's deadline and Prepare's time are that much shorter
+  double lateness = 0;
   double latency = 0;                                              // s, state received -> command sent
   bool late = false;  // the next state had arrived before the answer went
   ControlLaw law = ControlLaw::kUnset;
