@@ -138,28 +138,51 @@ TEST(MpcController, TheSynchronousSolveKeepsWithinTheComputeBudget) {
 }
 
 TEST(MpcController, ASynchronousSolveStoppedAfterAnIterationAnswersWithTheFirstTorqueOfItsPoint) {
-  // The deadline stops the first solve at its first iterate (no point: the LQR answers, there is no plan
-  // without Start) and the second after the iteration it takes regardless: that point's first torque is the
-  // command, unchanged by the friction-free FromTorque, and is not made the plan followed.
+  // With no time left a solve stops at its first iterate, and the one after it takes an iteration regardless
+  // (NmpcSolver). Warm-started, that stopped point's first torque is the command; cold, it is not used.
   const RobotFile robot = Robot();
-  MpcController mpc(robot);
-  mpc.Reset();
+  RobotFile following = robot;
+  following.control.mpc.schedule.stopped_solve = MpcParams::StoppedSolve::kPlan;
   const Scenario s = Tilted(robot, 1.0);
   const Setpoint setpoint{s.setpoint_W};
-  mpc.SetComputeBudget(0.0);
-  EXPECT_EQ(mpc.Compute(EstimateOf(robot, s.initial), setpoint).law, ControlLaw::kLqr);
-  const ControlOutput stopped = mpc.Compute(EstimateOf(robot, s.initial), setpoint);
-  const NmpcSolution& last = mpc.solver().last();
-  ASSERT_EQ(last.status, SolveStatus::kDeadline);
-  ASSERT_EQ(last.iterations, 1);
-  ASSERT_TRUE(last.kept);
-  EXPECT_EQ(stopped.law, ControlLaw::kIterate);
-  EXPECT_EQ(stopped.tau_rigid_body, last.u0());
+  const StateEstimate e = EstimateOf(robot, s.initial);
+  // Cold (no Start): the LQR answers both, the second's point measured (its dynamics do not hold yet).
+  MpcController cold(robot);
+  cold.Reset();
+  cold.SetComputeBudget(0.0);
+  EXPECT_EQ(cold.Compute(e, setpoint).law, ControlLaw::kLqr);
+  EXPECT_EQ(cold.Compute(e, setpoint).law, ControlLaw::kLqr);
+  ASSERT_EQ(cold.solver().last().iterations, 1);
+  ASSERT_TRUE(cold.solver().last().kept);
+  EXPECT_FALSE(cold.solver().last().warm_started);
+  EXPECT_GT(cold.records()[1].max_violation, 1e-8);
+  // Warm from the start-up solve, beside the same controller with stopped_solve plan.
+  MpcController mpc(robot), plan(following);
+  std::vector<ControlOutput> out[2];
+  for (MpcController* c : {&mpc, &plan}) {
+    c->Reset();
+    c->Start(e, setpoint);
+    c->SetComputeBudget(0.0);
+    for (int k = 0; k < 3; ++k) {
+      out[c == &plan].push_back(c->Compute(e, setpoint));
+      if (k == 1) {
+        ASSERT_EQ(c->solver().last().status, SolveStatus::kDeadline);
+        ASSERT_EQ(c->solver().last().iterations, 1);
+        ASSERT_TRUE(c->solver().last().warm_started);
+        if (c == &mpc) EXPECT_EQ(out[0][1].tau_rigid_body, c->solver().last().u0());
+      }
+      c->Prepare(std::numeric_limits<double>::infinity());
+    }
+  }
+  EXPECT_EQ(out[0][0].law, ControlLaw::kPlan);  // stopped at its first iterate: the start-up solve's plan
+  EXPECT_EQ(out[0][1].law, ControlLaw::kIterate);
+  EXPECT_EQ(out[1][1].law, ControlLaw::kPlan);
+  EXPECT_GT((out[0][1].tau_rigid_body - out[1][1].tau_rigid_body).norm(), 1e-9);
   EXPECT_FALSE(mpc.records()[1].applied);
-  EXPECT_GT(mpc.records()[1].max_violation, 1e-8);  // the stopped point is measured: its dynamics do not hold yet
-  mpc.Prepare(std::numeric_limits<double>::infinity());
-  // The third sample stops at its first iterate again: nothing was made a plan, so the LQR answers.
-  EXPECT_EQ(mpc.Compute(EstimateOf(robot, s.initial), setpoint).law, ControlLaw::kLqr);
+  // The third stops at its first iterate again and follows the plan: the start-up solve's in both, the
+  // stopped point was not made one.
+  EXPECT_EQ(out[0][2].law, ControlLaw::kPlan);
+  EXPECT_EQ(out[0][2].tau_rigid_body, out[1][2].tau_rigid_body);
 }
 
 TEST(MpcController, TheSynchronousModeFollowsTheLastAppliedPlanWhileItsSolvesAreNotUsable) {

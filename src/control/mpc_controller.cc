@@ -380,7 +380,7 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
   Eigen::Vector2d tau;
   if (applied) {
     out = FromTorque(x, s.u0(), ControlLaw::kMpc);
-  } else if (s.status == SolveStatus::kDeadline && s.kept &&
+  } else if (s.status == SolveStatus::kDeadline && s.kept && s.warm_started &&
              robot_.control.mpc.schedule.stopped_solve == MpcParams::StoppedSolve::kIterate) {
     out = FromTorque(x, s.u0(), ControlLaw::kIterate);  // not made a plan: the plan followed stays a solution's
   } else if (followed_.valid && followed_p0_ == setpoint.p_pivot_W &&

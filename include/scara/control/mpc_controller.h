@@ -2,8 +2,8 @@
 //  - synchronous: every sample it solves the OptimalControlProblem on the full coupled model from the current
 //    estimate, warm-started from its previous solution, and applies the first planned torque; in Prepare
 //    (after the command has gone out) that solution becomes the plan a later sample follows, with its local
-//    feedback, when its own solve is not usable in time. A solve stopped at its deadline after an iteration
-//    or more answers with the first torque of the point it stopped at instead (control.mpc.stopped_solve
+//    feedback, when its own solve is not usable in time. A warm-started solve stopped at its deadline after an
+//    iteration or more answers with the first torque of the point it stopped at instead (control.mpc.stopped_solve
 //    iterate, law kIterate);
 //  - pipelined: every sample is answered at once with the plan solved during the previous period for the
 //    state predicted for this sample (the previous estimate carried one sample ahead under the previous
