@@ -189,8 +189,9 @@ std::function<int()> AddRunCommand(CLI::App& app) {
       "Override entries of the scenario's initial state: q1=..,q2=..,dq1=..,dq2=..,alpha=..,beta=..,"
       "dalpha=..,dbeta=.. (rad, rad/s)");
   cmd->add_option("--duration", o->duration, "Override the scenario's duration, s");
-  cmd->add_option("--output-dir", o->output_dir, "Folder for log.csv, summary.json and, with --controller mpc, solves.csv (one row per "
-                  "solve: its sample, status, iterations, wall-clock time and deadline; created if missing)")
+  cmd->add_option("--output-dir", o->output_dir,
+                  "Folder for log.csv, summary.json and, with --controller mpc, solves.csv (one row per solve: its "
+                  "sample, status, iterations, wall-clock time and deadline; created if missing)")
       ->required();
   cmd->add_flag("--ideal", o->ideal, "Run on the ideal plant (no friction, elasticity or sensor effects)");
   cmd->add_option("--friction", o->friction,

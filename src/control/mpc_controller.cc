@@ -7,9 +7,9 @@
 #include <condition_variable>
 #include <exception>
 #include <iomanip>
-#include <ostream>
 #include <limits>
 #include <mutex>
+#include <ostream>
 #include <thread>
 
 #include "scara/common/error.h"

@@ -18,10 +18,9 @@ struct Setpoint {
   Eigen::Vector2d p_pivot_W = Eigen::Vector2d::Zero();  // m, x0: where the pivot should come to rest
 };
 
-// Which law made a command: the LQR (the LQR controller, and the NMPC's fallback), the NMPC's solve of this
-// sample, or a plan followed with its local feedback (the NMPC's asynchronous and threaded modes).
-// kMpc: this sample's finished solve; kIterate: the point this sample's solve stopped at, at its deadline;
-// kPlan: a plan solved before, followed with its local feedback.
+// Which law made a command: kLqr the LQR (the LQR controller, and the NMPC's fallback); kMpc the NMPC's
+// finished solve of this sample; kPlan a plan solved before, followed with its local feedback; kIterate the
+// point the synchronous NMPC's solve of this sample stopped at, at its deadline.
 enum class ControlLaw { kUnset, kLqr, kMpc, kPlan, kIterate };
 template <>
 struct EnumNames<ControlLaw> {

@@ -24,10 +24,9 @@
 // the recent solve times), on the nominal model with the active plan followed. Its torques go through the
 // same friction compensation and supervisor as the LQR's (RunClosedLoop adds them). A solve that is late,
 // fails, is non-finite or violates a constraint is never applied (but for the synchronous mode's stopped
-// iterate above): the last plan (synchronous and pipelined:
-// the last that served; law kPlan) is followed while it is younger than max_plan_age and covers the present,
-// then the LQR's command is applied and counted; the next solve tries again, warm-started from the last good
-// solution. In the threaded mode max_plan_age is also the solve deadline (if shorter).
+// point above): the last plan (synchronous and pipelined: the last that served; law kPlan) is followed while
+// it is younger than max_plan_age and covers the present, then the LQR's command is applied and counted; the
+// next solve tries again, warm-started from the last good solution. In the threaded mode max_plan_age is also the solve deadline (if shorter).
 #pragma once
 
 #include <chrono>
