@@ -74,9 +74,9 @@ control:
                                        # of the recent solve times); false: from the estimate
     prepare_next_solve: true           # synchronous and pipelined: after each command, while time is left, the next solve's
                                        # shifted start and interval Jacobians are prepared (NmpcSolver::PrepareNext)
-    stopped_solve: iterate             # synchronous: a warm-started solve stopped at its deadline after an iteration or more
-                                       # answers with the first torque of the point it stopped at (law "iterate"); "plan": the last
-                                       # applied solve's plan is followed instead, as after a failed solve
+    stopped_solve: iterate             # a warm-started solve stopped at its deadline after an iteration or more answers its sample
+                                       # with the point it stopped at (law "iterate"; synchronous: its first torque; pipelined:
+                                       # its plan with gains); "plan": the last plan is followed instead, as after a failed solve
     max_plan_age: 0.05                 # s, an older plan is not followed (the LQR's command is);
                                        # threaded: also the solve deadline when shorter than max_solve_time
     warm_start: true                   # from the previous solution shifted in time, primal and dual (false: always cold)

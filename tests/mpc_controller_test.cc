@@ -445,6 +445,42 @@ TEST(MpcController, PipelinedModeAnswersWithThePlanPreparedForThePredictedState)
   EXPECT_EQ(mpc.Compute(EstimateOf(robot, x2), moved).law, ControlLaw::kLqr);
 }
 
+TEST(MpcController, APipelinedSolveStoppedAfterAnIterationAnswersTheNextSampleWithThePlanOfItsPoint) {
+  // With no time to prepare, the solve stops at its first iterate and the one after it takes an iteration
+  // regardless (NmpcSolver): warm-started, the plan of the point it stopped at answers the next sample (law
+  // iterate) and is not made the plan followed; with stopped_solve plan that sample follows the last plan.
+  RobotFile robot = Robot();
+  robot.control.mpc.schedule.mode = MpcParams::Mode::kPipelined;
+  RobotFile following = robot;
+  following.control.mpc.schedule.stopped_solve = MpcParams::StoppedSolve::kPlan;
+  const Scenario s = Tilted(robot, 1.0);
+  const Setpoint setpoint{s.setpoint_W};
+  const StateEstimate e = EstimateOf(robot, s.initial);
+  MpcController mpc(robot), plan(following);
+  std::vector<ControlOutput> out[2];
+  for (MpcController* c : {&mpc, &plan}) {
+    c->Reset();
+    c->Start(e, setpoint);
+    for (int k = 0; k < 4; ++k) {
+      out[c == &plan].push_back(c->Compute(e, setpoint));
+      c->Prepare(0.0);
+      if (k == 1) {
+        ASSERT_EQ(c->solver().last().status, SolveStatus::kDeadline);
+        ASSERT_EQ(c->solver().last().iterations, 1);
+        ASSERT_TRUE(c->solver().last().warm_started);
+      }
+    }
+  }
+  const ControlLaw expected[2][4] = {{ControlLaw::kMpc, ControlLaw::kPlan, ControlLaw::kIterate, ControlLaw::kPlan},
+                                     {ControlLaw::kMpc, ControlLaw::kPlan, ControlLaw::kPlan, ControlLaw::kPlan}};
+  for (int v = 0; v < 2; ++v) {
+    for (int k = 0; k < 4; ++k) EXPECT_EQ(out[v][k].law, expected[v][k]) << "variant " << v << ", sample " << k;
+  }
+  EXPECT_GT((out[0][2].tau_rigid_body - out[1][2].tau_rigid_body).norm(), 1e-9);
+  // The fourth sample follows the start-up solve's plan in both: the stopped point's was not made it.
+  EXPECT_EQ(out[0][3].tau_rigid_body, out[1][3].tau_rigid_body);
+}
+
 TEST(MpcController, PipelinedModeBringsThePendulumUpOnTheFullPlant) {
   RobotFile robot = Robot();
   robot.control.mpc.schedule.mode = MpcParams::Mode::kPipelined;

@@ -274,6 +274,7 @@ void MpcController::Reset() {
   pending_ = Plan{};
   request_ = PrepareRequest{};
   prepared_ = Plan{};
+  prepared_stopped_ = false;
   followed_ = Plan{};
   prepare_seconds_ = 0;
   plan_seconds_ = 0;
@@ -309,6 +310,7 @@ void MpcController::Start(const StateEstimate& estimate, const Setpoint& setpoin
     case MpcParams::Mode::kPipelined:  // the first sample is answered with it; the next solve shifts by T
       since_kept_ = s.kept ? T : 0.0;
       prepared_ = plan;
+      prepared_stopped_ = false;
       request_ = PrepareRequest{false, x, s.u0(), p0, NAN};
       PrepareNextSolve(std::numeric_limits<double>::infinity(), std::chrono::steady_clock::now());
       break;
@@ -405,9 +407,11 @@ ControlOutput MpcController::ComputePipelined(const StateEstimate& estimate, con
   // The plan Prepare solved for this sample (node 0 at `now`), if it is usable and for this set point; else
   // the last plan that served, with its local feedback, while it is younger than max_plan_age; else the LQR.
   if (prepared_.valid && request_.p0 == setpoint.p_pivot_W && follower_.Torque(prepared_, now, x, &tau)) {
-    out = FromTorque(x, tau, ControlLaw::kMpc);
-    std::swap(followed_, prepared_);  // buffers exchanged, nothing allocated
-    followed_p0_ = request_.p0;
+    out = FromTorque(x, tau, prepared_stopped_ ? ControlLaw::kIterate : ControlLaw::kMpc);
+    if (!prepared_stopped_) {  // a stopped point's plan serves this sample only: the plan followed stays a solution's
+      std::swap(followed_, prepared_);  // buffers exchanged, nothing allocated
+      followed_p0_ = request_.p0;
+    }
   } else if (followed_.valid && followed_p0_ == setpoint.p_pivot_W && follower_.Torque(followed_, now, x, &tau)) {
     out = FromTorque(x, tau, ControlLaw::kPlan);
   } else {
@@ -436,10 +440,19 @@ void MpcController::Prepare(double available_s) {
   // The next sample's state: this sample's estimate under its command for one period on the nominal model
   // (the friction compensation added to the command cancels the friction the model leaves out).
   const State<double> x1 = ocp_->Integrate(request_.x, request_.tau, T);
+  const MpcParams& m = robot_.control.mpc;
   const MpcSolveRecord record = SolveForPlan(*solver_, x1, request_.p0, since_kept_, std::max(0.0, available_s),
-                                             time_, time_ - T, robot_.control.mpc, T, &equilibrium_gain_, &prepared_);
+                                             time_, time_ - T, m, T, &equilibrium_gain_, &prepared_);
   records_.push_back(record);
   const NmpcSolution& s = solver_->last();
+  // A warm-started solve stopped at its deadline after an iteration or more: the plan of the point it stopped
+  // at, with its gains, answers the next sample (stopped_solve iterate).
+  prepared_stopped_ = false;
+  if (!prepared_.valid && s.status == SolveStatus::kDeadline && s.kept && s.warm_started &&
+      m.schedule.stopped_solve == MpcParams::StoppedSolve::kIterate) {
+    MpcSolveRecord unused = record;
+    prepared_stopped_ = MakePlan(*solver_, s, time_, time_ - T, request_.p0, m, T, &equilibrium_gain_, &prepared_, &unused);
+  }
   since_kept_ = s.kept ? T : since_kept_ + T;
   PrepareNextSolve(available_s, start);
 }

@@ -20,7 +20,8 @@ struct Setpoint {
 
 // Which law made a command: kLqr the LQR (the LQR controller, and the NMPC's fallback); kMpc the NMPC's
 // finished solve of this sample; kPlan a plan solved before, followed with its local feedback; kIterate the
-// point the synchronous NMPC's solve of this sample stopped at, at its deadline.
+// point the NMPC's solve for this sample stopped at, at its deadline (synchronous: its first torque;
+// pipelined: its plan).
 enum class ControlLaw { kUnset, kLqr, kMpc, kPlan, kIterate };
 template <>
 struct EnumNames<ControlLaw> {

@@ -9,7 +9,8 @@
 //    state predicted for this sample (the previous estimate carried one sample ahead under the previous
 //    command, on the nominal model), with the plan's local feedback on the prediction's error; then, in
 //    Prepare, it solves for the next sample with the time left until that sample as the deadline. A solve
-//    that is not usable by then leaves the next sample to the last plan that served;
+//    that is not usable by then leaves the next sample to the plan of the point it stopped at (warm-started,
+//    an iteration or more, stopped_solve iterate; law kIterate), else to the last plan that served;
 //  - asynchronous (simulated time, deterministic): a solve starts every solver_period and its plan becomes
 //    the active one a solver_period later (the time a solver thread is given; the solve itself takes no
 //    simulated time);
@@ -23,10 +24,11 @@
 // predicted for when its plan will be followed (asynchronous: a solver_period ahead; threaded: the median of
 // the recent solve times), on the nominal model with the active plan followed. Its torques go through the
 // same friction compensation and supervisor as the LQR's (RunClosedLoop adds them). A solve that is late,
-// fails, is non-finite or violates a constraint is never applied (but for the synchronous mode's stopped
-// point above): the last plan (synchronous and pipelined: the last that served; law kPlan) is followed while
-// it is younger than max_plan_age and covers the present, then the LQR's command is applied and counted; the
-// next solve tries again, warm-started from the last good solution. In the threaded mode max_plan_age is also the solve deadline (if shorter).
+// fails, is non-finite or violates a constraint is never applied (but for the stopped points above): the
+// last plan (synchronous and pipelined: the last that served; law kPlan) is followed while it is younger
+// than max_plan_age and covers the present, then the LQR's command is applied and counted; the next solve
+// tries again, warm-started from the last good solution. In the threaded mode max_plan_age is also the
+// solve deadline (if shorter).
 #pragma once
 
 #include <chrono>
@@ -173,9 +175,10 @@ class MpcController final : public Controller {
     Eigen::Vector2d p0 = Eigen::Vector2d::Zero();
     double applied_t0 = NAN;  // s
   } request_;
-  // Pipelined: the plan Prepare solved for the next sample; synchronous: the buffer Prepare makes the applied
-  // solve's plan in.
+  // Pipelined: the plan Prepare solved for the next sample (prepared_stopped_: of a point its solve stopped at,
+  // at its deadline); synchronous: the buffer Prepare makes the applied solve's plan in.
   Plan prepared_;
+  bool prepared_stopped_ = false;
   // Synchronous and pipelined: the last plan that served a sample and its set point, followed (law kPlan)
   // while a sample's own solve is not usable, within max_plan_age; then the LQR's command.
   Plan followed_;

@@ -205,10 +205,10 @@ struct MpcSchedule {
   // same with every active constraint's curvature (the solution's sensitivity), the equilibrium LQR of the
   // set point at the sample period, or none (the plan's torque alone).
   enum class LocalFeedback { kPlan, kPlanConstrained, kEquilibrium, kNone };
-  // The synchronous mode's answer to a sample whose solve stopped at its deadline after at least one
-  // iteration from a warm start (NmpcSolution::kept): the first torque of the point it stopped at (law
-  // kIterate: a warm-started interior-point iterate is close to the solution, and is for this sample's
-  // state), or the last applied solve's plan, as for any other unusable solve.
+  // The answer to a sample whose solve stopped at its deadline after at least one iteration from a warm start
+  // (NmpcSolution::kept), law kIterate: synchronous, the first torque of the point it stopped at; pipelined,
+  // the plan of that point with its gains (a warm-started interior-point iterate is close to the solution,
+  // and is for this sample's state). Or, kPlan, the last plan, as for any other unusable solve.
   enum class StoppedSolve { kIterate, kPlan };
   Mode mode = Mode::kSynchronous;
   double solver_period = 0.01;   // s, asynchronous mode: a solve starts this often and its plan is used from
