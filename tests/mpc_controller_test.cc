@@ -81,7 +81,8 @@ TEST(MpcController, FallsBackToThePlanThenTheLqrWhenSolvesFailOrAreLateAndTakesO
   // Late solves likewise. A solve stopped at its first iterate has no point of its own and follows the plan;
   // the next one takes an iteration regardless (NmpcSolver) and answers with the point it stopped at
   // (stopped_solve iterate); with stopped_solve plan every late solve follows the plan.
-  for (const MpcParams::StoppedSolve stopped : {MpcParams::StoppedSolve::kIterate, MpcParams::StoppedSolve::kPlan}) {
+  for (const MpcParams::StoppedSolve stopped :
+       {MpcParams::StoppedSolve::kIterate, MpcParams::StoppedSolve::kPlan}) {
     RobotFile variant = robot;
     variant.control.mpc.schedule.stopped_solve = stopped;
     MpcController late(variant);
@@ -471,10 +472,12 @@ TEST(MpcController, APipelinedSolveStoppedAfterAnIterationAnswersTheNextSampleWi
       }
     }
   }
-  const ControlLaw expected[2][4] = {{ControlLaw::kMpc, ControlLaw::kPlan, ControlLaw::kIterate, ControlLaw::kPlan},
-                                     {ControlLaw::kMpc, ControlLaw::kPlan, ControlLaw::kPlan, ControlLaw::kPlan}};
+  const ControlLaw expected[2][4] = {
+      {ControlLaw::kMpc, ControlLaw::kPlan, ControlLaw::kIterate, ControlLaw::kPlan},
+      {ControlLaw::kMpc, ControlLaw::kPlan, ControlLaw::kPlan, ControlLaw::kPlan}};
   for (int v = 0; v < 2; ++v) {
-    for (int k = 0; k < 4; ++k) EXPECT_EQ(out[v][k].law, expected[v][k]) << "variant " << v << ", sample " << k;
+    for (int k = 0; k < 4; ++k)
+      EXPECT_EQ(out[v][k].law, expected[v][k]) << "variant " << v << ", sample " << k;
   }
   EXPECT_GT((out[0][2].tau_rigid_body - out[1][2].tau_rigid_body).norm(), 1e-9);
   // The fourth sample follows the start-up solve's plan in both: the stopped point's was not made it.
@@ -494,7 +497,8 @@ TEST(MpcController, PipelinedModeBringsThePendulumUpOnTheFullPlant) {
   EXPECT_EQ(r.summary.max_workspace_violation, 0.0);
   EXPECT_EQ(mpc.records().size(), r.log.size() - 1);  // one solve after each sample but the last
   // Each solve is recorded against the sample whose estimate it carried ahead: the one before it served.
-  for (std::size_t k = 0; k < mpc.records().size(); ++k) ASSERT_EQ(mpc.records()[k].sample, static_cast<long>(k));
+  for (std::size_t k = 0; k < mpc.records().size(); ++k)
+    ASSERT_EQ(mpc.records()[k].sample, static_cast<long>(k));
   for (std::size_t k = 0; k < r.log.size(); ++k) ASSERT_EQ(r.log[k].law, ControlLaw::kMpc) << "sample " << k;
   double late_tilt = 0;  // rad, the largest tilt over the last 0.5 s
   for (const LogRow& row : r.log) {

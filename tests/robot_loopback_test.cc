@@ -270,10 +270,10 @@ class BudgetRecorder final : public Controller {
 };
 
 TEST(RobotLoopback, AStateThatArrivesLateLeavesTheSolveThatMuchLessOfItsPeriod) {
-  // A hand-driven robot sends a still arm every 2 ms on its own schedule (robot time seq x 2 ms), the state of
-  // seq 100 1 ms late. The loop measures each state's lateness against that schedule and hands the controller
-  // the real-time deadline less it (and less the time the state waited for the loop): the late state's answer
-  // still goes out before the next state is due.
+  // A hand-driven robot sends a still arm every 2 ms on its own schedule (robot time seq x 2 ms), the state
+  // of seq 100 1 ms late. The loop measures each state's lateness against that schedule and hands the
+  // controller the real-time deadline less it (and less the time the state waited for the loop): the late
+  // state's answer still goes out before the next state is due.
   const RobotFile robot = Robot();
   const double deadline = robot.control.realtime.mpc_max_solve_time;
   const Scenario scenario = DefaultScenario(robot);
@@ -306,8 +306,10 @@ TEST(RobotLoopback, AStateThatArrivesLateLeavesTheSolveThatMuchLessOfItsPeriod) 
   std::vector<double> on_time;
   double late_budget = -1, late_lateness = -1;
   for (const auto& [seq, budget] : controller.budgets) {
-    if (seq == kLate) late_budget = budget;
-    else on_time.push_back(budget);
+    if (seq == kLate)
+      late_budget = budget;
+    else
+      on_time.push_back(budget);
   }
   for (const RobotLogRow& row : run.log) {
     if (row.seq == kLate) late_lateness = row.lateness;

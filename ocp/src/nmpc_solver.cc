@@ -431,7 +431,8 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (Usable(s.status) && elapsed > deadline) s.status = SolveStatus::kDeadline;
   // A point stopped at the deadline is measured as well: how far its dynamics are from holding.
-  if (s.status == SolveStatus::kDeadline && have_point && s.z.allFinite()) s.max_violation = m.Violation(s.z, x0);
+  if (s.status == SolveStatus::kDeadline && have_point && s.z.allFinite())
+    s.max_violation = m.Violation(s.z, x0);
   if (Usable(s.status)) {
     if (!s.z.allFinite()) {
       s.status = SolveStatus::kNonFinite;

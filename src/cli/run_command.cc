@@ -190,8 +190,8 @@ std::function<int()> AddRunCommand(CLI::App& app) {
       "dalpha=..,dbeta=.. (rad, rad/s)");
   cmd->add_option("--duration", o->duration, "Override the scenario's duration, s");
   cmd->add_option("--output-dir", o->output_dir,
-                  "Folder for log.csv, summary.json and, with --controller mpc, solves.csv (one row per solve: its "
-                  "sample, status, iterations, wall-clock time and deadline; created if missing)")
+                  "Folder for log.csv, summary.json and, with --controller mpc, solves.csv (one row per "
+                  "solve: its sample, status, iterations, wall-clock time and deadline; created if missing)")
       ->required();
   cmd->add_flag("--ideal", o->ideal, "Run on the ideal plant (no friction, elasticity or sensor effects)");
   cmd->add_option("--friction", o->friction,
@@ -209,8 +209,8 @@ std::function<int()> AddRunCommand(CLI::App& app) {
                   "With --controller mpc: inject solver faults from the first solve on, KIND:COUNT[:STALL_S] "
                   "(KIND fail, late or stall; e.g. stall:20:0.05, 20 solves held up 50 ms each)");
   cmd->add_option("--log-every", o->log_every,
-                  "Simulated runs: keep every N-th sample in log.csv (0: no log.csv and no solves.csv, the summary "
-                  "only)")
+                  "Simulated runs: keep every N-th sample in log.csv (0: no log.csv and no solves.csv, the "
+                  "summary only)")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000000));
   cmd->add_flag("--rearm", o->rearm,

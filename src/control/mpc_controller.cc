@@ -384,7 +384,8 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
     out = FromTorque(x, s.u0(), ControlLaw::kMpc);
   } else if (s.status == SolveStatus::kDeadline && s.kept && s.warm_started &&
              robot_.control.mpc.schedule.stopped_solve == MpcParams::StoppedSolve::kIterate) {
-    out = FromTorque(x, s.u0(), ControlLaw::kIterate);  // not made a plan: the plan followed stays a solution's
+    // Not made a plan: the plan followed stays a solution's.
+    out = FromTorque(x, s.u0(), ControlLaw::kIterate);
   } else if (followed_.valid && followed_p0_ == setpoint.p_pivot_W &&
              follower_.Torque(followed_, now + delay, x0, &tau)) {  // the plan where the command acts
     out = FromTorque(x, tau, ControlLaw::kPlan);
@@ -404,11 +405,13 @@ ControlOutput MpcController::ComputePipelined(const StateEstimate& estimate, con
   time_ += robot_.control.sample_period;
   Eigen::Vector2d tau;
   ControlOutput out;
-  // The plan Prepare solved for this sample (node 0 at `now`), if it is usable and for this set point; else
-  // the last plan that served, with its local feedback, while it is younger than max_plan_age; else the LQR.
+  // The plan Prepare solved for this sample (node 0 at `now`), if it is usable (or of the point its solve
+  // stopped at) and for this set point; else the last plan that served, with its local feedback, while it is
+  // younger than max_plan_age; else the LQR. A stopped point's plan serves this sample only: the plan
+  // followed stays a solution's.
   if (prepared_.valid && request_.p0 == setpoint.p_pivot_W && follower_.Torque(prepared_, now, x, &tau)) {
     out = FromTorque(x, tau, prepared_stopped_ ? ControlLaw::kIterate : ControlLaw::kMpc);
-    if (!prepared_stopped_) {  // a stopped point's plan serves this sample only: the plan followed stays a solution's
+    if (!prepared_stopped_) {
       std::swap(followed_, prepared_);  // buffers exchanged, nothing allocated
       followed_p0_ = request_.p0;
     }
@@ -441,8 +444,9 @@ void MpcController::Prepare(double available_s) {
   // (the friction compensation added to the command cancels the friction the model leaves out).
   const State<double> x1 = ocp_->Integrate(request_.x, request_.tau, T);
   const MpcParams& m = robot_.control.mpc;
-  const MpcSolveRecord record = SolveForPlan(*solver_, x1, request_.p0, since_kept_, std::max(0.0, available_s),
-                                             time_, time_ - T, m, T, &equilibrium_gain_, &prepared_);
+  const MpcSolveRecord record =
+      SolveForPlan(*solver_, x1, request_.p0, since_kept_, std::max(0.0, available_s), time_, time_ - T, m, T,
+                   &equilibrium_gain_, &prepared_);
   records_.push_back(record);
   const NmpcSolution& s = solver_->last();
   // A warm-started solve stopped at its deadline after an iteration or more: the plan of the point it stopped
@@ -451,7 +455,8 @@ void MpcController::Prepare(double available_s) {
   if (!prepared_.valid && s.status == SolveStatus::kDeadline && s.kept && s.warm_started &&
       m.schedule.stopped_solve == MpcParams::StoppedSolve::kIterate) {
     MpcSolveRecord unused = record;
-    prepared_stopped_ = MakePlan(*solver_, s, time_, time_ - T, request_.p0, m, T, &equilibrium_gain_, &prepared_, &unused);
+    prepared_stopped_ =
+        MakePlan(*solver_, s, time_, time_ - T, request_.p0, m, T, &equilibrium_gain_, &prepared_, &unused);
   }
   since_kept_ = s.kept ? T : since_kept_ + T;
   PrepareNextSolve(available_s, start);

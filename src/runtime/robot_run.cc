@@ -200,9 +200,9 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
         tau = supervisor.Limit(safe_stop.BrakingTorque(estimate));
         ++s.braking_samples;
       } else {
-        // The answer's deadline runs from when the state was due: a state that arrived late, or waited for the
-        // loop, leaves the controller's solve that much less, so that the answer still goes out before the
-        // next state is due.
+        // The answer's deadline runs from when the state was due: a state that arrived late, or waited for
+        // the loop, leaves the controller's solve that much less, so that the answer still goes out before
+        // the next state is due.
         const double waited_s = static_cast<double>(MonotonicNs() - received) * 1e-9;
         controller.SetComputeBudget(std::max(0.0, c.realtime.mpc_max_solve_time - waited_s - row.lateness));
         const double delay = command_delay.Delay();
@@ -233,7 +233,8 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
       if (row.phase == RunPhase::kControl) command_delay.Add(row.latency);
       s.cycle.answered_over_period += row.latency > T;
       // The preparation phase: what is left of the period until the next state is due, less the margin.
-      if (!safe_stop.braking()) controller.Prepare(T - row.lateness - row.latency - c.realtime.mpc_prepare_margin);
+      if (!safe_stop.braking())
+        controller.Prepare(T - row.lateness - row.latency - c.realtime.mpc_prepare_margin);
       row.late = link.answered_late > late_before;
       row.tau = tau;
       if (row.late) {
@@ -320,8 +321,8 @@ void WriteRobotLogCsv(const std::vector<RobotLogRow>& log, std::ostream& out) {
     out << "," << r.p_pivot_W.x() << "," << r.p_pivot_W.y() << "," << r.pivot_error << ","
         << r.pivot_acceleration_W.x() << "," << r.pivot_acceleration_W.y() << "," << r.tau_rigid_body[0]
         << "," << r.tau_rigid_body[1] << "," << r.tau[0] << "," << r.tau[1] << "," << r.tau_applied[0] << ","
-        << r.tau_applied[1] << "," << r.lateness << "," << r.latency << "," << (r.late ? 1 : 0) << "," << ToString(r.law) << ","
-        << ToString(r.phase) << "\n";
+        << r.tau_applied[1] << "," << r.lateness << "," << r.latency << "," << (r.late ? 1 : 0) << ","
+        << ToString(r.law) << "," << ToString(r.phase) << "\n";
   }
 }
 

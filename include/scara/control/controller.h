@@ -25,11 +25,12 @@ struct Setpoint {
 enum class ControlLaw { kUnset, kLqr, kMpc, kPlan, kIterate };
 template <>
 struct EnumNames<ControlLaw> {
-  static constexpr std::array<std::pair<ControlLaw, const char*>, 5> kNames{{{ControlLaw::kUnset, "unset"},
-                                                                            {ControlLaw::kLqr, "lqr"},
-                                                                            {ControlLaw::kMpc, "mpc"},
-                                                                            {ControlLaw::kPlan, "plan"},
-                                                                            {ControlLaw::kIterate, "iterate"}}};
+  static constexpr std::array<std::pair<ControlLaw, const char*>, 5> kNames{
+      {{ControlLaw::kUnset, "unset"},
+       {ControlLaw::kLqr, "lqr"},
+       {ControlLaw::kMpc, "mpc"},
+       {ControlLaw::kPlan, "plan"},
+       {ControlLaw::kIterate, "iterate"}}};
 };
 
 struct ControlOutput {

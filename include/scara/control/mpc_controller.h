@@ -2,9 +2,9 @@
 //  - synchronous: every sample it solves the OptimalControlProblem on the full coupled model from the current
 //    estimate, warm-started from its previous solution, and applies the first planned torque; in Prepare
 //    (after the command has gone out) that solution becomes the plan a later sample follows, with its local
-//    feedback, when its own solve is not usable in time. A warm-started solve stopped at its deadline after an
-//    iteration or more answers with the first torque of the point it stopped at instead (control.mpc.stopped_solve
-//    iterate, law kIterate);
+//    feedback, when its own solve is not usable in time. A warm-started solve stopped at its deadline after
+//    an iteration or more answers with the first torque of the point it stopped at instead
+//    (control.mpc.stopped_solve iterate, law kIterate);
 //  - pipelined: every sample is answered at once with the plan solved during the previous period for the
 //    state predicted for this sample (the previous estimate carried one sample ahead under the previous
 //    command, on the nominal model), with the plan's local feedback on the prediction's error; then, in
@@ -64,8 +64,8 @@ struct MpcSolveRecord {
   double deadline = 0;       // s, the wall-clock limit it had (NmpcSolution::deadline)
   double callback_time = 0;  // s
   bool warm_started = false;
-  bool prepared = false;     // its warm start and first derivatives came from PrepareNext
-  bool applied = false;      // usable: its plan or torque could serve (not the LQR fallback)
+  bool prepared = false;       // its warm start and first derivatives came from PrepareNext
+  bool applied = false;        // usable: its plan or torque could serve (not the LQR fallback)
   double workspace_slack = 0;  // m, the solution's largest soft-workspace slack (NmpcSolution::workspace_slack)
   double max_violation = 0;    // its point's largest constraint violation (NmpcSolution::max_violation)
 };
@@ -175,8 +175,8 @@ class MpcController final : public Controller {
     Eigen::Vector2d p0 = Eigen::Vector2d::Zero();
     double applied_t0 = NAN;  // s
   } request_;
-  // Pipelined: the plan Prepare solved for the next sample (prepared_stopped_: of a point its solve stopped at,
-  // at its deadline); synchronous: the buffer Prepare makes the applied solve's plan in.
+  // Pipelined: the plan Prepare solved for the next sample (prepared_stopped_: of a point its solve stopped
+  // at, at its deadline); synchronous: the buffer Prepare makes the applied solve's plan in.
   Plan prepared_;
   bool prepared_stopped_ = false;
   // Synchronous and pipelined: the last plan that served a sample and its set point, followed (law kPlan)

@@ -43,8 +43,8 @@ struct NmpcSolution {
   double deadline = 0;         // s, the wall-clock limit it had: max_solve_time or the caller's, the smaller
   double callback_time = 0;    // s, of it inside our callbacks (model, derivatives, Hessian)
   double objective = 0;
-  // The largest constraint or bound violation of z (state units, m, N m): of a usable solve, or of the point a
-  // solve stopped at its deadline returned; 0 otherwise.
+  // The largest constraint or bound violation of z (state units, m, N m): of a usable solve, or of the point
+  // a solve stopped at its deadline returned; 0 otherwise.
   double max_violation = 0;
   // m, how far the plan leaves the workspace: the largest slack (slacks), the largest excess of a node
   // (smooth), 0 (hard).
