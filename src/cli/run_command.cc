@@ -58,6 +58,12 @@ void InjectSolverFault(const std::string& spec, Controller& controller) {
   mpc->solver().InjectFault(*kind, static_cast<int>(count[0]), stall);
 }
 
+// The NMPC's solves.csv in `dir` among the run's outputs (other controllers make no solves).
+void AddSolvesCsv(const Controller& controller, const std::string& dir, OutputFiles& out) {
+  if (const auto* mpc = dynamic_cast<const MpcController*>(&controller))
+    WriteSolvesCsv(mpc->records(), out.Add(dir + "/solves.csv"));
+}
+
 }  // namespace
 
 UdpRobotOptions RobotLinkOptions(const RobotFile& robot, const std::string& url) {
@@ -135,8 +141,7 @@ int RunOnRobotCommand(RobotFile robot, const Scenario& scenario, bool has_scenar
   }
   OutputFiles out;
   WriteRobotLogCsv(result.log, out.Add(output_dir + "/log.csv"));
-  if (const auto* mpc = dynamic_cast<const MpcController*>(controller.get()))
-    WriteSolvesCsv(mpc->records(), out.Add(output_dir + "/solves.csv"));
+  AddSolvesCsv(*controller, output_dir, out);
   WriteJson(out.Add(output_dir + "/summary.json"), ToJson(result.summary));
   out.Commit();
   const RobotRunSummary& s = result.summary;
@@ -243,8 +248,7 @@ std::function<int()> AddRunCommand(CLI::App& app) {
     OutputFiles out;
     if (o->log_every > 0) {
       WriteLogCsv(result.log, out.Add(o->output_dir + "/log.csv"), o->log_every);
-      if (const auto* mpc = dynamic_cast<const MpcController*>(controller.get()))
-        WriteSolvesCsv(mpc->records(), out.Add(o->output_dir + "/solves.csv"));
+      AddSolvesCsv(*controller, o->output_dir, out);
     }
     WriteJson(out.Add(o->output_dir + "/summary.json"), ToJson(result.summary));
     out.Commit();

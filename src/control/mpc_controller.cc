@@ -346,6 +346,11 @@ MpcSolveRecord MpcSolveRecord::Of(const NmpcSolution& s, long sample) {
   return rec;
 }
 
+bool MpcController::AnswersWithStoppedPoint(const NmpcSolution& s) const {
+  return robot_.control.mpc.schedule.stopped_solve == MpcParams::StoppedSolve::kIterate &&
+         s.status == SolveStatus::kDeadline && s.kept && s.warm_started;
+}
+
 ControlOutput MpcController::FromTorque(const State<double>& x, const Eigen::Vector2d& tau,
                                         ControlLaw law) const {
   ControlOutput out;
@@ -382,8 +387,7 @@ ControlOutput MpcController::Compute(const StateEstimate& estimate, const Setpoi
   Eigen::Vector2d tau;
   if (applied) {
     out = FromTorque(x, s.u0(), ControlLaw::kMpc);
-  } else if (s.status == SolveStatus::kDeadline && s.kept && s.warm_started &&
-             robot_.control.mpc.schedule.stopped_solve == MpcParams::StoppedSolve::kIterate) {
+  } else if (AnswersWithStoppedPoint(s)) {
     // Not made a plan: the plan followed stays a solution's.
     out = FromTorque(x, s.u0(), ControlLaw::kIterate);
   } else if (followed_.valid && followed_p0_ == setpoint.p_pivot_W &&
@@ -452,8 +456,7 @@ void MpcController::Prepare(double available_s) {
   // A warm-started solve stopped at its deadline after an iteration or more: the plan of the point it stopped
   // at, with its gains, answers the next sample (stopped_solve iterate).
   prepared_stopped_ = false;
-  if (!prepared_.valid && s.status == SolveStatus::kDeadline && s.kept && s.warm_started &&
-      m.schedule.stopped_solve == MpcParams::StoppedSolve::kIterate) {
+  if (!prepared_.valid && AnswersWithStoppedPoint(s)) {
     MpcSolveRecord unused = record;
     prepared_stopped_ =
         MakePlan(*solver_, s, time_, time_ - T, request_.p0, m, T, &equilibrium_gain_, &prepared_, &unused);

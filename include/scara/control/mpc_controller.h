@@ -124,6 +124,9 @@ class MpcController final : public Controller {
   class SolverThread;  // the threaded mode's solver thread (mpc_controller.cc)
 
   ControlOutput FromTorque(const State<double>& x, const Eigen::Vector2d& tau, ControlLaw law) const;
+  // Synchronous and pipelined: the point `s` stopped at answers its sample (stopped_solve iterate, a
+  // warm-started solve stopped at its deadline after an iteration or more: NmpcSolution::kept).
+  bool AnswersWithStoppedPoint(const NmpcSolution& s) const;
   ControlOutput ComputePipelined(const StateEstimate& estimate, const Setpoint& setpoint);
   // Synchronous: the plan of the solve the last sample applied (node 0 at request_.applied_t0) becomes
   // followed_, if it fits in what is left of available_s (s) since `start`.
