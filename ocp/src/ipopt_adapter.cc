@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include <coin/IpIpoptCalculatedQuantities.hpp>
+#include <coin/IpIpoptData.hpp>
+
 #include "scara/common/error.h"
 
 namespace scara::internal {
@@ -19,6 +22,10 @@ class CallbackTimer {
   std::chrono::steady_clock::time_point start_;
 };
 
+// The quantile of the recent iterations' durations that a solve expects its next iteration to take at most
+// (docs/performance.md "The real-time levers").
+constexpr double kIterationQuantile = 0.95;
+
 constexpr double kInfinity = 2e19;  // Ipopt's default nlp_upper_bound_inf is 1e19
 
 double Finite(double v) { return std::isfinite(v) ? v : (v > 0 ? kInfinity : -kInfinity); }
@@ -26,12 +33,18 @@ double Finite(double v) { return std::isfinite(v) ? v : (v > 0 ? kInfinity : -kI
 }  // namespace
 
 OcpNlp::OcpNlp(const OptimalControlProblem& ocp, const NmpcSolverOptions& options)
-    : ocp_(ocp),
-      hessian_(options.hessian),
-      tolerance_(options.tolerance),
-      N_(ocp.horizon()),
-      at_(N_),
-      prepared_stages_(N_) {}
+    : ocp_(ocp), hessian_(options.hessian), N_(ocp.horizon()), at_(N_), prepared_stages_(N_) {}
+
+void OcpNlp::ResetCounters() {
+  iterations_ = 0;
+  deadline_hit_ = false;
+  callback_seconds_ = 0;
+  last_callback_ = 0;
+  longest_iteration_ = 0;
+  expected_iteration_ = iteration_times_.Quantile(kIterationQuantile);
+  ending_iterate_ = -1;
+  used_prepared_ = false;
+}
 
 void OcpNlp::SetProblem(const State<double>& x0, const Eigen::Vector2d& p0, const TerminalCost& terminal) {
   x0_ = x0;
@@ -406,39 +419,51 @@ bool OcpNlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter,
                                    const Ipopt::IpoptData* ip_data, Ipopt::IpoptCalculatedQuantities* ip_cq) {
   iterations_ = iter;
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - solve_start_).count();
-  // Ipopt calls this at every iterate, before its convergence test. Past the deadline the solve stops. Before
-  // it, at an iterate that cannot be converged yet, the next iteration is needed: when the longest
-  // iteration so far (before the first: the set-up and the first evaluation) no longer fits, that iteration
-  // could not make the solve usable and would run past the deadline by up to its length, so the solve stops
-  // now. An iterate may be converged when its constraint violation is within the tolerance and its dual
-  // infeasibility within 100 tolerances (Ipopt scales the dual infeasibility down by at most s_max = 100).
-  longest_iteration_ = std::max(longest_iteration_, elapsed - last_callback_);
+  // Ipopt calls this at every iterate, right before its termination test. Past the deadline the solve stops.
+  // Before it, an iterate the test ends the solve at goes on to it; at any other the next iteration is
+  // needed, and when it would not fit before the deadline it would run past it by up to its length, so the
+  // solve stops now. The next iteration is expected to take as long as the longest so far (before the first:
+  // the set-up and the first evaluation) or the kIterationQuantile-quantile of the recent solves'
+  // iterations, whichever is longer: the set-up is shorter than an iteration, and an iteration may take
+  // longer than the solve's earlier ones (docs/performance.md "The real-time levers").
+  const double iteration = elapsed - last_callback_;
+  if (iter > 0) iteration_times_.Record(iteration);
+  longest_iteration_ = std::max(longest_iteration_, iteration);
   last_callback_ = elapsed;
-  const bool may_be_converged = inf_pr <= tolerance_ && inf_du <= 100 * tolerance_;
-  // A solve stopped at its first iterate leaves nothing to go on from: the next one starts from scratch, and
-  // where the set-up alone takes about the budget (a cold start) it would stop there too, every sample. So
-  // after such a stop the next solve takes its first iteration whatever the clock says, and stops at the
-  // iterate after it if the deadline has passed: it overruns by at most that iteration, and leaves a point
-  // that the solve after it continues from.
+  const double next_iteration = std::max(longest_iteration_, expected_iteration_);
+  // (Ipopt's test computes the same quantities next, and caches them: asking here costs nothing more.)
+  const bool ends_here = EndsHere(termination_, mode, ip_data, ip_cq);
+  if (ends_here && ending_iterate_ < 0) ending_iterate_ = iter;
   const bool must_iterate = iter == 0 && stopped_at_first_iterate_;
-  if (!must_iterate &&
-      (elapsed > max_seconds_ || (!may_be_converged && elapsed + longest_iteration_ > max_seconds_))) {
+  if (!must_iterate && (elapsed > max_seconds_ || (elapsed + next_iteration > max_seconds_ && !ends_here))) {
     deadline_hit_ = true;
     stopped_at_first_iterate_ = iter == 0;
     return false;  // Ipopt stops with User_Requested_Stop
   }
   if (iter > 0) stopped_at_first_iterate_ = false;
-  (void)mode;
   (void)obj_value;
+  (void)inf_pr;
+  (void)inf_du;
   (void)mu;
   (void)d_norm;
   (void)regularization_size;
   (void)alpha_du;
   (void)alpha_pr;
   (void)ls_trials;
-  (void)ip_data;
-  (void)ip_cq;
   return true;
+}
+
+bool OcpNlp::EndsHere(const Termination& t, Ipopt::AlgorithmMode mode, const Ipopt::IpoptData* ip_data,
+                      Ipopt::IpoptCalculatedQuantities* ip_cq) {
+  // The restoration phase's iterates are not the problem's: its test is another (and ends no solve usably).
+  if (mode != Ipopt::RegularMode || ip_data == nullptr || ip_cq == nullptr) return false;
+  // Ipopt 3.11's OptimalityErrorConvergenceCheck: the same quantities, which Ipopt caches per iterate, so the
+  // test that follows finds them computed (the acceptable level needs acceptable_iter such iterates in a
+  // row, beyond any deadline here).
+  return ip_cq->curr_nlp_error() <= ip_data->tol() &&
+         ip_cq->unscaled_curr_dual_infeasibility(Ipopt::NORM_MAX) <= t.dual_inf_tol &&
+         ip_cq->unscaled_curr_nlp_constraint_violation(Ipopt::NORM_MAX) <= t.constr_viol_tol &&
+         ip_cq->unscaled_curr_complementarity(t.mu_target, Ipopt::NORM_MAX) <= t.compl_inf_tol;
 }
 
 }  // namespace scara::internal

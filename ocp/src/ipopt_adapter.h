@@ -9,6 +9,7 @@
 
 #include <coin/IpTNLP.hpp>
 
+#include "iteration_times.h"
 #include "scara/ocp/optimal_control_problem.h"
 
 namespace scara::internal {
@@ -26,6 +27,14 @@ class OcpNlp final : public Ipopt::TNLP {
     solve_start_ = start;
     max_seconds_ = max_seconds;
   }
+  // Ipopt's termination test (OptimalityErrorConvergenceCheck), for the deadline: the options' values.
+  struct Termination {
+    double dual_inf_tol = 1;  // Ipopt's defaults (tol itself comes with each iterate: IpoptData::tol)
+    double constr_viol_tol = 1e-4;
+    double compl_inf_tol = 1e-4;
+    double mu_target = 0;
+  };
+  void SetTermination(const Termination& termination) { termination_ = termination; }
   void FailEvaluations(bool fail) { fail_ = fail; }
   // The preparation phase (NmpcSolver::PrepareNext): the derivatives of every stage but the first at `z`, a
   // next solve's start known before its x_0, toward the set point p0 (m). The next solve's first derivative
@@ -43,15 +52,12 @@ class OcpNlp final : public Ipopt::TNLP {
   double objective() const { return objective_; }
   int iterations() const { return iterations_; }
   bool deadline_hit() const { return deadline_hit_; }
+  // The first iterate of the last solve at which Ipopt's termination test, as the deadline reads it
+  // (Termination), ends the solve; -1 for none.
+  int ending_iterate() const { return ending_iterate_; }
   double callback_seconds() const { return callback_seconds_; }
-  void ResetCounters() {
-    iterations_ = 0;
-    deadline_hit_ = false;
-    callback_seconds_ = 0;
-    last_callback_ = 0;
-    longest_iteration_ = 0;
-    used_prepared_ = false;
-  }
+  // Before each solve.
+  void ResetCounters();
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
                     IndexStyleEnum& index_style) override;
@@ -91,8 +97,12 @@ class OcpNlp final : public Ipopt::TNLP {
   Eigen::Matrix2d WorkspaceGaussNewton(int k) const;
 
   const OptimalControlProblem& ocp_;
+  // Whether Ipopt's test, right after the intermediate callback, ends the solve at this iterate.
+  static bool EndsHere(const Termination& t, Ipopt::AlgorithmMode mode, const Ipopt::IpoptData* ip_data,
+                       Ipopt::IpoptCalculatedQuantities* ip_cq);
+
   const NmpcSolverOptions::Hessian hessian_;
-  const double tolerance_;  // Ipopt's tol and constr_viol_tol
+  Termination termination_;
   const int N_;
   State<double> x0_ = State<double>::Zero();
   Eigen::Vector2d p0_ = Eigen::Vector2d::Zero();
@@ -130,6 +140,9 @@ class OcpNlp final : public Ipopt::TNLP {
   bool used_prepared_ = false;
   double last_callback_ = 0;      // s after the solve's start, of the last intermediate callback
   double longest_iteration_ = 0;  // s, between two callbacks, in this solve
+  IterationTimes iteration_times_;  // over solves: the iterations from one callback to the next
+  double expected_iteration_ = 0;   // s, their kIterationQuantile-quantile at this solve's start
+  int ending_iterate_ = -1;
   bool stopped_at_first_iterate_ = false;  // the last solve stopped by its deadline before an iteration
 };
 

@@ -98,6 +98,18 @@ struct NmpcSolver::Impl {
     }
     // Initialize("") reads no ipopt.opt from the working directory.
     SCARA_THROW_UNLESS(app->Initialize("") == Ipopt::Solve_Succeeded, "NmpcSolver: Ipopt failed to initialise");
+    ReadTermination();
+  }
+
+  // The termination test's values as Ipopt will read them (set, or its defaults), for the deadline.
+  void ReadTermination() {
+    const Ipopt::OptionsList& o = *app->Options();
+    internal::OcpNlp::Termination t;
+    o.GetNumericValue("dual_inf_tol", t.dual_inf_tol, "");
+    o.GetNumericValue("constr_viol_tol", t.constr_viol_tol, "");
+    o.GetNumericValue("compl_inf_tol", t.compl_inf_tol, "");
+    o.GetNumericValue("mu_target", t.mu_target, "");
+    nlp->SetTermination(t);
   }
 
   void SetWarm(bool warm) {
@@ -331,6 +343,7 @@ void NmpcSolver::SetIpoptOption(const std::string& name, const std::string& valu
   }
   impl_->Set(name, value);
   impl_->overrides.emplace_back(name, value);
+  impl_->ReadTermination();
 }
 
 const NmpcSolution& NmpcSolver::last() const { return impl_->solution; }
