@@ -434,6 +434,11 @@ bool OcpNlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter,
   // (Ipopt's test computes the same quantities next, and caches them: asking here costs nothing more.)
   const bool ends_here = EndsHere(termination_, mode, ip_data, ip_cq);
   if (ends_here && ending_iterate_ < 0) ending_iterate_ = iter;
+  // A solve stopped at its first iterate leaves nothing to go on from: the next one starts from scratch, and
+  // where the set-up alone takes about the budget (a cold start) it would stop there too, every sample. So
+  // after such a stop the next solve takes its first iteration whatever the clock says, and stops at the
+  // iterate after it if the deadline has passed: it overruns by at most that iteration, and leaves a point
+  // that the solve after it continues from.
   const bool must_iterate = iter == 0 && stopped_at_first_iterate_;
   if (!must_iterate && (elapsed > max_seconds_ || (elapsed + next_iteration > max_seconds_ && !ends_here))) {
     deadline_hit_ = true;
@@ -455,7 +460,8 @@ bool OcpNlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter,
 
 bool OcpNlp::EndsHere(const Termination& t, Ipopt::AlgorithmMode mode, const Ipopt::IpoptData* ip_data,
                       Ipopt::IpoptCalculatedQuantities* ip_cq) {
-  // The restoration phase's iterates are not the problem's: its test is another (and ends no solve usably).
+  // The restoration phase's iterates are those of its own problem, whose test returns to the regular phase
+  // rather than ending the solve.
   if (mode != Ipopt::RegularMode || ip_data == nullptr || ip_cq == nullptr) return false;
   // Ipopt 3.11's OptimalityErrorConvergenceCheck: the same quantities, which Ipopt caches per iterate, so the
   // test that follows finds them computed (the acceptable level needs acceptable_iter such iterates in a

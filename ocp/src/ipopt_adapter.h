@@ -95,12 +95,11 @@ class OcpNlp final : public Ipopt::TNLP {
   Eigen::Vector3d PathMultipliers(const Ipopt::Number* lambda, double obj_factor, int k) const;
   // Node k's smooth workspace penalty's Gauss-Newton Hessian in q (zero in the other forms).
   Eigen::Matrix2d WorkspaceGaussNewton(int k) const;
-
-  const OptimalControlProblem& ocp_;
   // Whether Ipopt's test, right after the intermediate callback, ends the solve at this iterate.
   static bool EndsHere(const Termination& t, Ipopt::AlgorithmMode mode, const Ipopt::IpoptData* ip_data,
                        Ipopt::IpoptCalculatedQuantities* ip_cq);
 
+  const OptimalControlProblem& ocp_;
   const NmpcSolverOptions::Hessian hessian_;
   Termination termination_;
   const int N_;
