@@ -3,7 +3,8 @@
 // gradient and the constraints' Jacobian (the sparse pattern with its values) agree with central differences
 // of eval_f and eval_g at a point off the trajectory whose nodes straddle the workspace's x and reach limits,
 // so that the derivatives Ipopt steps with are those of the functions it measures progress by; and the
-// deadline's prediction of the next iteration from the recent solves' iterations.
+// deadline's two readings: of Ipopt's termination test, against the test itself, and of the next iteration,
+// predicted from the recent solves' iterations.
 #include <chrono>
 #include <cmath>
 #include <random>
