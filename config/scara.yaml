@@ -25,7 +25,7 @@ workspace:
 control:
   sample_period: 0.002                 # s
   computation_delay: 0                 # samples (0 or 1): the torque computed from a sample is applied that many samples later
-                                       # in simulation (the synchronous NMPC predicts over it; on a robot over the answers' latency)
+                                       # in simulation (the synchronous NMPC predicts over it; on a robot over the answers' time since their state was due)
   estimation:
     joint_rate_cutoff: 80.0            # Hz, first-order low-pass on the differentiated encoder angles
     tilt_rate: {method: filtered_difference, cutoff: 10.0}   # Hz; or {method: kalman, process_noise: rad/s^2, measurement_noise: rad}

@@ -170,7 +170,9 @@ TEST(MpcController, ASynchronousSolveStoppedAfterAnIterationAnswersWithTheFirstT
         ASSERT_EQ(c->solver().last().status, SolveStatus::kDeadline);
         ASSERT_EQ(c->solver().last().iterations, 1);
         ASSERT_TRUE(c->solver().last().warm_started);
-        if (c == &mpc) EXPECT_EQ(out[0][1].tau_rigid_body, c->solver().last().u0());
+        if (c == &mpc) {
+          EXPECT_EQ(out[0][1].tau_rigid_body, c->solver().last().u0());
+        }
       }
       c->Prepare(std::numeric_limits<double>::infinity());
     }

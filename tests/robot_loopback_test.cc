@@ -227,9 +227,10 @@ TEST(RobotLoopback, TheControllerIsResetBeforeStartUpThenStartedFromTheStartUpSt
   EXPECT_LT(run.summary.cycle.states_missed, 40);
 }
 
-TEST(RobotLoopback, TheControllerIsToldTheAnswersMeanLatencyAsTheCommandDelay) {
-  // Before each sample's Compute the command delay in force is the mean latency of the (up to 256) answers
-  // before it, each counted at most a period, in steps of 0.1 ms; 0 before the first answer.
+TEST(RobotLoopback, TheControllerIsToldTheAnswersMeanTimeSinceTheirStateWasDueAsTheCommandDelay) {
+  // Before each sample's Compute the command delay in force is the mean, over the (up to 256) answers before
+  // it, of their state's lateness plus their latency, each counted at most a period, in steps of 0.1 ms; 0
+  // before the first answer.
   const RobotFile robot = Robot();
   const double T = robot.control.sample_period;
   StartRecorder controller(robot);
@@ -242,7 +243,7 @@ TEST(RobotLoopback, TheControllerIsToldTheAnswersMeanLatencyAsTheCommandDelay) {
   for (int k : {1, 50, 101, 257, controller.computes - 1}) {
     double sum = 0;
     const int first = std::max(0, k - 256);
-    for (int i = first; i < k; ++i) sum += std::min(run.log[i].latency, T);
+    for (int i = first; i < k; ++i) sum += std::min(run.log[i].lateness + run.log[i].latency, T);
     const double expected = std::round(sum / (k - first) / 1e-4) * 1e-4;
     EXPECT_NEAR(controller.delays[k], expected, 1e-12) << "sample " << k;
   }

@@ -31,14 +31,15 @@ int ExitCode(StopReason reason) {
 namespace {
 
 // The time from a state to its command taking effect at the robot, which applies a command when it arrives:
-// the mean latency of the last kWindow answers, each at most a sample period (a stall does not move it far),
+// the mean over the last kWindow answers of the time from when their state was due to the answer (the
+// state's lateness and the answer's latency), each at most a sample period (a stall does not move it far),
 // in steps of kStep so that it changes rarely (a change costs the synchronous NMPC its prepared start once).
 // Fixed storage: nothing is allocated in the loop.
 class CommandDelayEstimate {
  public:
   explicit CommandDelayEstimate(double sample_period) : T_(sample_period) {}
-  void Add(double latency_s) {
-    const double v = std::clamp(latency_s, 0.0, T_);
+  void Add(double since_due_s) {
+    const double v = std::clamp(since_due_s, 0.0, T_);
     sum_ += v - window_[next_];
     window_[next_] = v;
     next_ = (next_ + 1) % kWindow;
@@ -230,7 +231,7 @@ RobotRunResult RunOnRobot(const RobotFile& robot, UdpRobot& robot_link, Controll
       const long late_before = link.answered_late;
       robot_link.Write(tau);
       row.latency = static_cast<double>(MonotonicNs() - received) * 1e-9;
-      if (row.phase == RunPhase::kControl) command_delay.Add(row.latency);
+      if (row.phase == RunPhase::kControl) command_delay.Add(row.lateness + row.latency);
       s.cycle.answered_over_period += row.latency > T;
       // The preparation phase: what is left of the period until the next state is due, less the margin.
       if (!safe_stop.braking())

@@ -59,8 +59,9 @@ class Controller {
   virtual void SetComputeBudget(double /*seconds*/) {}
   // Called by a loop before the first Compute and whenever it changes: the time (s, >= 0) from a sample's
   // state to its command taking effect (in simulation control.computation_delay samples; on a robot the
-  // recent answers' latency, since the robot applies a command when it arrives). Until then the previous
-  // command acts. A controller may plan from the state predicted for that time; the others ignore it.
+  // recent answers' time since their state was due, since the robot applies a command when it arrives).
+  // Until then the previous command acts. A controller may plan from the state predicted for that time; the
+  // others ignore it.
   virtual void SetCommandDelay(double /*seconds*/) {}
   // Called by the loop after each sample's command has gone out, with the wall-clock time until the next
   // sample's state is due less a margin (s; infinite in simulated time): the preparation phase, where a
