@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "scara/common/error.h"
+#include "scara/common/ring_window.h"
 
 namespace scara::internal {
 
@@ -17,28 +18,24 @@ class IterationTimes {
   static constexpr int kCapacity = 256;
 
   // One iteration's duration, s; once kCapacity are held, the oldest falls out.
-  void Record(double seconds) {
-    times_[next_] = seconds;
-    next_ = (next_ + 1) % kCapacity;
-    count_ = std::min(count_ + 1, kCapacity);
-  }
-  int size() const { return count_; }
+  void Record(double seconds) { times_.Add(seconds); }
+  int size() const { return times_.size(); }
 
   // The q-quantile of the durations held, 0 <= q <= 1: the ceil(q n)-th smallest of the n (the smallest for
   // q = 0); 0 when none is held. Sorts a copy on the stack: no allocation.
   double Quantile(double q) const {
     SCARA_THROW_UNLESS(q >= 0 && q <= 1, "IterationTimes::Quantile: q in [0, 1] expected, got " << q);
-    if (count_ == 0) return 0;
+    if (times_.empty()) return 0;
+    const int n = times_.size();
     std::array<double, kCapacity> sorted;
-    std::copy(times_.begin(), times_.begin() + count_, sorted.begin());
-    const int rank = std::max(1, static_cast<int>(std::ceil(q * count_)));
-    std::nth_element(sorted.begin(), sorted.begin() + (rank - 1), sorted.begin() + count_);
+    std::copy(times_.begin(), times_.end(), sorted.begin());
+    const int rank = std::max(1, static_cast<int>(std::ceil(q * n)));
+    std::nth_element(sorted.begin(), sorted.begin() + (rank - 1), sorted.begin() + n);
     return sorted[rank - 1];
   }
 
  private:
-  std::array<double, kCapacity> times_{};
-  int count_ = 0, next_ = 0;
+  RingWindow<double, kCapacity> times_;
 };
 
 }  // namespace scara::internal

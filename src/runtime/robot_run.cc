@@ -7,6 +7,7 @@
 #include <iomanip>
 #include <ostream>
 
+#include "scara/common/ring_window.h"
 #include "scara/common/statistics.h"
 #include "scara/estimation/estimator.h"
 #include "scara/model/arm_kinematics.h"
@@ -31,7 +32,7 @@ int ExitCode(StopReason reason) {
 namespace {
 
 // The time from a state to its command taking effect at the robot, which applies a command when it arrives:
-// the mean over the last kWindow answers of the time from when their state was due to the answer (the
+// the mean over the last 256 answers of the time from when their state was due to the answer (the
 // state's lateness and the answer's latency), each at most a sample period (a stall does not move it far),
 // in steps of kStep so that it changes rarely (a change costs the synchronous NMPC its prepared start once).
 // Fixed storage: nothing is allocated in the loop.
@@ -40,27 +41,22 @@ class CommandDelayEstimate {
   explicit CommandDelayEstimate(double sample_period) : T_(sample_period) {}
   void Add(double since_due_s) {
     const double v = std::clamp(since_due_s, 0.0, T_);
-    sum_ += v - window_[next_];
-    window_[next_] = v;
-    next_ = (next_ + 1) % kWindow;
-    count_ = std::min(count_ + 1, kWindow);
+    sum_ += v - window_.Add(v);
   }
   double Delay() const {
-    if (count_ == 0) return 0.0;
-    return std::min(T_, std::round(std::max(0.0, sum_) / count_ / kStep) * kStep);
+    if (window_.empty()) return 0.0;
+    return std::min(T_, std::round(std::max(0.0, sum_) / window_.size() / kStep) * kStep);
   }
 
  private:
-  static constexpr int kWindow = 256;
   static constexpr double kStep = 1e-4;  // s
   double T_;
-  std::array<double, kWindow> window_{};
-  int next_ = 0, count_ = 0;
+  RingWindow<double, 256> window_;
   double sum_ = 0;
 };
 
 // How late a state arrived against the robot's sample schedule: its arrival (the kernel's stamp, on the
-// controller's clock) less its robot time, against the smallest such difference of the last kWindow states,
+// controller's clock) less its robot time, against the smallest such difference of the last 256 states,
 // which is the transport of a state sent on time (a window, so that a drift between the two clocks is
 // followed). A state the robot sent late, or the network held up, has that much less of its period left
 // before the next state is due. Fixed storage: nothing is allocated in the loop.
@@ -68,18 +64,12 @@ class StateLateness {
  public:
   double Add(std::int64_t arrival_ns, double t_robot_s) {
     const std::int64_t d = arrival_ns - std::llround(t_robot_s * 1e9);
-    window_[next_] = d;
-    next_ = (next_ + 1) % kWindow;
-    count_ = std::min(count_ + 1, kWindow);
-    std::int64_t least = d;
-    for (int i = 0; i < count_; ++i) least = std::min(least, window_[i]);
-    return static_cast<double>(d - least) * 1e-9;
+    window_.Add(d);
+    return static_cast<double>(d - *std::min_element(window_.begin(), window_.end())) * 1e-9;
   }
 
  private:
-  static constexpr int kWindow = 256;
-  std::array<std::int64_t, kWindow> window_{};
-  int next_ = 0, count_ = 0;
+  RingWindow<std::int64_t, 256> window_;
 };
 
 }  // namespace
