@@ -80,6 +80,8 @@ control:
     max_plan_age: 0.05                 # s, an older plan is not followed (the LQR's command is);
                                        # threaded: also the solve deadline when shorter than max_solve_time
     warm_start: true                   # from the previous solution shifted in time, primal and dual (false: always cold)
+    warm_start_feedback: true          # the shifted start moved to the solve's x_0 by the plan's own sensitivity (its LQR with
+                                       # the constraints' curvature), rolled out through the model: one iteration fewer
     max_solve_time: 0.5                # s, wall clock per solve; a late or failed solve is replaced by the LQR's command.
                                        # The synchronous and asynchronous modes treat a solve as instantaneous in simulated
                                        # time, so this only guards against stuck solves (synchronous on the robot: it must

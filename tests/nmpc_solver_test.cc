@@ -212,11 +212,16 @@ TEST(NmpcSolver, InjectedFailuresAndDeadlinesAreNotUsable) {
   EXPECT_TRUE(Usable(solver.Solve(x, p0, 0.0).status));  // and back
 }
 
-TEST(NmpcSolver, ThePreparedNextSolveIsTheSameSolve) {
-  // Two solvers through the same sequence of samples, one preparing each next solve in between.
+// Two solvers through the same sequence of samples, one preparing each next solve in between, with the warm
+// start moved to the new state by the plan's gains (prepared: the gains) or not (prepared: the Jacobians).
+class PreparedNextSolve : public ::testing::TestWithParam<bool> {};
+
+TEST_P(PreparedNextSolve, IsTheSameSolve) {
   const RobotFile& robot = testing::DefaultRobot();
   const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried().problem);
-  NmpcSolver prepared(ocp, Unhurried().solver), plain(ocp, Unhurried().solver);
+  NmpcSolverOptions options = Unhurried().solver;
+  options.warm_start_feedback = GetParam();
+  NmpcSolver prepared(ocp, options), plain(ocp, options);
   const Eigen::Vector2d p0(0.45, 0.1);
   const double T = robot.control.sample_period;
   EXPECT_FALSE(prepared.PrepareNext(p0, T));  // nothing to start from yet
@@ -244,6 +249,47 @@ TEST(NmpcSolver, ThePreparedNextSolveIsTheSameSolve) {
   EXPECT_EQ((c.z - d.z).cwiseAbs().maxCoeff(), 0.0);
   ASSERT_TRUE(prepared.PrepareNext(Eigen::Vector2d(0.46, 0.1), T));
   EXPECT_FALSE(prepared.Solve(x, p0, T).prepared);
+}
+
+INSTANTIATE_TEST_SUITE_P(NmpcSolver, PreparedNextSolve, ::testing::Bool(),
+                         [](const ::testing::TestParamInfo<bool>& info) {
+                           return info.param ? "MovedToTheNewState" : "AsShifted";
+                         });
+
+// The warm start moved to the sample's state by the shifted plan's gains does the first Newton step's work
+// for the jump of the estimate away from the plan: over samples whose state jumps (a tilt-rate error of
+// 0.1 rad/s each way; a Hall sensor's step moves the filtered difference by 0.18 rad/s), it takes fewer
+// iterations, to the same optimum.
+TEST(NmpcSolver, TheWarmStartMovedToTheNewStateTakesFewerIterationsToTheSameOptimum) {
+  const RobotFile& robot = testing::DefaultRobot();
+  const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried().problem);
+  NmpcSolverOptions options = Unhurried().solver;
+  options.warm_start_feedback = true;
+  NmpcSolver moved(ocp, options);
+  options.warm_start_feedback = false;
+  NmpcSolver shifted(ocp, options);
+  const Eigen::Vector2d p0(0.45, 0.1);
+  const double T = robot.control.sample_period;
+  State<double> x = RestOver(p0, 0.06, -0.04);
+  int iterations_moved = 0, iterations_shifted = 0;
+  for (int k = 0; k < 12; ++k) {
+    const NmpcSolution a = moved.Solve(x, p0, k == 0 ? 0.0 : T);
+    const NmpcSolution& b = shifted.Solve(x, p0, k == 0 ? 0.0 : T);
+    ASSERT_TRUE(Usable(a.status) && Usable(b.status))
+        << k << ": " << a.ipopt_status << ", " << b.ipopt_status;
+    EXPECT_EQ(a.warm_started, k > 0) << k;
+    if (k > 0) {
+      iterations_moved += a.iterations;
+      iterations_shifted += b.iterations;
+    }
+    // The same optimum, to what the tolerance (1e-4 on the KKT conditions) leaves of the torques (N m).
+    EXPECT_LT((a.u0() - b.u0()).norm(), 1e-2 * (1 + b.u0().norm())) << k;
+    x = ocp.Integrate(x, b.u0(), T);
+    x[6] += 0.1 * (k % 2 == 0 ? 1 : -1);
+  }
+  // (33 against 49 when this was written; without a jump both take 3 per solve, from the shift alone.)
+  EXPECT_LE(iterations_moved, iterations_shifted - 8)
+      << "moved " << iterations_moved << ", shifted " << iterations_shifted;
 }
 
 TEST(NmpcSolver, RejectsOptionsOutOfRangeAndANegativeDeadline) {

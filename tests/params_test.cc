@@ -313,6 +313,10 @@ TEST(Params, TheMpcBlockIsCheckedLikeTheRest) {
                  {"missing key 'control\\.mpc\\.delay_compensation'"});
   ExpectRejected(Edit("horizon: 10", "horizon: 1"), {"control\\.mpc\\.horizon", "must lie in \\[2, 200\\]"});
   ExpectRejected(Edit("warm_start: true", "warm_start: yes"), {"control\\.mpc\\.warm_start", "true or false"});
+  EXPECT_TRUE(f.control.mpc.solver.warm_start_feedback);
+  ExpectRejected(Edit("warm_start_feedback: true", "warm_start_feedback: yes"),
+                 {"control\\.mpc\\.warm_start_feedback", "true or false"});
+  ExpectRejected(Edit("    warm_start_feedback: true", ""), {"missing key 'control\\.mpc\\.warm_start_feedback'"});
   ExpectRejected(Edit("    interval: 0.07", "    interval: 0.001"), {"control\\.mpc\\.interval"});
   ExpectRejected(Edit("first_interval: 0.03", "first_interval: 0.08"),
                  {"control\\.mpc\\.first_interval", "\\[control\\.sample_period, control\\.mpc\\.interval\\]"});

@@ -43,7 +43,6 @@ void OcpNlp::ResetCounters() {
   longest_iteration_ = 0;
   expected_iteration_ = iteration_times_.Quantile(kIterationQuantile);
   ending_iterate_ = -1;
-  used_prepared_ = false;
 }
 
 void OcpNlp::SetProblem(const State<double>& x0, const Eigen::Vector2d& p0, const TerminalCost& terminal) {
@@ -182,7 +181,6 @@ void OcpNlp::EnsureDerivatives() {
     const Vec2<double> u0 = point_.segment<kControlSize>(ocp_.control_index(0));
     at_.F[0] = ocp_.Step(0, x0, u0, &at_.dF[0]);
     at_.r[0] = ocp_.StageResidual(0, x0, u0, p0_, &at_.dr[0]);
-    used_prepared_ = true;
     values_ = derivatives_ = true;
     return;
   }

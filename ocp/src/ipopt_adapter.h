@@ -41,8 +41,6 @@ class OcpNlp final : public Ipopt::TNLP {
   // evaluation uses them if its point equals z but for x_0 (it then computes stage 0 only); any other point
   // discards them.
   void PrepareDerivatives(const Eigen::VectorXd& z, const Eigen::Vector2d& p0);
-  // Whether the last solve's first derivative evaluation used the prepared ones.
-  bool used_prepared() const { return used_prepared_; }
 
   // After a solve.
   const Eigen::VectorXd& z() const { return z_; }
@@ -136,7 +134,6 @@ class OcpNlp final : public Ipopt::TNLP {
   bool prepared_ = false;
   Eigen::VectorXd prepared_point_;
   Eigen::Vector2d prepared_p0_ = Eigen::Vector2d::Zero();
-  bool used_prepared_ = false;
   double last_callback_ = 0;      // s after the solve's start, of the last intermediate callback
   double longest_iteration_ = 0;  // s, between two callbacks, in this solve
   IterationTimes iteration_times_;  // over solves: the iterations from one callback to the next

@@ -11,6 +11,7 @@
 #include "ipopt_adapter.h"
 #include "kkt_ldlt.h"
 #include "scara/common/error.h"
+#include "scara/ocp/plan_feedback.h"
 
 namespace scara {
 
@@ -199,11 +200,57 @@ struct NmpcSolver::Impl {
   bool CanWarmStart(double shift) const {
     return have_previous && shift < ocp.horizon_time() && warm_failures < kMaxWarmFailures;
   }
-  // The warm start `shift` s after the kept solution; false when it is not finite.
-  bool ShiftedStart(double shift, Eigen::VectorXd* z, Eigen::VectorXd* zl, Eigen::VectorXd* zu,
-                    Eigen::VectorXd* lambda) const {
+  // The warm start `shift` s after the kept solution toward p0 (the terminal cost's); false when it is not
+  // finite. With warm_start_feedback, *gains are the shifted plan's sensitivity to its initial state (its
+  // time-varying LQR with every constraint's curvature: the gains of the Newton step's Riccati recursion),
+  // empty when they are not finite.
+  bool ShiftedStart(double shift, const Eigen::Vector2d& p0, Eigen::VectorXd* z, Eigen::VectorXd* zl,
+                    Eigen::VectorXd* zu, Eigen::VectorXd* lambda, std::vector<ControlGain>* gains) const {
     Shift(shift, z, zl, zu, lambda);
-    return z->allFinite() && zl->allFinite() && zu->allFinite() && lambda->allFinite();
+    gains->clear();
+    if (!(z->allFinite() && zl->allFinite() && zu->allFinite() && lambda->allFinite())) return false;
+    if (options.warm_start_feedback) {
+      *gains = PlanFeedbackGains(ocp, {*z, *zl, *zu, *lambda}, p0, terminal, ConstraintCurvature::kAll);
+      for (const ControlGain& K : *gains) {
+        if (!K.allFinite()) {
+          gains->clear();
+          break;
+        }
+      }
+    }
+    return true;
+  }
+
+  // The start z moved to the solve's x0 by the gains (none: z unchanged): node 0 at x0, then node by node
+  // u_k' = u_k - K_k (x_k' - x_k) within the torque limits and x_{k+1}' = F_k(x_k', u_k'), so that the
+  // dynamics hold exactly. To first order this is the Newton step that the jump of x0 away from the shifted
+  // plan would otherwise cost Ipopt's first iteration. The multipliers stay as shifted (moving the dynamics'
+  // by the Riccati cost-to-go changed no solve's iterations: docs/performance.md).
+  void FollowToState(const std::vector<ControlGain>& gains, const State<double>& x0,
+                     Eigen::VectorXd* z) const {
+    if (gains.empty()) return;
+    const int N = ocp.horizon();
+    State<double> x = x0;
+    for (int k = 0; k < N; ++k) {
+      const int ix = ocp.state_index(k), iu = ocp.control_index(k);
+      const State<double> dx = x - z->segment<kStateSize>(ix);
+      z->segment<kStateSize>(ix) = x;
+      const Vec2<double> u = (z->segment<kControlSize>(iu) - gains[k] * dx)
+                                 .cwiseMax(ocp.control_lower())
+                                 .cwiseMin(ocp.control_upper());
+      z->segment<kControlSize>(iu) = u;
+      x = ocp.Step(k, x, u);
+    }
+    z->segment<kStateSize>(ocp.state_index(N)) = x;
+  }
+
+  // The terminal cost toward p0 with the elbow, computed when either changed.
+  void UpdateTerminal(const Eigen::Vector2d& p0, Elbow elbow) {
+    if (have_terminal && p0 == terminal_p0 && elbow == terminal_elbow) return;
+    terminal = ocp.Terminal(p0, elbow);
+    terminal_p0 = p0;
+    terminal_elbow = elbow;
+    have_terminal = true;
   }
 
   // Largest violation of the dynamics, the path constraints and the bounds by z.
@@ -257,7 +304,10 @@ struct NmpcSolver::Impl {
   bool have_prepared = false;
   double prepared_shift = 0;
   Eigen::Vector2d prepared_p0 = Eigen::Vector2d::Zero();
+  Elbow prepared_elbow = Elbow::kPositive;
   Eigen::VectorXd prepared_z, prepared_zl, prepared_zu, prepared_lambda;
+  std::vector<ControlGain> prepared_gains;
+  std::vector<ControlGain> start_gains;  // an unprepared solve's
   InjectedFault fault = InjectedFault::kNone;
   int fault_count = 0;
   double stall_seconds = 0;
@@ -308,13 +358,20 @@ bool NmpcSolver::PrepareNext(const Eigen::Vector2d& p0, double shift) {
   m.have_prepared = false;
   SCARA_THROW_UNLESS(p0.allFinite() && std::isfinite(shift) && shift >= 0,
                      "NmpcSolver::PrepareNext: the set point and the shift (>= 0 s) must be finite");
-  if (!m.options.warm_start || !m.CanWarmStart(shift) ||
-      !m.ShiftedStart(shift, &m.prepared_z, &m.prepared_zl, &m.prepared_zu, &m.prepared_lambda)) {
+  if (!m.options.warm_start || !m.CanWarmStart(shift)) return false;
+  // The terminal cost the solve will have, unless its state turns the elbow over (then it is not used).
+  const Elbow elbow = m.prev_z[1] >= 0 ? Elbow::kPositive : Elbow::kNegative;
+  m.UpdateTerminal(p0, elbow);
+  if (!m.ShiftedStart(shift, p0, &m.prepared_z, &m.prepared_zl, &m.prepared_zu, &m.prepared_lambda,
+                      &m.prepared_gains)) {
     return false;
   }
-  m.nlp->PrepareDerivatives(m.prepared_z, p0);
+  // Moved to the solve's x_0, the start's other stages change too: their derivatives are prepared only
+  // for a start that stays as shifted.
+  if (m.prepared_gains.empty()) m.nlp->PrepareDerivatives(m.prepared_z, p0);
   m.prepared_shift = shift;
   m.prepared_p0 = p0;
+  m.prepared_elbow = elbow;
   m.have_prepared = true;
   return true;
 }
@@ -362,24 +419,22 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   SCARA_THROW_UNLESS(!(max_seconds < 0), "NmpcSolver::Solve: max_seconds must be >= 0 s, got " << max_seconds);
   const double deadline = m.priming ? kPrimingDeadline : std::min(m.options.max_solve_time, max_seconds);
   const Elbow elbow = x0[1] >= 0 ? Elbow::kPositive : Elbow::kNegative;
-  if (!m.have_terminal || p0 != m.terminal_p0 || elbow != m.terminal_elbow) {
-    m.terminal = ocp.Terminal(p0, elbow);
-    m.terminal_p0 = p0;
-    m.terminal_elbow = elbow;
-    m.have_terminal = true;
-  }
+  m.UpdateTerminal(p0, elbow);
   m.nlp->SetProblem(x0, p0, m.terminal);
   bool warm = warm_start && m.CanWarmStart(shift);
   Eigen::VectorXd z, zl, zu, lambda;
-  const bool use_prepared = warm && m.have_prepared && m.prepared_shift == shift && m.prepared_p0 == p0;
+  const bool use_prepared = warm && m.have_prepared && m.prepared_shift == shift && m.prepared_p0 == p0 &&
+                            m.prepared_elbow == elbow;
   m.have_prepared = false;
   if (use_prepared) {  // PrepareNext's start, finite by construction
     z = m.prepared_z;
     zl = m.prepared_zl;
     zu = m.prepared_zu;
     lambda = m.prepared_lambda;
+    m.FollowToState(m.prepared_gains, x0, &z);
   } else if (warm) {
-    warm = m.ShiftedStart(shift, &z, &zl, &zu, &lambda);
+    warm = m.ShiftedStart(shift, p0, &z, &zl, &zu, &lambda, &m.start_gains);
+    if (warm) m.FollowToState(m.start_gains, x0, &z);
   }
   if (!warm) {
     z = Eigen::VectorXd::Zero(ocp.num_variables());
@@ -412,7 +467,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   s.warm_started = warm;
   s.deadline = deadline;
   s.kept = false;
-  s.prepared = m.nlp->used_prepared();
+  s.prepared = use_prepared;
   s.iterations = m.nlp->iterations();
   s.callback_time = m.nlp->callback_seconds();
   const bool have_point = m.nlp->z().size() == ocp.num_variables();

@@ -191,6 +191,10 @@ struct NmpcSolverOptions {
   Hessian hessian = Hessian::kGaussNewton;
   LinearSolver linear_solver = LinearSolver::kLdl;
   bool warm_start = true;        // from the previous solution shifted in time (false: every solve cold)
+  // The shifted warm start moved to the solve's own x_0 by the shifted plan's sensitivity to its initial
+  // state (its time-varying LQR with every constraint's curvature, plan_feedback.h), rolled out through the
+  // model: the first Newton step's work done by a Riccati pass (in PrepareNext's time when prepared).
+  bool warm_start_feedback = true;
   double max_solve_time = 0.5;   // s, wall clock per solve; a later solve is not applied (the LQR's is)
   int max_iterations = 100;      // Ipopt iterations per solve
   double tolerance = 1e-4;       // Ipopt tol and constr_viol_tol (acceptable_tol: x 10)

@@ -53,7 +53,8 @@ struct NmpcSolution {
   // The next warm start shifts from this solution: a usable one, or one stopped at its deadline with a
   // finite point (not applied, but the next solve goes on from where it stopped instead of from scratch).
   bool kept = false;
-  // The warm start and its first derivatives came from PrepareNext.
+  // The warm start came from PrepareNext (and its first derivatives, when it was not moved to x_0:
+  // NmpcSolverOptions::warm_start_feedback off).
   bool prepared = false;
   Eigen::Vector2d u0() const { return z.segment<kControlSize>(kStateSize); }
   PrimalDualPoint primal_dual() const { return {z, z_lower, z_upper, lambda}; }
@@ -83,20 +84,21 @@ class NmpcSolver {
 
   // Solves from the state x0 toward the pivot set point p0 (m). When a previous kept solution exists (see
   // NmpcSolution::kept) and `warm_start` is set, starts from it shifted by `shift` s (>= 0: the time since
-  // that solve),
-  // primal and dual; otherwise cold, from x0 held over the horizon with zero torque. Cold as well when the
-  // shift reaches past the previous horizon, when the shifted start is not finite, and after 3 unusable warm
-  // solves in a row. A solve that ends after its deadline, the smaller of the options' max_solve_time and
-  // `max_seconds` (s, wall clock from the call), is kDeadline even if Ipopt converged.
+  // that solve), primal and dual, with warm_start_feedback moved to x0 by the shifted plan's gains;
+  // otherwise cold, from x0 held over the horizon with zero torque. Cold as well when the shift reaches past
+  // the previous horizon, when the shifted start is not finite, and after 3 unusable warm solves in a row. A
+  // solve that ends after its deadline, the smaller of the options' max_solve_time and `max_seconds` (s, wall
+  // clock from the call), is kDeadline even if Ipopt converged.
   const NmpcSolution& Solve(const State<double>& x0, const Eigen::Vector2d& p0, double shift,
                             bool warm_start = true,
                             double max_seconds = std::numeric_limits<double>::infinity());
   // The preparation phase of the next solve, between solves (the real-time iteration's split): its warm
-  // start, the kept solution shifted by `shift` s, and the interval Jacobians of every stage but the first
-  // there (they do not depend on the next x_0). A next Solve toward the same p0 (m) with the same shift
-  // starts from them and evaluates only stage 0 at its first point, with the same result as without the
-  // preparation (NmpcSolution::prepared says it was used); any other Solve ignores them. Does nothing
-  // without a kept solution to start from. Returns whether it prepared.
+  // start, the kept solution shifted by `shift` s, with warm_start_feedback the gains that move it to the
+  // solve's x_0, and without them the interval Jacobians of every stage but the first there (they do not
+  // depend on the next x_0; the first evaluation then computes stage 0 only). A next Solve toward the same
+  // p0 (m) with the same shift starts from them, with the same result as without the preparation
+  // (NmpcSolution::prepared says it was used); any other Solve ignores them. Does nothing without a kept
+  // solution to start from. Returns whether it prepared.
   bool PrepareNext(const Eigen::Vector2d& p0, double shift);
   // Forgets the previous solution (the next solve is cold).
   void Reset();
