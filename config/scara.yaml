@@ -73,7 +73,8 @@ control:
                                        # followed) for when the plan takes over (a solver_period ahead; threaded: the median
                                        # of the recent solve times); false: from the estimate
     prepare_next_solve: true           # synchronous and pipelined: after each command, while time is left, the next solve's
-                                       # shifted start and interval Jacobians are prepared (NmpcSolver::PrepareNext)
+                                       # shifted start and its gains (or, without warm_start_feedback, its interval Jacobians)
+                                       # are prepared (NmpcSolver::PrepareNext)
     stopped_solve: iterate             # a warm-started solve stopped at its deadline after an iteration or more answers its sample
                                        # with the point it stopped at (law "iterate"; synchronous: its first torque; pipelined:
                                        # its plan with gains); "plan": the last plan is followed instead, as after a failed solve
