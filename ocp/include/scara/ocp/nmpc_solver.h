@@ -121,7 +121,8 @@ class NmpcSolver {
   void SetIpoptOption(const std::string& name, const std::string& value);
 
   const NmpcSolution& last() const;
-  // The terminal cost of the last solve (its set point's).
+  // The terminal cost of the last solve (its set point's), or of the set point a PrepareNext since asked for
+  // (the next solve's).
   const TerminalCost& terminal() const;
   const OptimalControlProblem& ocp() const;
   const NmpcSolverOptions& options() const;
