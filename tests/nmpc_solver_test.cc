@@ -287,7 +287,7 @@ TEST(NmpcSolver, TheWarmStartMovedToTheNewStateTakesFewerIterationsToTheSameOpti
     x = ocp.Integrate(x, b.u0(), T);
     x[6] += 0.1 * (k % 2 == 0 ? 1 : -1);
   }
-  // (33 against 49 when this was written; without a jump both take 3 per solve, from the shift alone.)
+  // (Without a jump both take 3 per solve here, for the shift alone; the jump costs the shifted start more.)
   EXPECT_LE(iterations_moved, iterations_shifted - 8)
       << "moved " << iterations_moved << ", shifted " << iterations_shifted;
 }

@@ -364,11 +364,24 @@ TEST(RobotLoopback, RobotStopsAtTheLastCommandsTimeout) {
   AnswerThenStop(link, 50);
   const RobotServerResult& srv = server.Join();
   ASSERT_EQ(srv.summary.first_stop_cause, "timeout");
-  // Latched within the timeout plus one sample of the last command (robot clock; the state reporting it is
-  // the first sent after).
-  EXPECT_LE(srv.summary.first_stop_time - srv.summary.last_command_time,
-            0.006 + robot.control.sample_period + 1e-9);
-  EXPECT_GE(srv.summary.first_stop_time - srv.summary.last_command_time, 0.006 - 1e-9);
+  // Latched at the timeout after the last command before it (robot clock; the state reporting it is the
+  // first sent after): stop - arrival in [timeout, timeout + T). That command is the run's last unless the
+  // machine held the answers up for more than the timeout before, which stops the robot there just as well.
+  // The robot's log places the arrival within a sample: row.commands counts the commands that arrived during
+  // the sample ending at row.t, so arrival lies in (row.t - T, row.t].
+  const double T = robot.control.sample_period;
+  double last_row_with_command = -1;
+  for (const RobotServerLogRow& row : srv.log) {
+    if (row.t >= srv.summary.first_stop_time) break;
+    if (row.commands > 0) last_row_with_command = row.t;
+  }
+  ASSERT_GE(last_row_with_command, 0.0);
+  EXPECT_GT(srv.summary.first_stop_time - last_row_with_command, 0.006 - T - 1e-9);
+  EXPECT_LT(srv.summary.first_stop_time - last_row_with_command, 0.006 + T + 1e-9);
+  if (srv.summary.last_command_time < srv.summary.first_stop_time) {  // the run's last command
+    EXPECT_LE(srv.summary.first_stop_time - srv.summary.last_command_time, 0.006 + T + 1e-9);
+    EXPECT_GE(srv.summary.first_stop_time - srv.summary.last_command_time, 0.006 - 1e-9);
+  }
 }
 
 // A fake robot: a bound socket the test drives by hand.
