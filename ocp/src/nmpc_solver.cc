@@ -307,7 +307,6 @@ struct NmpcSolver::Impl {
   Elbow prepared_elbow = Elbow::kPositive;
   Eigen::VectorXd prepared_z, prepared_zl, prepared_zu, prepared_lambda;
   std::vector<ControlGain> prepared_gains;
-  std::vector<ControlGain> start_gains;  // an unprepared solve's
   InjectedFault fault = InjectedFault::kNone;
   int fault_count = 0;
   double stall_seconds = 0;
@@ -433,8 +432,9 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
     lambda = m.prepared_lambda;
     m.FollowToState(m.prepared_gains, x0, &z);
   } else if (warm) {
-    warm = m.ShiftedStart(shift, p0, &z, &zl, &zu, &lambda, &m.start_gains);
-    if (warm) m.FollowToState(m.start_gains, x0, &z);
+    std::vector<ControlGain> gains;
+    warm = m.ShiftedStart(shift, p0, &z, &zl, &zu, &lambda, &gains);
+    if (warm) m.FollowToState(gains, x0, &z);
   }
   if (!warm) {
     z = Eigen::VectorXd::Zero(ocp.num_variables());
