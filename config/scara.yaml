@@ -83,6 +83,10 @@ control:
     warm_start: true                   # from the previous solution shifted in time, primal and dual (false: always cold)
     warm_start_feedback: true          # the shifted start moved to the solve's x_0 by the plan's own sensitivity (its LQR with
                                        # the constraints' curvature), rolled out through the model: one iteration fewer
+    advanced_step: false               # with prepare_next_solve, the preparation first solves the next problem for the state
+                                       # the shifted plan predicts, and the solve starts from that optimum moved to its x_0 by
+                                       # its gains: fewer iterations in the solve, a second solve per sample between samples
+                                       # (docs/performance.md "The real-time levers")
     max_solve_time: 0.5                # s, wall clock per solve; a late or failed solve is replaced by the LQR's command.
                                        # The synchronous and asynchronous modes treat a solve as instantaneous in simulated
                                        # time, so this only guards against stuck solves (synchronous on the robot: it must

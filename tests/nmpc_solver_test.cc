@@ -212,8 +212,9 @@ TEST(NmpcSolver, InjectedFailuresAndDeadlinesAreNotUsable) {
   EXPECT_TRUE(Usable(solver.Solve(x, p0, 0.0).status));  // and back
 }
 
-// Two solvers through the same sequence of samples, one preparing each next solve in between, with the warm
-// start moved to the new state by the plan's gains (prepared: the gains) or not (prepared: the Jacobians).
+// Two solvers through the same sequence of samples, one preparing each next solve in between (without the
+// advanced step's solve), with the warm start moved to the new state by the plan's gains (prepared: the
+// gains) or not (prepared: the Jacobians).
 class PreparedNextSolve : public ::testing::TestWithParam<bool> {};
 
 TEST_P(PreparedNextSolve, IsTheSameSolve) {
@@ -221,6 +222,7 @@ TEST_P(PreparedNextSolve, IsTheSameSolve) {
   const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried().problem);
   NmpcSolverOptions options = Unhurried().solver;
   options.warm_start_feedback = GetParam();
+  options.advanced_step = false;
   NmpcSolver prepared(ocp, options), plain(ocp, options);
   const Eigen::Vector2d p0(0.45, 0.1);
   const double T = robot.control.sample_period;
@@ -290,6 +292,61 @@ TEST(NmpcSolver, TheWarmStartMovedToTheNewStateTakesFewerIterationsToTheSameOpti
   // (Without a jump both take 3 per solve here, for the shift alone; the jump costs the shifted start more.)
   EXPECT_LE(iterations_moved, iterations_shifted - 8)
       << "moved " << iterations_moved << ", shifted " << iterations_shifted;
+}
+
+// The advanced step: PrepareNext solves the next problem for the state the shifted plan predicts, and the
+// solve starts from that optimum moved to its own state. From the predicted state itself the solve has
+// nothing left to do; from a state that jumped away from it by a tilt-rate error of 0.03 rad/s each way, it
+// takes fewer iterations than from the shifted plan moved there (2 per solve against 3), to the same
+// optimum. (With 0.1 rad/s the two take 3-4 per solve alike: the start is 5-7 times closer to the optimum,
+// but the Gauss-Newton iterations' linear tail to the tolerance sets their number.)
+TEST(NmpcSolver, TheAdvancedStepSolvesTheNextProblemAheadOfItsState) {
+  const RobotFile& robot = testing::DefaultRobot();
+  const OptimalControlProblem ocp(robot.model, robot.workspace, Unhurried().problem);
+  NmpcSolverOptions options = Unhurried().solver;
+  options.advanced_step = true;
+  NmpcSolver advanced(ocp, options);
+  options.advanced_step = false;
+  NmpcSolver moved(ocp, options);
+  const Eigen::Vector2d p0(0.45, 0.1);
+  const double T = robot.control.sample_period;
+  State<double> x = RestOver(p0, 0.06, -0.04);
+  int iterations_advanced = 0, iterations_moved = 0;
+  for (int k = 0; k < 12; ++k) {
+    const NmpcSolution a = advanced.Solve(x, p0, k == 0 ? 0.0 : T);
+    const NmpcSolution& b = moved.Solve(x, p0, k == 0 ? 0.0 : T);
+    ASSERT_TRUE(Usable(a.status) && Usable(b.status))
+        << k << ": " << a.ipopt_status << ", " << b.ipopt_status;
+    EXPECT_EQ(a.prepared, k > 0) << k;
+    if (k > 0) {
+      iterations_advanced += a.iterations;
+      iterations_moved += b.iterations;
+    }
+    EXPECT_LT((a.u0() - b.u0()).norm(), 1e-2 * (1 + b.u0().norm())) << k;
+    ASSERT_TRUE(advanced.PrepareNext(p0, T));
+    ASSERT_TRUE(moved.PrepareNext(p0, T));
+    const NmpcSolution& ahead = advanced.prepare_solution();
+    ASSERT_TRUE(ahead.kept && Usable(ahead.status)) << k << ": " << ahead.ipopt_status;
+    EXPECT_EQ(moved.prepare_solution().iterations, 0);  // none without the advanced step
+    EXPECT_FALSE(moved.prepare_solution().kept);
+    // The state the plan predicts: node 0 of the solution prepared ahead.
+    const State<double> predicted = ahead.z.segment<kStateSize>(0);
+    EXPECT_LT((predicted - ocp.Integrate(x, a.u0(), T)).cwiseAbs().maxCoeff(), 1e-9) << k;
+    x = ocp.Integrate(x, b.u0(), T);
+    x[6] += 0.03 * (k % 2 == 0 ? 1 : -1);
+  }
+  EXPECT_LE(iterations_advanced, iterations_moved - 8)
+      << "advanced " << iterations_advanced << ", moved " << iterations_moved;
+  // From the predicted state, the prepared optimum is the solution: Ipopt ends at its first iterate.
+  ASSERT_TRUE(advanced.PrepareNext(p0, T));
+  const Eigen::VectorXd ahead = advanced.prepare_solution().z;
+  const NmpcSolution& c = advanced.Solve(ahead.segment<kStateSize>(0), p0, T);
+  ASSERT_TRUE(Usable(c.status) && c.prepared) << c.ipopt_status;
+  EXPECT_EQ(c.iterations, 0);
+  EXPECT_LT((c.u0() - ahead.segment<kControlSize>(kStateSize)).cwiseAbs().maxCoeff(), 1e-9);
+  // No time left: nothing is prepared, and the next solve starts from the shifted plan moved to its state.
+  EXPECT_FALSE(advanced.PrepareNext(p0, T, 0.0));
+  EXPECT_FALSE(advanced.Solve(x, p0, 2 * T).prepared);
 }
 
 TEST(NmpcSolver, RejectsOptionsOutOfRangeAndANegativeDeadline) {

@@ -317,6 +317,10 @@ TEST(Params, TheMpcBlockIsCheckedLikeTheRest) {
   ExpectRejected(Edit("warm_start_feedback: true", "warm_start_feedback: yes"),
                  {"control\\.mpc\\.warm_start_feedback", "true or false"});
   ExpectRejected(Edit("    warm_start_feedback: true", ""), {"missing key 'control\\.mpc\\.warm_start_feedback'"});
+  EXPECT_FALSE(f.control.mpc.solver.advanced_step);
+  ExpectRejected(Edit("advanced_step: false", "advanced_step: no"),
+                 {"control\\.mpc\\.advanced_step", "true or false"});
+  ExpectRejected(Edit("    advanced_step: false", ""), {"missing key 'control\\.mpc\\.advanced_step'"});
   ExpectRejected(Edit("    interval: 0.07", "    interval: 0.001"), {"control\\.mpc\\.interval"});
   ExpectRejected(Edit("first_interval: 0.03", "first_interval: 0.08"),
                  {"control\\.mpc\\.first_interval", "\\[control\\.sample_period, control\\.mpc\\.interval\\]"});

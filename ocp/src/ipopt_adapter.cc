@@ -425,7 +425,7 @@ bool OcpNlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter,
   // iterations, whichever is longer: the set-up is shorter than an iteration, and an iteration may take
   // longer than the solve's earlier ones (docs/performance.md "The real-time levers").
   const double iteration = elapsed - last_callback_;
-  if (iter > 0) iteration_times_.Record(iteration);
+  if (iter > 0 && !strict_deadline_) iteration_times_.Record(iteration);
   longest_iteration_ = std::max(longest_iteration_, iteration);
   last_callback_ = elapsed;
   const double next_iteration = std::max(longest_iteration_, expected_iteration_);
@@ -437,13 +437,13 @@ bool OcpNlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter,
   // after such a stop the next solve takes its first iteration whatever the clock says, and stops at the
   // iterate after it if the deadline has passed: it overruns by at most that iteration, and leaves a point
   // that the solve after it continues from.
-  const bool must_iterate = iter == 0 && stopped_at_first_iterate_;
+  const bool must_iterate = iter == 0 && stopped_at_first_iterate_ && !strict_deadline_;
   if (!must_iterate && (elapsed > max_seconds_ || (elapsed + next_iteration > max_seconds_ && !ends_here))) {
     deadline_hit_ = true;
-    stopped_at_first_iterate_ = iter == 0;
+    if (!strict_deadline_) stopped_at_first_iterate_ = iter == 0;
     return false;  // Ipopt stops with User_Requested_Stop
   }
-  if (iter > 0) stopped_at_first_iterate_ = false;
+  if (iter > 0 && !strict_deadline_) stopped_at_first_iterate_ = false;
   (void)obj_value;
   (void)inf_pr;
   (void)inf_du;

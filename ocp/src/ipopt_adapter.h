@@ -23,9 +23,13 @@ class OcpNlp final : public Ipopt::TNLP {
   // Starting point; with multipliers (sizes n, n, m) when `warm` is set.
   void SetStart(const Eigen::VectorXd& z, bool warm, const Eigen::VectorXd& z_lower,
                 const Eigen::VectorXd& z_upper, const Eigen::VectorXd& lambda);
-  void SetDeadline(std::chrono::steady_clock::time_point start, double max_seconds) {
+  // `strict`: the solve stops at its deadline even after a stop at the first iterate (see
+  // intermediate_callback), and neither its stops nor its iterations' times count for the solves after it:
+  // a preparation's solve, which must end before the next sample and leaves the shifted start when it stops.
+  void SetDeadline(std::chrono::steady_clock::time_point start, double max_seconds, bool strict = false) {
     solve_start_ = start;
     max_seconds_ = max_seconds;
+    strict_deadline_ = strict;
   }
   // Ipopt's termination test (OptimalityErrorConvergenceCheck), for the deadline: the options' values.
   struct Termination {
@@ -139,6 +143,7 @@ class OcpNlp final : public Ipopt::TNLP {
   IterationTimes iteration_times_;  // over solves: the iterations from one callback to the next
   double expected_iteration_ = 0;   // s, their kIterationQuantile-quantile at this solve's start
   int ending_iterate_ = -1;
+  bool strict_deadline_ = false;           // SetDeadline's
   bool stopped_at_first_iterate_ = false;  // the last solve stopped by its deadline before an iteration
 };
 

@@ -200,25 +200,29 @@ struct NmpcSolver::Impl {
   bool CanWarmStart(double shift) const {
     return have_previous && shift < ocp.horizon_time() && warm_failures < kMaxWarmFailures;
   }
-  // The warm start `shift` s after the kept solution toward p0 (the terminal cost's); false when it is not
-  // finite. With warm_start_feedback, *gains are the shifted plan's sensitivity to its initial state (its
-  // time-varying LQR with every constraint's curvature: the gains of the Newton step's Riccati recursion),
-  // empty when they are not finite.
+  // The warm start `shift` s after the kept solution; false when it is not finite. With `gains`, also its
+  // StartGains (empty when they are not finite).
   bool ShiftedStart(double shift, const Eigen::Vector2d& p0, Eigen::VectorXd* z, Eigen::VectorXd* zl,
                     Eigen::VectorXd* zu, Eigen::VectorXd* lambda, std::vector<ControlGain>* gains) const {
     Shift(shift, z, zl, zu, lambda);
-    gains->clear();
+    if (gains != nullptr) gains->clear();
     if (!(z->allFinite() && zl->allFinite() && zu->allFinite() && lambda->allFinite())) return false;
-    if (options.warm_start_feedback) {
-      *gains = PlanFeedbackGains(ocp, {*z, *zl, *zu, *lambda}, p0, terminal, ConstraintCurvature::kAll);
-      for (const ControlGain& K : *gains) {
-        if (!K.allFinite()) {
-          gains->clear();
-          break;
-        }
+    if (gains != nullptr) StartGains({*z, *zl, *zu, *lambda}, p0, gains);
+    return true;
+  }
+
+  // A start's sensitivity to its initial state toward p0 (the terminal cost's): its time-varying LQR with
+  // every constraint's curvature, the gains of the Newton step's Riccati recursion there; empty when they
+  // are not finite.
+  void StartGains(const PrimalDualPoint& point, const Eigen::Vector2d& p0,
+                  std::vector<ControlGain>* gains) const {
+    *gains = PlanFeedbackGains(ocp, point, p0, terminal, ConstraintCurvature::kAll);
+    for (const ControlGain& K : *gains) {
+      if (!K.allFinite()) {
+        gains->clear();
+        return;
       }
     }
-    return true;
   }
 
   // The start z moved to the solve's x0 by the gains (none: z unchanged): node 0 at x0, then node by node
@@ -242,6 +246,87 @@ struct NmpcSolver::Impl {
       x = ocp.Step(k, x, u);
     }
     z->segment<kStateSize>(ocp.state_index(N)) = x;
+  }
+
+  // One Ipopt run of the problem instance (x0, p0 with the terminal cost) from start_z (warm: with the
+  // start's multipliers), `fault` injected, stopped at `deadline` s of wall clock after `start` (strictly:
+  // OcpNlp::SetDeadline), filling *s
+  // but for kept, prepared and solve_time. Returns whether its point can be a next start: usable, or stopped
+  // at the deadline after an iteration or more with a finite point and multipliers.
+  bool RunIpopt(const State<double>& x0, const Eigen::Vector2d& p0, bool warm, InjectedFault fault,
+                std::chrono::steady_clock::time_point start, double deadline, bool strict_deadline,
+                NmpcSolution* out) {
+    const int N = ocp.horizon();
+    nlp->SetProblem(x0, p0, terminal);
+    nlp->SetStart(start_z, warm, start_zl, start_zu, start_lambda);
+    SetWarm(warm);
+    nlp->FailEvaluations(fault == InjectedFault::kFail);
+    nlp->SetDeadline(start, fault == InjectedFault::kLate ? 0.0 : deadline, strict_deadline);
+    nlp->ResetCounters();
+    // Once a solve has factorised the KKT system, later ones keep its symbolic analysis (the NLP's structure
+    // never changes): 11 % of a warm solve with the LDL^T (docs/performance.md). Set before that, Ipopt
+    // throws INVALID_WARMSTART; after an unusable solve the next one analyses afresh.
+    app->Options()->SetStringValue("warm_start_same_structure", same_structure ? "yes" : "no");
+    const Ipopt::ApplicationReturnStatus status = first ? app->OptimizeTNLP(nlp) : app->ReOptimizeTNLP(nlp);
+    first = false;
+
+    NmpcSolution& s = *out;
+    s.ipopt_status = IpoptStatusName(status);
+    s.warm_started = warm;
+    s.deadline = deadline;
+    s.iterations = nlp->iterations();
+    s.callback_time = nlp->callback_seconds();
+    const bool have_point = nlp->z().size() == ocp.num_variables();
+    s.z = have_point ? nlp->z() : start_z;
+    if (have_point) {
+      s.z_lower = nlp->z_lower();
+      s.z_upper = nlp->z_upper();
+      s.lambda = nlp->lambda();
+    } else {
+      s.z_lower.resize(0);
+      s.z_upper.resize(0);
+      s.lambda.resize(0);
+    }
+    s.objective = nlp->objective();
+    switch (status) {
+      case Ipopt::Solve_Succeeded: s.status = SolveStatus::kSuccess; break;
+      case Ipopt::Solved_To_Acceptable_Level: s.status = SolveStatus::kAcceptable; break;
+      case Ipopt::User_Requested_Stop:
+        s.status = nlp->deadline_hit() ? SolveStatus::kDeadline : SolveStatus::kFailed;
+        break;
+      case Ipopt::Maximum_Iterations_Exceeded: s.status = SolveStatus::kMaxIterations; break;
+      case Ipopt::Infeasible_Problem_Detected: s.status = SolveStatus::kInfeasible; break;
+      case Ipopt::Invalid_Number_Detected: s.status = SolveStatus::kNonFinite; break;
+      default: s.status = SolveStatus::kFailed;
+    }
+    s.max_violation = 0;
+    s.workspace_slack = 0;
+    // The callback sees the clock only between iterations: a solve that ended past the deadline is late too.
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (Usable(s.status) && elapsed > deadline) s.status = SolveStatus::kDeadline;
+    // A point stopped at the deadline is measured as well: how far its dynamics are from holding.
+    if (s.status == SolveStatus::kDeadline && have_point && s.z.allFinite())
+      s.max_violation = Violation(s.z, x0);
+    if (Usable(s.status)) {
+      if (!s.z.allFinite()) {
+        s.status = SolveStatus::kNonFinite;
+      } else {
+        s.max_violation = Violation(s.z, x0);
+        if (ocp.workspace_slacks()) s.workspace_slack = s.z.tail(ocp.num_slacks()).maxCoeff();
+        for (int k = 1; k <= N && ocp.smooth_workspace(); ++k) {
+          s.workspace_slack =
+              std::max(s.workspace_slack, ocp.WorkspaceExcess(s.z.segment<kStateSize>(ocp.state_index(k))));
+        }
+        // Ipopt promises constr_viol_tol (= tolerance) on success; twice that is a violation.
+        if (s.max_violation > 2 * options.tolerance) s.status = SolveStatus::kConstraintViolation;
+      }
+    }
+    const bool keepable =
+        Usable(s.status) ||
+        (s.status == SolveStatus::kDeadline && have_point && s.z.allFinite() && s.z_lower.allFinite() &&
+         s.z_upper.allFinite() && s.lambda.allFinite() && s.iterations >= 1);
+    same_structure = keepable && (same_structure || s.iterations >= 1);
+    return keepable;
   }
 
   // The terminal cost toward p0 with the elbow, computed when either changed.
@@ -307,6 +392,11 @@ struct NmpcSolver::Impl {
   Elbow prepared_elbow = Elbow::kPositive;
   Eigen::VectorXd prepared_z, prepared_zl, prepared_zu, prepared_lambda;
   std::vector<ControlGain> prepared_gains;
+  NmpcSolution prepare_solution;     // PrepareNext's advanced-step solve
+  double prepare_gains_seconds = 0;  // s, wall clock of the last preparation's gains
+  double prepare_base_seconds = 0;   // s, of the last preparation but its advanced-step solve
+  // The start of the solve Ipopt runs next (its get_starting_point reads them through the NLP).
+  Eigen::VectorXd start_z, start_zl, start_zu, start_lambda;
   InjectedFault fault = InjectedFault::kNone;
   int fault_count = 0;
   double stall_seconds = 0;
@@ -352,28 +442,77 @@ bool NmpcSolver::Prime(const State<double>& x0, const Eigen::Vector2d& p0) {
   return usable;
 }
 
-bool NmpcSolver::PrepareNext(const Eigen::Vector2d& p0, double shift) {
+bool NmpcSolver::PrepareNext(const Eigen::Vector2d& p0, double shift, double max_seconds) {
   Impl& m = *impl_;
+  const auto start = std::chrono::steady_clock::now();
   m.have_prepared = false;
   SCARA_THROW_UNLESS(p0.allFinite() && std::isfinite(shift) && shift >= 0,
                      "NmpcSolver::PrepareNext: the set point and the shift (>= 0 s) must be finite");
+  SCARA_THROW_UNLESS(!(max_seconds < 0),
+                     "NmpcSolver::PrepareNext: max_seconds must be >= 0 s, got " << max_seconds);
   if (!m.options.warm_start || !m.CanWarmStart(shift)) return false;
+  // Not begun when the last preparation's shift and gains, with half again as margin, would not fit.
+  if (max_seconds <= 1.5 * m.prepare_base_seconds) return false;
   // The terminal cost the solve will have, unless its state turns the elbow over (then it is not used).
   const Elbow elbow = m.prev_z[1] >= 0 ? Elbow::kPositive : Elbow::kNegative;
   m.UpdateTerminal(p0, elbow);
   if (!m.ShiftedStart(shift, p0, &m.prepared_z, &m.prepared_zl, &m.prepared_zu, &m.prepared_lambda,
-                      &m.prepared_gains)) {
+                      nullptr)) {
     return false;
   }
+  const auto elapsed = [&start] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  // Advanced step: the next problem solved for the shifted plan's own x_0, the state the plan predicts for
+  // the next solve, within what is left but the gains' time (with half again as margin). Its point, when it
+  // can be a start, replaces the shifted one; the solve then starts from it moved to its x_0 by its gains.
+  NmpcSolution& pre = m.prepare_solution;  // its vectors keep their memory from one preparation to the next
+  pre.status = SolveStatus::kFailed;
+  pre.ipopt_status.clear();
+  pre.iterations = 0;
+  pre.solve_time = pre.callback_time = 0;
+  pre.kept = pre.warm_started = false;
+  double solve_seconds = 0;
+  if (m.options.advanced_step) {
+    const double budget =
+        std::min(m.options.max_solve_time, max_seconds - elapsed() - 1.5 * m.prepare_gains_seconds);
+    if (budget > 0) {
+      const auto solve_start = std::chrono::steady_clock::now();
+      const State<double> x_predicted = m.prepared_z.segment<kStateSize>(m.ocp.state_index(0));
+      m.start_z = m.prepared_z;
+      m.start_zl = m.prepared_zl;
+      m.start_zu = m.prepared_zu;
+      m.start_lambda = m.prepared_lambda;
+      if (m.RunIpopt(x_predicted, p0, true, InjectedFault::kNone, solve_start, budget, true, &pre)) {
+        m.prepared_z = pre.z;
+        m.prepared_zl = pre.z_lower;
+        m.prepared_zu = pre.z_upper;
+        m.prepared_lambda = pre.lambda;
+        pre.kept = true;
+      }
+      pre.solve_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - solve_start).count();
+      solve_seconds = pre.solve_time;
+    }
+  }
+  const double gains_start = elapsed();
+  if (m.options.warm_start_feedback) {
+    m.StartGains({m.prepared_z, m.prepared_zl, m.prepared_zu, m.prepared_lambda}, p0, &m.prepared_gains);
+    m.prepare_gains_seconds = elapsed() - gains_start;
+  } else {
+    m.prepared_gains.clear();
+  }
   // Moved to the solve's x_0, the start's other stages change too: their derivatives are prepared only
-  // for a start that stays as shifted.
+  // for a start that stays as it is prepared.
   if (m.prepared_gains.empty()) m.nlp->PrepareDerivatives(m.prepared_z, p0);
+  m.prepare_base_seconds = elapsed() - solve_seconds;
   m.prepared_shift = shift;
   m.prepared_p0 = p0;
   m.prepared_elbow = elbow;
   m.have_prepared = true;
   return true;
 }
+
+const NmpcSolution& NmpcSolver::prepare_solution() const { return impl_->prepare_solution; }
 
 void NmpcSolver::InjectFault(InjectedFault fault, int count, double stall_seconds) {
   SCARA_THROW_UNLESS(count >= 0 && std::isfinite(stall_seconds) && stall_seconds >= 0,
@@ -419,9 +558,11 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   const double deadline = m.priming ? kPrimingDeadline : std::min(m.options.max_solve_time, max_seconds);
   const Elbow elbow = x0[1] >= 0 ? Elbow::kPositive : Elbow::kNegative;
   m.UpdateTerminal(p0, elbow);
-  m.nlp->SetProblem(x0, p0, m.terminal);
   bool warm = warm_start && m.CanWarmStart(shift);
-  Eigen::VectorXd z, zl, zu, lambda;
+  Eigen::VectorXd& z = m.start_z;
+  Eigen::VectorXd& zl = m.start_zl;
+  Eigen::VectorXd& zu = m.start_zu;
+  Eigen::VectorXd& lambda = m.start_lambda;
   const bool use_prepared = warm && m.have_prepared && m.prepared_shift == shift && m.prepared_p0 == p0 &&
                             m.prepared_elbow == elbow;
   m.have_prepared = false;
@@ -433,7 +574,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
     m.FollowToState(m.prepared_gains, x0, &z);
   } else if (warm) {
     std::vector<ControlGain> gains;
-    warm = m.ShiftedStart(shift, p0, &z, &zl, &zu, &lambda, &gains);
+    warm = m.ShiftedStart(shift, p0, &z, &zl, &zu, &lambda, m.options.warm_start_feedback ? &gains : nullptr);
     if (warm) m.FollowToState(gains, x0, &z);
   }
   if (!warm) {
@@ -445,83 +586,18 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
       for (int k = 1; k <= N; ++k) z.segment<kPathConstraints>(ocp.slack_index(k)) = s0;
     }
   }
-  m.nlp->SetStart(z, warm, zl, zu, lambda);
-  m.SetWarm(warm);
   const InjectedFault fault = m.fault_count > 0 ? m.fault : InjectedFault::kNone;
   if (m.fault_count > 0) --m.fault_count;
-  if (fault == InjectedFault::kStall) std::this_thread::sleep_for(std::chrono::duration<double>(m.stall_seconds));
-  m.nlp->FailEvaluations(fault == InjectedFault::kFail);
-  m.nlp->SetDeadline(start, fault == InjectedFault::kLate ? 0.0 : deadline);
-  m.nlp->ResetCounters();
-
-  // Once a solve has factorised the KKT system, later ones keep its symbolic analysis (the NLP's structure
-  // never changes): 11 % of a warm solve with the LDL^T (docs/performance.md). Set before that, Ipopt throws
-  // INVALID_WARMSTART; after an unusable solve the next one analyses afresh.
-  m.app->Options()->SetStringValue("warm_start_same_structure", m.same_structure ? "yes" : "no");
-  const Ipopt::ApplicationReturnStatus status =
-      m.first ? m.app->OptimizeTNLP(m.nlp) : m.app->ReOptimizeTNLP(m.nlp);
-  m.first = false;
+  if (fault == InjectedFault::kStall)
+    std::this_thread::sleep_for(std::chrono::duration<double>(m.stall_seconds));
 
   NmpcSolution& s = m.solution;
-  s.ipopt_status = IpoptStatusName(status);
-  s.warm_started = warm;
-  s.deadline = deadline;
-  s.kept = false;
-  s.prepared = use_prepared;
-  s.iterations = m.nlp->iterations();
-  s.callback_time = m.nlp->callback_seconds();
-  const bool have_point = m.nlp->z().size() == ocp.num_variables();
-  s.z = have_point ? m.nlp->z() : z;
-  if (have_point) {
-    s.z_lower = m.nlp->z_lower();
-    s.z_upper = m.nlp->z_upper();
-    s.lambda = m.nlp->lambda();
-  } else {
-    s.z_lower.resize(0);
-    s.z_upper.resize(0);
-    s.lambda.resize(0);
-  }
-  s.objective = m.nlp->objective();
-  switch (status) {
-    case Ipopt::Solve_Succeeded: s.status = SolveStatus::kSuccess; break;
-    case Ipopt::Solved_To_Acceptable_Level: s.status = SolveStatus::kAcceptable; break;
-    case Ipopt::User_Requested_Stop:
-      s.status = m.nlp->deadline_hit() ? SolveStatus::kDeadline : SolveStatus::kFailed;
-      break;
-    case Ipopt::Maximum_Iterations_Exceeded: s.status = SolveStatus::kMaxIterations; break;
-    case Ipopt::Infeasible_Problem_Detected: s.status = SolveStatus::kInfeasible; break;
-    case Ipopt::Invalid_Number_Detected: s.status = SolveStatus::kNonFinite; break;
-    default: s.status = SolveStatus::kFailed;
-  }
-  s.max_violation = 0;
-  s.workspace_slack = 0;
-  // The callback sees the clock only between iterations: a solve that ended past the deadline is late too.
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (Usable(s.status) && elapsed > deadline) s.status = SolveStatus::kDeadline;
-  // A point stopped at the deadline is measured as well: how far its dynamics are from holding.
-  if (s.status == SolveStatus::kDeadline && have_point && s.z.allFinite())
-    s.max_violation = m.Violation(s.z, x0);
-  if (Usable(s.status)) {
-    if (!s.z.allFinite()) {
-      s.status = SolveStatus::kNonFinite;
-    } else {
-      s.max_violation = m.Violation(s.z, x0);
-      if (ocp.workspace_slacks()) s.workspace_slack = s.z.tail(ocp.num_slacks()).maxCoeff();
-      for (int k = 1; k <= N && ocp.smooth_workspace(); ++k) {
-        s.workspace_slack = std::max(s.workspace_slack, ocp.WorkspaceExcess(s.z.segment<kStateSize>(ocp.state_index(k))));
-      }
-      // Ipopt promises constr_viol_tol (= tolerance) on success; twice that is a violation.
-      if (s.max_violation > 2 * m.options.tolerance) s.status = SolveStatus::kConstraintViolation;
-    }
-  }
   // A usable solution becomes the next warm start, and so does one stopped at its deadline with a finite
   // point (the next solve goes on from it: at start-up a cold solve longer than the deadline is finished over
   // several samples); after a failure the next solve starts from the last kept one, shifted by the
   // accumulated time (the caller passes it).
-  s.kept = Usable(s.status) ||
-           (s.status == SolveStatus::kDeadline && have_point && s.z.allFinite() && s.z_lower.allFinite() &&
-            s.z_upper.allFinite() && s.lambda.allFinite() && s.iterations >= 1);
-  m.same_structure = s.kept && (m.same_structure || s.iterations >= 1);
+  s.kept = m.RunIpopt(x0, p0, warm, fault, start, deadline, false, &s);
+  s.prepared = use_prepared;
   m.warm_failures = s.kept || !warm ? 0 : m.warm_failures + 1;
   if (s.kept) {
     m.prev_z = s.z;

@@ -276,7 +276,6 @@ void MpcController::Reset() {
   prepared_ = Plan{};
   prepared_stopped_ = false;
   followed_ = Plan{};
-  prepare_seconds_ = 0;
   plan_seconds_ = 0;
   compute_budget_s_ = std::numeric_limits<double>::infinity();
   kept_delay_s_ = 0;
@@ -484,14 +483,12 @@ void MpcController::MakeFollowedPlan(double available_s, std::chrono::steady_clo
 
 void MpcController::PrepareNextSolve(double available_s, std::chrono::steady_clock::time_point start) {
   if (!robot_.control.mpc.schedule.prepare_next_solve) return;
-  // Only while it fits before the next sample: with a margin of half again the last preparation's time, and
-  // never with no time left.
-  const auto now = std::chrono::steady_clock::now();
-  const double left = available_s - std::chrono::duration<double>(now - start).count();
-  if (left <= 1.5 * prepare_seconds_) return;
+  // Within what is left before the next sample (NmpcSolver::PrepareNext does not begin what would not fit).
+  const double left =
+      available_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!(left > 0)) return;
   const bool synchronous = robot_.control.mpc.schedule.mode == MpcParams::Mode::kSynchronous;
-  solver_->PrepareNext(request_.p0, synchronous ? NextSynchronousShift() : since_kept_);
-  prepare_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - now).count();
+  solver_->PrepareNext(request_.p0, synchronous ? NextSynchronousShift() : since_kept_, left);
 }
 
 std::vector<ControlGain> MpcController::LocalGains(const NmpcSolver& solver, const NmpcSolution& s,

@@ -446,7 +446,7 @@ MpcParams ReadMpc(const YamlValue& v) {
   v.AllowOnly({"horizon", "interval", "first_interval", "rk4_steps", "weights", "tilt_bound", "workspace_penalty",
                "workspace_penalty_width", "hessian",
                "linear_solver", "mode", "solver_period", "local_feedback", "delay_compensation",
-               "max_plan_age", "warm_start", "warm_start_feedback", "max_solve_time", "max_iterations",
+               "max_plan_age", "warm_start", "warm_start_feedback", "advanced_step", "max_solve_time", "max_iterations",
                "tolerance", "prepare_next_solve", "stopped_solve"});
   MpcParams m;
   m.problem.horizon = static_cast<int>(v.At("horizon").Integer());
@@ -475,6 +475,7 @@ MpcParams ReadMpc(const YamlValue& v) {
   m.schedule.stopped_solve = ReadChoice<MpcParams::StoppedSolve>(v.At("stopped_solve"));
   m.solver.warm_start = v.At("warm_start").Bool();
   m.solver.warm_start_feedback = v.At("warm_start_feedback").Bool();
+  m.solver.advanced_step = v.At("advanced_step").Bool();
   m.solver.max_solve_time = v.At("max_solve_time").Number();
   m.solver.max_iterations = static_cast<int>(v.At("max_iterations").Integer());
   m.solver.tolerance = v.At("tolerance").Number();

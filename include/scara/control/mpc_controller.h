@@ -186,7 +186,6 @@ class MpcController final : public Controller {
   // while a sample's own solve is not usable, within max_plan_age; then the LQR's command.
   Plan followed_;
   Eigen::Vector2d followed_p0_ = Eigen::Vector2d::Zero();
-  double prepare_seconds_ = 0;  // s, wall clock of the last NmpcSolver::PrepareNext
   double plan_seconds_ = 0;     // s, synchronous: wall clock of the last plan made in Prepare
   double compute_budget_s_ = std::numeric_limits<double>::infinity();  // SetComputeBudget's, for Compute
   double command_delay_s_ = 0;           // SetCommandDelay's

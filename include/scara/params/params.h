@@ -195,6 +195,10 @@ struct NmpcSolverOptions {
   // state (its time-varying LQR with every constraint's curvature, plan_feedback.h), rolled out through the
   // model: the first Newton step's work done by a Riccati pass (in PrepareNext's time when prepared).
   bool warm_start_feedback = true;
+  // Advanced step (Zavala and Biegler's asNMPC): PrepareNext solves the next problem for the state the
+  // shifted plan predicts, in the time between solves, so that the solve itself starts from that optimum
+  // moved to its measured x_0 by its gains.
+  bool advanced_step = false;
   double max_solve_time = 0.5;   // s, wall clock per solve; a later solve is not applied (the LQR's is)
   int max_iterations = 100;      // Ipopt iterations per solve
   double tolerance = 1e-4;       // Ipopt tol and constr_viol_tol (acceptable_tol: x 10)
@@ -222,8 +226,9 @@ struct MpcSchedule {
   bool delay_compensation = true;  // asynchronous and threaded modes: solve from the state predicted for when
                                    // the plan takes over
   // Synchronous and pipelined modes: after each sample's command, while time is left before the next,
-  // prepare the next solve (NmpcSolver::PrepareNext: its shifted start and every interval Jacobian but the
-  // first), so that the solve itself evaluates only stage 0 at its first point.
+  // prepare the next solve (NmpcSolver::PrepareNext: its shifted start with the gains that move it to the
+  // solve's x_0, or without warm_start_feedback every interval Jacobian but the first; with advanced_step
+  // that start solved first for the state it predicts).
   bool prepare_next_solve = true;
   StoppedSolve stopped_solve = StoppedSolve::kIterate;
   double max_plan_age = 0.05;    // s, a plan older than this is not followed (the LQR's command is); threaded:

@@ -95,11 +95,19 @@ class NmpcSolver {
   // The preparation phase of the next solve, between solves (the real-time iteration's split): its warm
   // start, the kept solution shifted by `shift` s, with warm_start_feedback the gains that move it to the
   // solve's x_0, and without them the interval Jacobians of every stage but the first there (they do not
-  // depend on the next x_0; the first evaluation then computes stage 0 only). A next Solve toward the same
-  // p0 (m) with the same shift starts from them, with the same result as without the preparation
+  // depend on the next x_0; the first evaluation then computes stage 0 only). With advanced_step the start is
+  // first solved for the shifted plan's own x_0 (the state it predicts for the solve) within `max_seconds`
+  // (s, wall clock from the call) but the gains' time, and that solution, when it can be a start
+  // (prepare_solution().kept), is the one prepared. A next Solve toward the same p0 (m) with the same shift
+  // starts from them: without advanced_step with the same result as without the preparation
   // (NmpcSolution::prepared says it was used); any other Solve ignores them. Does nothing without a kept
-  // solution to start from. Returns whether it prepared.
-  bool PrepareNext(const Eigen::Vector2d& p0, double shift);
+  // solution to start from, or when the last preparation's shift and gains with half again as margin do not
+  // fit in max_seconds. Returns whether it prepared.
+  bool PrepareNext(const Eigen::Vector2d& p0, double shift,
+                   double max_seconds = std::numeric_limits<double>::infinity());
+  // The last PrepareNext's advanced-step solve (kept: its point was prepared; status kFailed with no
+  // iterations when there was none).
+  const NmpcSolution& prepare_solution() const;
   // Forgets the previous solution (the next solve is cold).
   void Reset();
   // Solves once, cold, from x0 toward the pivot set point p0 (m), with no injected fault and 1 s instead of
