@@ -5,7 +5,8 @@
 //   baseline  the problem of N = 25 uniform intervals of 0.03 s with the hard workspace, Ipopt 3.11's own
 //             timing statistics on (ocp/src/ipopt_timers.h), Ipopt's recalc_y at its default (no), no
 //             preparation of the next solve between samples (control.mpc.prepare_next_solve false), the
-//             robot file as given otherwise
+//             warm start as shifted (control.mpc.warm_start_feedback false, no advanced step), the robot
+//             file as given otherwise
 //   current   the project's executables as they run (Ipopt's timers off), the robot file as given, plus
 //             --ipopt options
 // (and, with --cold yes, `current` with every solve cold; with --variant-ipopt, `variant`: `current` with those
@@ -229,6 +230,8 @@ int main(int argc, char** argv) {
           rv.control.mpc.problem.interval = kBaselineInterval;
           rv.control.mpc.problem.first_interval = kBaselineInterval;
           rv.control.mpc.problem.workspace_penalty = 0;
+          rv.control.mpc.solver.warm_start_feedback = false;
+          rv.control.mpc.solver.advanced_step = false;
         }
         rv.control.mpc.schedule.prepare_next_solve = v.prepare_next_solve && rv.control.mpc.schedule.prepare_next_solve;
         scara::internal::SetIpoptTimingStatistics(v.ipopt_timing);
