@@ -329,6 +329,16 @@ struct NmpcSolver::Impl {
     return keepable;
   }
 
+  // A solution's point and multipliers into *z, *zl, *zu, *lambda (of the same sizes after the first: no
+  // allocation).
+  static void TakePoint(const NmpcSolution& s, Eigen::VectorXd* z, Eigen::VectorXd* zl, Eigen::VectorXd* zu,
+                        Eigen::VectorXd* lambda) {
+    *z = s.z;
+    *zl = s.z_lower;
+    *zu = s.z_upper;
+    *lambda = s.lambda;
+  }
+
   // The terminal cost toward p0 with the elbow, computed when either changed.
   void UpdateTerminal(const Eigen::Vector2d& p0, Elbow elbow) {
     if (have_terminal && p0 == terminal_p0 && elbow == terminal_elbow) return;
@@ -484,10 +494,7 @@ bool NmpcSolver::PrepareNext(const Eigen::Vector2d& p0, double shift, double max
       m.start_zu = m.prepared_zu;
       m.start_lambda = m.prepared_lambda;
       if (m.RunIpopt(x_predicted, p0, true, InjectedFault::kNone, solve_start, budget, true, &pre)) {
-        m.prepared_z = pre.z;
-        m.prepared_zl = pre.z_lower;
-        m.prepared_zu = pre.z_upper;
-        m.prepared_lambda = pre.lambda;
+        Impl::TakePoint(pre, &m.prepared_z, &m.prepared_zl, &m.prepared_zu, &m.prepared_lambda);
         pre.kept = true;
       }
       pre.solve_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - solve_start).count();
@@ -600,10 +607,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
   s.prepared = use_prepared;
   m.warm_failures = s.kept || !warm ? 0 : m.warm_failures + 1;
   if (s.kept) {
-    m.prev_z = s.z;
-    m.prev_zl = s.z_lower;
-    m.prev_zu = s.z_upper;
-    m.prev_lambda = s.lambda;
+    Impl::TakePoint(s, &m.prev_z, &m.prev_zl, &m.prev_zu, &m.prev_lambda);
     m.have_previous = true;
   }
   s.solve_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
