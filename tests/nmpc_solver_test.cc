@@ -3,6 +3,7 @@
 // the workspace and torque limits keeps them with the constraints active; injected failures and deadlines
 // are reported as not usable.
 #include <cmath>
+#include <functional>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -258,6 +259,35 @@ INSTANTIATE_TEST_SUITE_P(NmpcSolver, PreparedNextSolve, ::testing::Bool(),
                            return info.param ? "MovedToTheNewState" : "AsShifted";
                          });
 
+// Two solvers through the same 12 samples from a tilt toward p0, the first solve cold, the others shifted by
+// one sample; the state carried on under b's first torque, its tilt rate jumped by `jump` rad/s each way
+// (alternately up and down). At every sample both reach the same optimum, to what the tolerance (1e-4 on the
+// KKT conditions) leaves of the torques (N m). `between(k, a's solution, x)` runs after the solves of sample
+// k from state x. *iterations_a and *iterations_b: the warm solves' iterations.
+void SolveSideBySide(const OptimalControlProblem& ocp, NmpcSolver& a, NmpcSolver& b,
+                     const Eigen::Vector2d& p0, double jump,
+                     const std::function<void(int, const NmpcSolution&, const State<double>&)>& between,
+                     int* iterations_a, int* iterations_b) {
+  const double T = testing::DefaultRobot().control.sample_period;
+  State<double> x = RestOver(p0, 0.06, -0.04);
+  *iterations_a = *iterations_b = 0;
+  for (int k = 0; k < 12; ++k) {
+    const NmpcSolution& sa = a.Solve(x, p0, k == 0 ? 0.0 : T);
+    const NmpcSolution& sb = b.Solve(x, p0, k == 0 ? 0.0 : T);
+    ASSERT_TRUE(Usable(sa.status) && Usable(sb.status))
+        << k << ": " << sa.ipopt_status << ", " << sb.ipopt_status;
+    EXPECT_EQ(sa.warm_started, k > 0) << k;
+    if (k > 0) {
+      *iterations_a += sa.iterations;
+      *iterations_b += sb.iterations;
+    }
+    EXPECT_LT((sa.u0() - sb.u0()).norm(), 1e-2 * (1 + sb.u0().norm())) << k;
+    between(k, sa, x);
+    x = ocp.Integrate(x, sb.u0(), T);
+    x[6] += jump * (k % 2 == 0 ? 1 : -1);
+  }
+}
+
 // The warm start moved to the sample's state by the shifted plan's gains does the first Newton step's work
 // for the jump of the estimate away from the plan: over samples whose state jumps (a tilt-rate error of
 // 0.1 rad/s each way; a Hall sensor's step moves the filtered difference by 0.18 rad/s), it takes fewer
@@ -270,25 +300,10 @@ TEST(NmpcSolver, TheWarmStartMovedToTheNewStateTakesFewerIterationsToTheSameOpti
   NmpcSolver moved(ocp, options);
   options.warm_start_feedback = false;
   NmpcSolver shifted(ocp, options);
-  const Eigen::Vector2d p0(0.45, 0.1);
-  const double T = robot.control.sample_period;
-  State<double> x = RestOver(p0, 0.06, -0.04);
   int iterations_moved = 0, iterations_shifted = 0;
-  for (int k = 0; k < 12; ++k) {
-    const NmpcSolution a = moved.Solve(x, p0, k == 0 ? 0.0 : T);
-    const NmpcSolution& b = shifted.Solve(x, p0, k == 0 ? 0.0 : T);
-    ASSERT_TRUE(Usable(a.status) && Usable(b.status))
-        << k << ": " << a.ipopt_status << ", " << b.ipopt_status;
-    EXPECT_EQ(a.warm_started, k > 0) << k;
-    if (k > 0) {
-      iterations_moved += a.iterations;
-      iterations_shifted += b.iterations;
-    }
-    // The same optimum, to what the tolerance (1e-4 on the KKT conditions) leaves of the torques (N m).
-    EXPECT_LT((a.u0() - b.u0()).norm(), 1e-2 * (1 + b.u0().norm())) << k;
-    x = ocp.Integrate(x, b.u0(), T);
-    x[6] += 0.1 * (k % 2 == 0 ? 1 : -1);
-  }
+  SolveSideBySide(
+      ocp, moved, shifted, Eigen::Vector2d(0.45, 0.1), 0.1,
+      [](int, const NmpcSolution&, const State<double>&) {}, &iterations_moved, &iterations_shifted);
   // (Without a jump both take 3 per solve here, for the shift alone; the jump costs the shifted start more.)
   EXPECT_LE(iterations_moved, iterations_shifted - 8)
       << "moved " << iterations_moved << ", shifted " << iterations_shifted;
@@ -310,31 +325,22 @@ TEST(NmpcSolver, TheAdvancedStepSolvesTheNextProblemAheadOfItsState) {
   NmpcSolver moved(ocp, options);
   const Eigen::Vector2d p0(0.45, 0.1);
   const double T = robot.control.sample_period;
-  State<double> x = RestOver(p0, 0.06, -0.04);
   int iterations_advanced = 0, iterations_moved = 0;
-  for (int k = 0; k < 12; ++k) {
-    const NmpcSolution a = advanced.Solve(x, p0, k == 0 ? 0.0 : T);
-    const NmpcSolution& b = moved.Solve(x, p0, k == 0 ? 0.0 : T);
-    ASSERT_TRUE(Usable(a.status) && Usable(b.status))
-        << k << ": " << a.ipopt_status << ", " << b.ipopt_status;
-    EXPECT_EQ(a.prepared, k > 0) << k;
-    if (k > 0) {
-      iterations_advanced += a.iterations;
-      iterations_moved += b.iterations;
-    }
-    EXPECT_LT((a.u0() - b.u0()).norm(), 1e-2 * (1 + b.u0().norm())) << k;
-    ASSERT_TRUE(advanced.PrepareNext(p0, T));
-    ASSERT_TRUE(moved.PrepareNext(p0, T));
-    const NmpcSolution& ahead = advanced.prepare_solution();
-    ASSERT_TRUE(ahead.kept && Usable(ahead.status)) << k << ": " << ahead.ipopt_status;
-    EXPECT_EQ(moved.prepare_solution().iterations, 0);  // none without the advanced step
-    EXPECT_FALSE(moved.prepare_solution().kept);
-    // The state the plan predicts: node 0 of the solution prepared ahead.
-    const State<double> predicted = ahead.z.segment<kStateSize>(0);
-    EXPECT_LT((predicted - ocp.Integrate(x, a.u0(), T)).cwiseAbs().maxCoeff(), 1e-9) << k;
-    x = ocp.Integrate(x, b.u0(), T);
-    x[6] += 0.03 * (k % 2 == 0 ? 1 : -1);
-  }
+  SolveSideBySide(
+      ocp, advanced, moved, p0, 0.03,
+      [&](int k, const NmpcSolution& a, const State<double>& x) {
+        EXPECT_EQ(a.prepared, k > 0) << k;
+        ASSERT_TRUE(advanced.PrepareNext(p0, T));
+        ASSERT_TRUE(moved.PrepareNext(p0, T));
+        const NmpcSolution& ahead = advanced.prepare_solution();
+        ASSERT_TRUE(ahead.kept && Usable(ahead.status)) << k << ": " << ahead.ipopt_status;
+        EXPECT_EQ(moved.prepare_solution().iterations, 0);  // none without the advanced step
+        EXPECT_FALSE(moved.prepare_solution().kept);
+        // The state the plan predicts: node 0 of the solution prepared ahead.
+        const State<double> predicted = ahead.z.segment<kStateSize>(0);
+        EXPECT_LT((predicted - ocp.Integrate(x, a.u0(), T)).cwiseAbs().maxCoeff(), 1e-9) << k;
+      },
+      &iterations_advanced, &iterations_moved);
   EXPECT_LE(iterations_advanced, iterations_moved - 8)
       << "advanced " << iterations_advanced << ", moved " << iterations_moved;
   // From the predicted state, the prepared optimum is the solution: Ipopt ends at its first iterate.
@@ -346,7 +352,7 @@ TEST(NmpcSolver, TheAdvancedStepSolvesTheNextProblemAheadOfItsState) {
   EXPECT_LT((c.u0() - ahead.segment<kControlSize>(kStateSize)).cwiseAbs().maxCoeff(), 1e-9);
   // No time left: nothing is prepared, and the next solve starts from the shifted plan moved to its state.
   EXPECT_FALSE(advanced.PrepareNext(p0, T, 0.0));
-  EXPECT_FALSE(advanced.Solve(x, p0, 2 * T).prepared);
+  EXPECT_FALSE(advanced.Solve(ahead.segment<kStateSize>(0), p0, 2 * T).prepared);
 }
 
 TEST(NmpcSolver, RejectsOptionsOutOfRangeAndANegativeDeadline) {
