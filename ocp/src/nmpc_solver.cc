@@ -250,9 +250,9 @@ struct NmpcSolver::Impl {
 
   // One Ipopt run of the problem instance (x0, p0 with the terminal cost) from start_z (warm: with the
   // start's multipliers), `fault` injected, stopped at `deadline` s of wall clock after `start` (strictly:
-  // OcpNlp::SetDeadline), filling *s
-  // but for kept, prepared and solve_time. Returns whether its point can be a next start: usable, or stopped
-  // at the deadline after an iteration or more with a finite point and multipliers.
+  // OcpNlp::SetDeadline), filling *out but for kept, prepared and solve_time. Returns whether its point can
+  // be a next start: usable, or stopped at the deadline after an iteration or more with a finite point and
+  // multipliers.
   bool RunIpopt(const State<double>& x0, const Eigen::Vector2d& p0, bool warm, InjectedFault fault,
                 std::chrono::steady_clock::time_point start, double deadline, bool strict_deadline,
                 NmpcSolution* out) {
@@ -327,6 +327,14 @@ struct NmpcSolver::Impl {
          s.z_upper.allFinite() && s.lambda.allFinite() && s.iterations >= 1);
     same_structure = keepable && (same_structure || s.iterations >= 1);
     return keepable;
+  }
+
+  // The next Ipopt run starts from PrepareNext's point and multipliers (same sizes: no allocation).
+  void StartFromPrepared() {
+    start_z = prepared_z;
+    start_zl = prepared_zl;
+    start_zu = prepared_zu;
+    start_lambda = prepared_lambda;
   }
 
   // A solution's point and multipliers into *z, *zl, *zu, *lambda (of the same sizes after the first: no
@@ -489,10 +497,7 @@ bool NmpcSolver::PrepareNext(const Eigen::Vector2d& p0, double shift, double max
     if (budget > 0) {
       const auto solve_start = std::chrono::steady_clock::now();
       const State<double> x_predicted = m.prepared_z.segment<kStateSize>(m.ocp.state_index(0));
-      m.start_z = m.prepared_z;
-      m.start_zl = m.prepared_zl;
-      m.start_zu = m.prepared_zu;
-      m.start_lambda = m.prepared_lambda;
+      m.StartFromPrepared();
       if (m.RunIpopt(x_predicted, p0, true, InjectedFault::kNone, solve_start, budget, true, &pre)) {
         Impl::TakePoint(pre, &m.prepared_z, &m.prepared_zl, &m.prepared_zu, &m.prepared_lambda);
         pre.kept = true;
@@ -574,10 +579,7 @@ const NmpcSolution& NmpcSolver::Solve(const State<double>& x0, const Eigen::Vect
                             m.prepared_elbow == elbow;
   m.have_prepared = false;
   if (use_prepared) {  // PrepareNext's start, finite by construction
-    z = m.prepared_z;
-    zl = m.prepared_zl;
-    zu = m.prepared_zu;
-    lambda = m.prepared_lambda;
+    m.StartFromPrepared();
     m.FollowToState(m.prepared_gains, x0, &z);
   } else if (warm) {
     std::vector<ControlGain> gains;

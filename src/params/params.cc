@@ -446,8 +446,8 @@ MpcParams ReadMpc(const YamlValue& v) {
   v.AllowOnly({"horizon", "interval", "first_interval", "rk4_steps", "weights", "tilt_bound", "workspace_penalty",
                "workspace_penalty_width", "hessian",
                "linear_solver", "mode", "solver_period", "local_feedback", "delay_compensation",
-               "max_plan_age", "warm_start", "warm_start_feedback", "advanced_step", "max_solve_time", "max_iterations",
-               "tolerance", "prepare_next_solve", "stopped_solve"});
+               "max_plan_age", "warm_start", "warm_start_feedback", "advanced_step", "max_solve_time",
+               "max_iterations", "tolerance", "prepare_next_solve", "stopped_solve"});
   MpcParams m;
   m.problem.horizon = static_cast<int>(v.At("horizon").Integer());
   m.problem.interval = v.At("interval").Number();
